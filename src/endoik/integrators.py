@@ -89,6 +89,9 @@ class RK4:
     def name(self) -> str:
         return f"RK4({self.steps} steps)"
 
+    refinement_gain = 16.0
+    """How much :meth:`refined` cuts the integration error: ``2⁴`` for twice the steps."""
+
     def refined(self) -> RK4:
         """The same scheme with twice the steps: a check of the integration error."""
         return RK4(steps=2 * self.steps, unroll=self.unroll)
@@ -184,7 +187,11 @@ class Adaptive:
     def name(self) -> str:
         return f"Adaptive({self.method}, rtol={self.rtol:g})"
 
+    refinement_gain = 100.0
+    """How much :meth:`refined` cuts the integration error (tolerances 100 times tighter)."""
+
     def refined(self) -> Adaptive:
+        """Tolerances 100 times tighter with ``dopri8``: a check of the integration error."""
         return Adaptive(self.rtol / 100.0, self.atol / 100.0, "dopri8", self.max_steps)
 
     def _solve(self, rhs, y0, T, saveat=None):

@@ -84,7 +84,9 @@ def run_experiment(points: str = POINTS, *, steps: int = PAPER_STEPS, solver=Non
     """Run the paper's experiment; one dict per point, ours beside the paper's.
 
     Each dict has ``point``, ``angle_deg``, ``q0``, ``status``, ``iterations``,
-    ``error``, ``verified_error``, ``lam``, ``paper_iterations``, ``paper_error``
+    ``error``, ``verified_error``, ``integration_error``, ``integrator`` (the
+    one that decided the status, after any refinement), ``lam``,
+    ``paper_iterations``, ``paper_error``
     and the :class:`~endoik.solution.Solution` under ``solution``.
     """
     from .solver import solve
@@ -104,6 +106,8 @@ def run_experiment(points: str = POINTS, *, steps: int = PAPER_STEPS, solver=Non
                 iterations=int(s.iterations),
                 error=float(s.error),
                 verified_error=float(s.verified_error),
+                integration_error=float(s.integration_error),
+                integrator=s.integrator_used.name,
                 lam=[float(v) for v in s.lam],
                 paper_iterations=reported[point][0],
                 paper_error=reported[point][1],

@@ -34,6 +34,13 @@ class Solution:
         (twice the RK4 steps, or tighter adaptive tolerances).
     integration_error : float
         ``‖K(λ) − K_refined(λ)‖``, an estimate of the integration error.
+        ``converged`` requires ``verified_error + integration_error / (g − 1)
+        < tol`` (:func:`~endoik.solver.continuous_error_bound`), not only
+        ``error < tol``.
+    refinements : int
+        How many times the integration refined itself for this run (0: the
+        problem's own integrator sufficed); :attr:`integrator_used` names the
+        integrator of the final stage.
     measure, measure_name :
         The inverse's singularity measure at the end (``det E``, ``det J̄`` or
         ``σ_min(J)``) and its name.
@@ -51,10 +58,13 @@ class Solution:
     error_history, measure_history, rcond_history : (iterations + 1,)
     lam_history : (iterations + 1, p)
     augmenting_history : (iterations + 1, p − r)
-        ``H(λ_k)`` for extended inverses (empty otherwise).
+        ``H(λ_k)`` for extended inverses (empty otherwise).  Every history
+        keeps at most the first ``max_history + 1`` iterates of the solver
+        (:attr:`history_truncated`).  After a refinement the stages follow one
+        another; the error then jumps where the finer integrator takes over.
     time, states, inputs :
         ``t``, ``q(t)`` and ``u(t)`` of the final configuration on the
-        integration grid.
+        integration grid (of a batch: the grid of the problem's integrator).
     """
 
     lam: np.ndarray
@@ -76,8 +86,10 @@ class Solution:
     time: np.ndarray | None = None
     inputs: np.ndarray | None = None
     function_evaluations: np.ndarray | None = None
+    refinements: np.ndarray | None = None
     measure_name: str = ""
     labels: tuple[str, ...] = ()
+    integrator: object = None
 
     @classmethod
     def from_raw(cls, raw: dict, solver, problem) -> Solution:
@@ -85,7 +97,12 @@ class Solution:
         raw["status_code"] = raw.pop("status")
         if np.ndim(raw["status_code"]) == 0:
             raw.update(_trimmed_histories(raw, int(raw["iterations"]) + 1))
-        return cls(**raw, measure_name=solver.inverse.measure_name, labels=problem.basis.labels)
+        return cls(
+            **raw,
+            measure_name=solver.inverse.measure_name,
+            labels=problem.basis.labels,
+            integrator=problem.integrator,
+        )
 
     def _trimmed(self) -> Solution:
         n = int(self.iterations) + 1
@@ -109,6 +126,21 @@ class Solution:
         if np.ndim(self.status_code) == 0:
             return self.status.message
         return self.summary()
+
+    @property
+    def history_truncated(self):
+        """``True`` where the histories hold fewer entries than ``iterations + 1``."""
+        return self.error_history.shape[-1] < np.asarray(self.iterations) + 1
+
+    @property
+    def integrator_used(self):
+        """The integrator of the final stage of a single run (after its refinements)."""
+        if self.batch_shape:
+            raise TypeError("integrator_used is for a single run; index the batch first")
+        integrator = self.integrator
+        for _ in range(int(self.refinements or 0)):
+            integrator = integrator.refined()
+        return integrator
 
     @property
     def q_final(self):
@@ -155,6 +187,8 @@ class Solution:
             error=float(self.error),
             verified_error=float(self.verified_error),
             integration_error=float(self.integration_error),
+            integrator=None if self.integrator is None else self.integrator_used.name,
+            refinements=0 if self.refinements is None else int(self.refinements),
             lam=[float(v) for v in self.lam],
             q_final=[float(v) for v in self.q_final],
             measure_name=self.measure_name,

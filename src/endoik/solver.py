@@ -5,7 +5,10 @@ Euler step per iteration::
 
     λ_{k+1} = λ_k − γ J#(λ_k) e(λ_k),    e = K(λ) − y_d,
 
-until ``‖e‖₂ < tol``.  Each iteration costs one fused pass of the state and
+until ``‖e‖₂ < tol``.  A run is ``converged`` only when the end point
+re-integrated by the refined integrator is within ``tol`` too (see
+:func:`solve`: the integration refines itself when it is not).  Each iteration
+costs one fused pass of the state and
 sensitivity equations: the end point computed with the Jacobian at ``λ_{k+1}``
 is the error used by the next iteration, so nothing is integrated twice.  The
 whole loop is one ``lax.while_loop`` inside ``jit``; batches run under ``vmap``.
@@ -22,7 +25,7 @@ import numpy as np
 
 from ._compile import batch_chunk, batch_threads, jit, map_in_chunks
 from ._x64 import enable_x64
-from .kinematics import endpoint, endpoint_and_jacobian, trajectory, verified_endpoint
+from .kinematics import endpoint_and_jacobian, trajectory, verified_endpoint
 from .problem import Problem
 from .solution import Solution
 from .status import Status
@@ -50,6 +53,17 @@ class JacobianIK:
         Status ``diverged`` when ``‖e‖ > divergence · max(‖e_0‖, 1)``.
     record : bool
         Keep per-iteration histories and the final trajectory.
+    max_history : int
+        The histories keep the first ``min(max_iter, max_history) + 1``
+        iterates, so that memory does not grow with ``max_iter``
+        (:attr:`~endoik.solution.Solution.history_truncated` says when entries
+        were dropped).
+    refinements : int
+        How many times the integration may refine itself (:meth:`RK4.refined`
+        doubles the steps) when the discrete problem converged but the end
+        point re-integrated by the refined integrator misses ``tol``; the
+        iteration then goes on from the λ reached, with the same ``max_iter``
+        for each stage.  A run that still misses ends ``inaccurate``.
     step : step rule or None
         How far to move along ``−J# e`` each iteration (:mod:`endoik.stepping`):
         ``None`` (default) is the fixed Euler step ``FixedStep(gamma)``; an
@@ -64,6 +78,8 @@ class JacobianIK:
     divergence: float = 1e6
     record: bool = field(default=True)
     step: object = None
+    max_history: int = 4096
+    refinements: int = 4
 
     def __post_init__(self):
         positive(self.gamma, "gamma")
@@ -73,8 +89,15 @@ class JacobianIK:
             raise InputError("step", "a step rule such as AdaptiveStep() or None", self.step)
         positive(self.tol, "tol")
         integer_at_least(self.max_iter, "max_iter", 0)
+        integer_at_least(self.max_history, "max_history", 0)
+        integer_at_least(self.refinements, "refinements", 0)
         positive(self.singular_rcond, "singular_rcond")
         positive(self.divergence, "divergence")
+
+    @property
+    def history_length(self) -> int:
+        """Rows of each history: ``min(max_iter, max_history) + 1``, or 0 without ``record``."""
+        return min(self.max_iter, self.max_history) + 1 if self.record else 0
 
     @property
     def step_rule(self):
@@ -108,22 +131,88 @@ def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) ->
     lam0 = problem.basis.check_lam(lam0)
     batch = np.broadcast_shapes(problem.batch_shape, lam0.shape[:-1])
     p = problem.basis.size
-    if batch:
-        flat = int(np.prod(batch))
-        q0 = np.broadcast_to(problem.q0, batch + problem.q0.shape[-1:]).reshape(flat, -1)
-        target = np.broadcast_to(problem.target, batch + problem.target.shape[-1:])
-        lam = np.broadcast_to(lam0, batch + (p,)).reshape(flat, p)
-        flat_problem = problem.replace(q0=q0, target=target.reshape(flat, -1))
-        raw = _solve_flat(flat_problem, solver, lam)
-        raw = jax.tree_util.tree_map(lambda x: x.reshape(batch + x.shape[1:]), raw)
-    else:
-        raw = jax.tree_util.tree_map(np.asarray, _solve_one(problem, solver, lam0))
+    flat = int(np.prod(batch))
+    q0 = np.broadcast_to(problem.q0, batch + problem.q0.shape[-1:]).reshape(flat, -1)
+    target = np.broadcast_to(problem.target, batch + problem.target.shape[-1:])
+    lam = np.broadcast_to(lam0, batch + (p,)).reshape(flat, p)
+    flat_problem = problem.replace(q0=q0, target=target.reshape(flat, -1))
+    raw = _solve_refining(flat_problem, solver, lam, single=not batch)
+    raw = jax.tree_util.tree_map(lambda x: x.reshape(batch + x.shape[1:]), raw)
     sol = Solution.from_raw(raw, solver, problem)
     if throw and not np.all(sol.success):
         from .errors import SolveError
 
         raise SolveError(sol.summary(), sol)
     return sol
+
+
+def _solve_refining(problem, solver, lam, *, single: bool) -> dict:
+    """Solve a flat batch; re-solve the ``inaccurate`` runs with a refined integrator.
+
+    Each stage continues from the λ the last one reached, on the refined
+    integrator (twice the RK4 steps), until every run is decided or
+    ``solver.refinements`` stages are spent.  The runs' histories are joined
+    stage after stage; ``refinements`` counts the stages each run took.  A
+    refined batch trajectory is sampled back onto the first stage's grid (its
+    nodes are nodes of every refined grid); a single run keeps the finest.
+    """
+    raw = _solve_stage(problem, solver, lam, single)
+    raw["refinements"] = np.zeros(lam.shape[0], np.int32)
+    stage = problem
+    for level in range(1, solver.refinements + 1):
+        todo = np.flatnonzero(raw["status"] == Status.INACCURATE)
+        if todo.size == 0:
+            break
+        if level == 1:
+            raw = {k: np.array(v) for k, v in raw.items()}  # writable copies
+        stage = stage.replace(integrator=stage.integrator.refined())
+        part = stage.replace(q0=problem.q0[todo], target=problem.target[todo])
+        more = _solve_stage(part, solver, raw["lam"][todo], single)
+        _merge_stage(raw, more, todo, level, single)
+    return raw
+
+
+def _solve_stage(problem, solver, lam, single: bool) -> dict:
+    if single:
+        one = _solve_one(
+            problem.replace(q0=problem.q0[0], target=problem.target[0]), solver, lam[0]
+        )
+        return {k: np.asarray(v)[None] for k, v in jax.device_get(one).items()}
+    return _solve_flat(problem, solver, lam)
+
+
+_JOINED = ("error_history", "measure_history", "rcond_history", "lam_history")
+_LATEST = ("lam", "status", "error", "endpoint", "measure", "verified_error", "integration_error")
+
+
+def _merge_stage(raw: dict, more: dict, todo, level: int, single: bool) -> None:
+    """Fold a refinement stage's results for the runs ``todo`` into ``raw`` (in place)."""
+    k0 = raw["iterations"][todo]
+    for name in _LATEST:
+        raw[name][todo] = more[name]
+    raw["refinements"][todo] = level
+    raw["iterations"][todo] = k0 + more["iterations"]
+    raw["function_evaluations"][todo] += more["function_evaluations"]
+    raw["min_rcond"][todo] = np.minimum(raw["min_rcond"][todo], more["min_rcond"])
+    raw["min_measure"][todo] = np.minimum(raw["min_measure"][todo], more["min_measure"])
+    names = _JOINED + (("augmenting_history",) if raw["augmenting_history"].shape[-1] else ())
+    L = raw["error_history"].shape[1]
+    if L:
+        # Entry 0 of a stage repeats the λ the last stage ended at: drop it.
+        dest = k0[:, None] + np.arange(1, L)[None]
+        rows = np.broadcast_to(todo[:, None], dest.shape)
+        keep = dest < L
+        for name in names:
+            raw[name][rows[keep], dest[keep]] = more[name][:, 1:][keep]
+    if single:
+        for name in ("time", "states", "inputs"):
+            if name in more:
+                raw[name] = more[name]
+    else:
+        stride = 2**level if "time" in raw else None
+        raw["states"][todo] = more["states"][:, ::stride] if stride else more["states"]
+        if "inputs" in raw:
+            raw["inputs"][todo] = more["inputs"][:, ::stride]
 
 
 THREAD_MIN_BATCH = 1024
@@ -162,7 +251,7 @@ def _run(problem, solver: JacobianIK, lam0):
     """The iteration for one problem (pure JAX; vmapped for batches)."""
     inverse = solver.inverse
     target = problem.target
-    L = solver.max_iter + 1 if solver.record else 0
+    L = solver.history_length
     aug = getattr(inverse, "augmenting_map", None)
     h_size = aug(lam0).shape[0] if aug is not None and solver.record else 0
 
@@ -198,7 +287,7 @@ def _run(problem, solver: JacobianIK, lam0):
 
     def record(c, k, name, value):
         if L:
-            c[name] = c[name].at[k].set(value)
+            c[name] = c[name].at[k].set(value, mode="drop")
 
     def body(c):
         c = dict(c)
@@ -252,14 +341,25 @@ def _run(problem, solver: JacobianIK, lam0):
     lam = c["lam"]
     final = inverse(problem, lam, c["J"])
     if L:
-        c["meas_hist"] = c["meas_hist"].at[c["k"]].set(final.measure)
-        c["rcond_hist"] = c["rcond_hist"].at[c["k"]].set(final.rcond)
+        c["meas_hist"] = c["meas_hist"].at[c["k"]].set(final.measure, mode="drop")
+        c["rcond_hist"] = c["rcond_hist"].at[c["k"]].set(final.rcond, mode="drop")
         if h_size:
-            c["h_hist"] = c["h_hist"].at[c["k"]].set(aug(lam))
+            c["h_hist"] = c["h_hist"].at[c["k"]].set(aug(lam), mode="drop")
     y_check = verified_endpoint(problem, lam)
+    verified_error = jnp.linalg.norm(y_check - target)
+    integration_error = jnp.linalg.norm(y_check - c["y"])
+    status = jnp.where(
+        (c["status"] == Status.CONVERGED)
+        & ~(
+            continuous_error_bound(problem.integrator, verified_error, integration_error)
+            < solver.tol
+        ),
+        Status.INACCURATE,
+        c["status"],
+    ).astype(jnp.int32)
     out = dict(
         lam=lam,
-        status=c["status"],
+        status=status,
         iterations=c["k"],
         error=c["err"],
         endpoint=c["y"],
@@ -267,8 +367,8 @@ def _run(problem, solver: JacobianIK, lam0):
         min_rcond=jnp.minimum(c["min_rcond"], final.rcond),
         min_measure=jnp.minimum(c["min_measure"], jnp.abs(final.measure)),
         function_evaluations=c["evals"],
-        verified_error=jnp.linalg.norm(y_check - target),
-        integration_error=jnp.linalg.norm(y_check - c["y"]),
+        verified_error=verified_error,
+        integration_error=integration_error,
         error_history=c["err_hist"],
         measure_history=c["meas_hist"],
         rcond_history=c["rcond_hist"],
@@ -285,12 +385,13 @@ def _run(problem, solver: JacobianIK, lam0):
     return out
 
 
-def endpoint_error(problem: Problem, lam) -> np.ndarray:
-    """``‖K(λ) − y_d‖`` for one problem (convenience, jitted)."""
-    enable_x64()
-    return np.asarray(_err(problem, jnp.asarray(lam)))
+def continuous_error_bound(integrator, verified_error, integration_error):
+    """An estimate of ``‖k(q(T)) − y_d‖`` on the exact, continuous trajectory.
 
-
-@jax.jit
-def _err(problem, lam):
-    return jnp.linalg.norm(endpoint(problem, lam) - problem.target)
+    The refined end point ``K_ref`` still carries an integration error, about
+    ``‖K − K_ref‖ / (g − 1)`` where ``g`` is the factor by which refinement
+    cuts the error (``2⁴ = 16`` for RK4 with twice the steps): the bound is
+    ``verified_error + integration_error / (g − 1)``.  A run is ``converged``
+    only when this bound is below ``tol``.
+    """
+    return verified_error + integration_error / (integrator.refinement_gain - 1.0)

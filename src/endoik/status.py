@@ -14,6 +14,7 @@ class Status(enum.IntEnum):
     DIVERGED = 3
     NON_FINITE = 4
     RUNNING = 5  # internal: never returned
+    INACCURATE = 6
 
     @property
     def label(self) -> str:
@@ -26,7 +27,8 @@ class Status(enum.IntEnum):
 
 
 _MESSAGES = {
-    Status.CONVERGED: "converged: the task-space error fell below the tolerance",
+    Status.CONVERGED: "converged: the task-space error fell below the tolerance, also with the "
+    "end point re-integrated by the refined integrator",
     Status.MAX_ITERATIONS: "stopped at the iteration limit before the error fell below "
     "the tolerance",
     Status.SINGULAR: "the matrix to invert became singular (a singular or algorithmically "
@@ -34,4 +36,7 @@ _MESSAGES = {
     Status.DIVERGED: "diverged: the task-space error grew beyond the divergence limit",
     Status.NON_FINITE: "a non-finite value (NaN or inf) appeared in the configuration or error",
     Status.RUNNING: "running",
+    Status.INACCURATE: "the discrete problem converged, but the end point re-integrated by the "
+    "refined integrator misses the target by more than the tolerance: the integration is too "
+    "coarse for this configuration, even after refining it",
 }

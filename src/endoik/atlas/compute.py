@@ -18,6 +18,8 @@ QUANTITIES = (
     "function_evaluations",
     "error",
     "verified_error",
+    "integration_error",
+    "refinements",
     "min_measure",
     "min_rcond",
 )
@@ -35,7 +37,8 @@ def solve_tile(spec_json: str, setting: int, tile_row: int, tile_col: int) -> di
     -------
     dict of arrays
         ``status`` (int8), ``iterations`` and ``function_evaluations`` (int32),
-        ``error``, ``verified_error``,
+        ``error``, ``verified_error``, ``integration_error``, ``refinements``
+        (int8: how often the integration refined itself),
         ``min_measure`` (the smallest ``|det E|``, ``|det J̄|`` or ``σ_min(J)``
         met along the run), ``min_rcond``, each of shape ``(rows, cols)``; and
         ``lam`` of shape ``(rows, cols, p)``.
@@ -61,6 +64,8 @@ def solve_tile(spec_json: str, setting: int, tile_row: int, tile_col: int) -> di
         "function_evaluations": sol.function_evaluations[:n].astype(np.int32),
         "error": sol.error[:n],
         "verified_error": sol.verified_error[:n],
+        "integration_error": sol.integration_error[:n],
+        "refinements": sol.refinements[:n].astype(np.int8),
         "min_measure": sol.min_measure[:n],
         "min_rcond": sol.min_rcond[:n],
     }

@@ -31,6 +31,7 @@ STATUS_COLOURS = {
     Status.SINGULAR: FAILURE,
     Status.DIVERGED: "#9467bd",
     Status.NON_FINITE: "#000000",
+    Status.INACCURATE: "#e377c2",
 }
 _LOG = {"error", "verified_error", "min_measure", "min_rcond"}
 

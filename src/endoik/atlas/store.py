@@ -47,6 +47,8 @@ _DESCRIPTIONS = dict(
     function_evaluations="end-point evaluations (with Jacobian or, for trial steps, without)",
     error="final task-space error ‖K(λ) − y_d‖₂",
     verified_error="final error with the end point recomputed by the refined integrator",
+    integration_error="‖K(λ) − K_refined(λ)‖, the integration error of the final stage",
+    refinements="how often the integration refined itself (twice the RK4 steps each time)",
     min_measure="smallest |measure| along the run; the measure is the coordinate measure_name",
     min_rcond="smallest reciprocal condition number of the inverted matrix along the run",
     lam="final configuration λ (coefficients in the order of coefficient_label)",
@@ -160,6 +162,7 @@ def _create(path: Path, spec: AtlasSpec) -> None:
             "status": (np.int8, NOT_COMPUTED),
             "iterations": (np.int32, -1),
             "function_evaluations": (np.int32, -1),
+            "refinements": (np.int8, -1),
         }.get(name, (np.float64, np.nan))
         data[name] = (grid_dims, lazy((n_set, n, n), (1, tr, tc), dtype, fill))
         encoding[name] = {"fill_value": fill}

@@ -31,6 +31,8 @@ def register(app) -> None:
                 "iterations",
                 "error",
                 "verified_error",
+                "integration_error",
+                "integrator",
                 "lam",
                 "paper_iterations",
                 "paper_error",

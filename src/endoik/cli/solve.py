@@ -354,7 +354,11 @@ def print_report(report: dict) -> None:
         ("message", report["message"]),
         ("iterations", str(report["iterations"])),
         ("error ‖e‖", f"{report['error']:.4e}"),
-        ("verified error", f"{report['verified_error']:.4e} (twice the RK4 steps)"),
+        (
+            "verified error",
+            f"{report['verified_error']:.4e} (refined integrator; integration error "
+            f"{report['integration_error']:.2e}, {report['integrator']})",
+        ),
         ("q0", vec(report["q0"])),
         ("target", vec(report["target"])),
         ("q(T)", vec(report["q_final"])),
