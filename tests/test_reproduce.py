@@ -83,14 +83,22 @@ def test_claims_have_verdicts(run):
 
 
 def test_study_baseline_equals_the_library_solver(run):
-    """The study's own loop (its own integrator and counting) against endoik.solve."""
+    """The study's own loop (its own integrator and counting) against endoik.solve.
+
+    The study iterates on one discrete kinematics; the library refines its
+    integration where the refined check fails (at 50 steps B, D, F and H do),
+    so the counts are compared where it did not.
+    """
     _, data = run
     readings = {r["name"]: r for r in data["iteration_study"]["readings"]}
+    compared = 0
     for p in data["points"]:
         ours = readings["euler"]["points"][p["point"]]
         assert ours["status"] == p["status"]
-        if p["status"] == "converged":
+        if p["status"] == "converged" and p["refinements"] == 0:
             assert ours["iterations"] == p["iterations"]
+            compared += 1
+    assert compared >= 2
 
 
 def test_report_sections(run):

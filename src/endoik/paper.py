@@ -85,7 +85,7 @@ def run_experiment(points: str = POINTS, *, steps: int = PAPER_STEPS, solver=Non
 
     Each dict has ``point``, ``angle_deg``, ``q0``, ``status``, ``iterations``,
     ``error``, ``verified_error``, ``integration_error``, ``integrator`` (the
-    one that decided the status, after any refinement), ``lam``,
+    one that decided the status, after any refinement), ``refinements``, ``lam``,
     ``paper_iterations``, ``paper_error``
     and the :class:`~endoik.solution.Solution` under ``solution``.
     """
@@ -108,6 +108,7 @@ def run_experiment(points: str = POINTS, *, steps: int = PAPER_STEPS, solver=Non
                 verified_error=float(s.verified_error),
                 integration_error=float(s.integration_error),
                 integrator=s.integrator_used.name,
+                refinements=int(s.refinements),
                 lam=[float(v) for v in s.lam],
                 paper_iterations=reported[point][0],
                 paper_error=reported[point][1],

@@ -36,7 +36,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._x64 import enable_x64
+from .errors import SolveError
 from .kinematics import endpoint, endpoint_and_jacobian
+from .status import Status
 from .validate import as_vector, integer_at_least, non_negative, positive
 
 SCHEMES = ("rk4", "euler")
@@ -258,6 +260,10 @@ def start_on_path(problem, path, lam0, inverse=None, tol: float = 1e-10):
 
     Uses the given inverse (default: the paper's extended inverse) with the
     adaptive step; raises :class:`~endoik.errors.SolveError` if it fails.
+    The start lies on the path for the problem's own discrete kinematics
+    ``K_N``, the one the tracker follows, so the integration is not refined:
+    a run whose only fault is ``inaccurate`` (``K_N`` within ``tol``, the
+    refined end point not) is accepted.
     """
     from .paper import paper_inverse
     from .solver import JacobianIK, solve
@@ -272,5 +278,9 @@ def start_on_path(problem, path, lam0, inverse=None, tol: float = 1e-10):
         max_iter=200,
         record=False,
         step=AdaptiveStep(),
+        refinements=0,
     )
-    return solve(start, solver, lam0, throw=True).lam
+    sol = solve(start, solver, lam0)
+    if sol.status not in (Status.CONVERGED, Status.INACCURATE):
+        raise SolveError(sol.summary(), sol)
+    return sol.lam
