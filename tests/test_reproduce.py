@@ -11,6 +11,7 @@ from endoik.cli import main
 from endoik.paper import POINTS, paper_reported
 from endoik.reproduce import FILES
 from endoik.reproduce.claims import FAILS, HOLDS, UNCHECKABLE
+from endoik.reproduce.predicates import OPS
 from endoik.singularities import det_e_formula
 
 
@@ -76,10 +77,30 @@ def test_claims_have_verdicts(run):
     assert len(data["claims"]) >= 20
     for c in data["claims"]:
         assert c["verdict"] in (HOLDS, FAILS, UNCHECKABLE)
-        assert c["computed"] and c["reason"] and c["statement"]
-    text = " ".join(c["where"] for c in data["claims"])
+        assert c["computed"] and c["reason"] and c["claim"] and c["predicate"]
+    text = " ".join(c["source"] for c in data["claims"])
     for eq in ("(14)", "(15)", "(29)", "(30)", "(31)"):
         assert eq in text
+
+
+def test_claims_json_verdicts_are_their_comparisons(run):
+    """claims.json, study included: every numeric verdict is ``measured op threshold``."""
+    out, data = run
+    claims = json.loads((out / "claims.json").read_text())
+    assert claims == data["claims"]
+    for c in claims:
+        if "op" in c:
+            holds = OPS[c["op"]](c["measured"], c["threshold"])
+            assert c["verdict"] == (HOLDS if holds else FAILS), c["claim"]
+        else:
+            assert c["verdict"] == UNCHECKABLE or isinstance(c["measured"], list | dict)
+
+
+def test_report_prints_each_test_beside_its_verdict(run):
+    out, data = run
+    text = (out / "report.md").read_text()
+    for c in data["claims"]:
+        assert c["predicate"].replace("|", "\\|") in text
 
 
 def test_study_baseline_equals_the_library_solver(run):

@@ -6,7 +6,9 @@ from pathlib import Path
 
 import typer
 
-_OUT = typer.Option(..., "--out", help="Folder for fig*.png, results.json and report.md.")
+_OUT = typer.Option(
+    ..., "--out", help="Folder for fig*.png, results.json, claims.json and report.md."
+)
 
 
 def register(app) -> None:
@@ -19,7 +21,7 @@ def register(app) -> None:
         ),
     ):
         """Reproduce the paper: Figs. 1–9, the results table, the singularity analysis and
-        every claim checked, into OUT (report.md, results.json)."""
+        every claim checked, into OUT (report.md, results.json, claims.json)."""
         from rich.console import Console
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -72,6 +74,6 @@ def _summary(console, data, out) -> None:
     console.print(f"zeros of det E along the H-invariant family: λ10 = {roots}")
     console.print(
         f"claims: {verdicts.count('holds')} hold, {verdicts.count('does not hold')} do not, "
-        f"{verdicts.count('cannot be checked from the text')} cannot be checked"
+        f"{verdicts.count('cannot be checked')} cannot be checked"
     )
     console.print(f"wrote {len(data['files'])} files to {out} in {data['elapsed_s']:.1f} s")

@@ -2,7 +2,8 @@
 
 :func:`reproduce` computes everything once (:mod:`.compute`), checks the
 paper's claims (:mod:`.claims`), draws its figures (:mod:`.figures`) and
-writes ``results.json`` and ``report.md`` (:mod:`.report`).  The
+writes ``results.json``, ``claims.json`` (one object per claim: its verdict and
+the predicate that decided it) and ``report.md`` (:mod:`.report`).  The
 iteration-count investigation is in :mod:`.study` (readings of the text) and
 :mod:`.iteration` (the jitted loop that runs them).
 """
@@ -28,6 +29,7 @@ FILES = (
     "fig8.png",
     "fig9.png",
     "results.json",
+    "claims.json",
     "report.md",
 )
 """What a run writes (for the paper's points A–H)."""
@@ -49,7 +51,7 @@ def reproduce(out, *, steps: int = 100, run_study: bool = True, progress=None) -
         ``progress(stage, start=bool)``, called around each stage.
     """
     from ..validate import integer_at_least
-    from .claims import check_all
+    from .claims import check_all, to_json
     from .compute import compute
     from .figures import draw_all
     from .report import report_markdown, results_json
@@ -73,10 +75,13 @@ def reproduce(out, *, steps: int = 100, run_study: bool = True, progress=None) -
 
     claims = stage("checking claims", lambda: check_all(r))
     files = stage("drawing figures", lambda: draw_all(r, out))
-    files = [*files, "results.json", "report.md"]
+    files = [*files, "results.json", "claims.json", "report.md"]
     data = results_json(r, claims, files)
     data = _finite(data)
     (out / "results.json").write_text(json.dumps(data, indent=2, allow_nan=False, default=_plain))
+    (out / "claims.json").write_text(
+        json.dumps(_finite(to_json(claims)), indent=2, allow_nan=False, default=_plain)
+    )
     elapsed = time.perf_counter() - t0
     (out / "report.md").write_text(report_markdown(r, claims, files, elapsed))
     data["elapsed_s"] = elapsed

@@ -53,6 +53,7 @@ class Reproduction:
     study_readings: tuple
     near_points: list
     loops: list
+    checks: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
 
     @property
@@ -105,6 +106,7 @@ def compute(steps: int = 100, *, run_study: bool = True, progress=None) -> Repro
         derivation = symbolic.derive()
         printed = symbolic.printed_entries_check()
         sym_vs_num = _symbolic_vs_numerical(steps)
+        exact = _symbolic_residuals(derivation)
 
     with _timed(timings, STAGES[2], progress):
         integrator = _rk4(steps)
@@ -118,6 +120,8 @@ def compute(steps: int = 100, *, run_study: bool = True, progress=None) -> Repro
             numerical=float(np.max(np.abs(sing.det_e_numerical(coarse, integrator=integrator)))),
         )
         family = _family_curves(formula.roots, integrator)
+        fine = sing.algorithmic_singularities(method="numerical", integrator=_rk4(2 * steps))
+        roots = _root_checks(formula, numerical, fine)
 
     with _timed(timings, STAGES[3], progress):
         pointwise = _pointwise_checks(steps)
@@ -158,6 +162,7 @@ def compute(steps: int = 100, *, run_study: bool = True, progress=None) -> Repro
         study_readings=readings,
         near_points=near,
         loops=loops,
+        checks=dict(symbolic_residuals=exact, roots=roots),
         timings=timings,
     )
 
@@ -206,6 +211,70 @@ def _symbolic_vs_numerical(steps: int, count: int = 6, seed: int = 0) -> dict:
     )
 
 
+def _exact_value(expr) -> float:
+    """``|expr|`` of a SymPy residual: 0.0 exactly when it simplifies to 0.
+
+    A residual that does not vanish is evaluated at a fixed rational point
+    (never 0.0 for a non-zero expression).
+    """
+    import sympy as sp
+
+    expr = sp.simplify(expr)
+    if expr == 0:
+        return 0.0
+    point = {s: sp.Rational(k + 2, k + 5) for k, s in enumerate(sorted(expr.free_symbols, key=str))}
+    value = abs(complex(sp.N(expr.subs(point), 30)))
+    return max(float(value), float(np.finfo(float).tiny))
+
+
+def _symbolic_residuals(d) -> dict:
+    """The residuals of eqs. (29), (30), (31) as printed (at T = 1), computed exactly."""
+    import sympy as sp
+
+    from ..symbolic import symbols
+
+    T = symbols().T
+    rows = d.E[:2, :].subs(T, 1) - sp.Matrix([[1, 0, 0, 0], [0, 1, 0, 0]])
+    eq29 = sum(abs(_exact_value(v)) for v in rows) + _exact_value((d.det - d.eq29).subs(T, 1))
+    return dict(
+        eq29=float(eq29),
+        eq30=_exact_value(d.eq30_residual_T1),
+        eq31=_exact_value(d.eq31_residual),
+    )
+
+
+def sign_changes(f, roots, rel: float = 1e-7) -> list[bool]:
+    """Whether ``f`` changes sign across each root, on a bracket of relative half-width ``rel``."""
+    out = []
+    for r in np.asarray(roots, float):
+        d = max(rel * abs(r), 1e-300)
+        left, right = np.asarray(f(np.array([r - d, r + d])), float)
+        out.append(bool(left * right < 0))
+    return out
+
+
+def _root_checks(formula, numerical, fine) -> dict:
+    """Sign changes of the derived det E across its zeros, and the error of the solver's zeros.
+
+    The error of a zero of det(J F) is ``2·(16/15)|λ_N − λ_2N| + 8u|λ|`` (RK4
+    with N and 2N steps, Richardson, and Brent's relative tolerance).
+    """
+    from ..singularities import det_e_formula
+    from .predicates import RICHARDSON_MARGIN, RICHARDSON_RK4, UNIT_ROUNDOFF
+
+    signs = sign_changes(det_e_formula, formula.algorithmic)
+    n, n2 = np.sort(numerical.roots), np.sort(fine.roots)
+    if n.size == n2.size:
+        error = RICHARDSON_MARGIN * RICHARDSON_RK4 * np.abs(n - n2) + 8 * UNIT_ROUNDOFF * np.abs(n)
+    else:
+        error = np.full(n.shape, np.nan)
+    return dict(
+        sign_change=signs,
+        numerical_fine=n2.tolist(),
+        numerical_error=error.tolist(),
+    )
+
+
 def _family_curves(roots, integrator) -> dict:
     """``det E(λ10)`` on the family for Figs. 8 and 9: formula (dense) and ``det(J F)``."""
     from ..singularities import det_e_formula, det_e_numerical
@@ -225,7 +294,12 @@ def _family_curves(roots, integrator) -> dict:
 
 
 def _pointwise_checks(steps: int) -> dict:
-    """Regularity of ``J`` and ``DH`` and the two closed forms of the inverse at a few λ."""
+    """Regularity of ``J`` and ``DH`` and the two closed forms of the inverse at a few λ.
+
+    Besides the values themselves each λ gets what their error bounds need:
+    norms and condition numbers, and the differences ``‖J_N − J_2N‖₂``,
+    ``‖E_N − E_2N‖₂`` between RK4 with ``N`` and ``2N`` steps.
+    """
     import jax
     import jax.numpy as jnp
 
@@ -239,6 +313,7 @@ def _pointwise_checks(steps: int) -> dict:
     basis = FourierBasis((1, 2), 1.0)
     H = CoefficientScaling.paper(basis, 4, PAPER_EPS)
     problem = Problem.create(_chained(), initial_state("A"), basis=basis, integrator=_rk4(steps))
+    finer = Problem.create(_chained(), initial_state("A"), basis=basis, integrator=_rk4(2 * steps))
     lam0 = np.array(PAPER_LAM0)
     u1_zero = lam0.copy()
     u1_zero[:3] = 0.0
@@ -247,50 +322,93 @@ def _pointwise_checks(steps: int) -> dict:
     random = rng.normal(size=(5, 8))
     lams = np.vstack([lam0, u1_zero, at_zero, random])
 
+    def norm(A):
+        return jnp.linalg.norm(A, 2)
+
     @jax.jit
     def checks(lam):
         _, J = endpoint_and_jacobian(problem, lam)
+        _, J2 = endpoint_and_jacobian(finer, lam)
         closed = ClosedFormExtendedInverse(H)(problem, lam, J)
         generic = ExtendedInverse(H)(problem, lam, J)
         DH = jax.jacfwd(H)(lam)
+        F = H.kernel(lam)
+        sv_DH = jnp.linalg.svd(DH, compute_uv=False)
+        Jbar = jnp.vstack([J, DH])
         return dict(
             J=J,
-            F=H.kernel(lam),
+            F=F,
+            J_fine=J2,
             sigma_J=Pseudoinverse()(problem, lam, J).measure,
             rank_J=jnp.linalg.matrix_rank(J),
-            sigma_DH=jnp.linalg.svd(DH, compute_uv=False)[-1],
+            sigma_DH=sv_DH[-1],
+            sigma_max_DH=sv_DH[0],
             det_E=closed.measure,
             closed_vs_generic=jnp.max(jnp.abs(closed.matrix - generic.matrix))
             / jnp.max(jnp.abs(generic.matrix)),
+            cond_E=jnp.linalg.cond(J @ F),
+            cond_Jbar=jnp.linalg.cond(Jbar),
+            norm_J=norm(J),
+            norm_F=norm(F),
+            norm_E=norm(J @ F),
+            norm_H=jnp.linalg.norm(H(lam)),
+            norm_Jbar_inv=norm(jnp.linalg.pinv(Jbar)),
+            dJ=norm(J - J2),
+            dE=norm((J - J2) @ F),
         )
 
     raw = [checks(jnp.asarray(l)) for l in lams]
     paper_route = [
-        _paper_route(problem, lams[i], np.asarray(raw[i]["J"]), np.asarray(raw[i]["F"]))
+        _paper_route(
+            problem,
+            lams[i],
+            np.asarray(raw[i]["J"]),
+            np.asarray(raw[i]["F"]),
+            np.asarray(raw[i]["J_fine"]),
+            steps,
+        )
         for i in (0, *range(3, len(lams)))
     ]
-    out = [{k: float(v) for k, v in x.items() if k not in ("J", "F")} for x in raw]
+    out = [{k: float(v) for k, v in x.items() if k not in ("J", "F", "J_fine")} for x in raw]
     return dict(
         lam0=out[0],
         u1_zero=out[1],
         lam10_zero_on_family=out[2],
         random=out[3:],
-        paper_route=dict(
-            max_rel_E=max(x[0] for x in paper_route), max_rel_J=max(x[1] for x in paper_route)
-        ),
+        paper_route={
+            k: max(x[k] for x in paper_route)
+            for k in ("max_rel_E", "max_rel_J", "error_E", "error_J")
+        },
     )
 
 
-def _paper_route(problem, lam, J, F) -> tuple[float, float]:
-    """E by the quadrature of eq. (28) and J by eq. (4) (Φ, B, Simpson) against J F and J."""
+def _paper_route(problem, lam, J, F, J_fine, steps) -> dict:
+    """E by the quadrature of eq. (28) and J by eq. (4) (Φ, B, Simpson) against J F and J.
+
+    ``error_J`` and ``error_E`` bound the integration error of the difference:
+    the sum of both routes' Richardson estimates (N against 2N steps or
+    panels), each relative to the largest entry, plus the round-off of the
+    Simpson sum over ``2N + 1`` nodes.
+    """
     from ..linearisation import linearise
+    from .predicates import RICHARDSON_MARGIN, RICHARDSON_RK4, roundoff_bound
+
+    def rel(a, b, scale):
+        return float(np.max(np.abs(a - b)) / np.max(np.abs(scale)))
 
     lin = linearise(problem, lam)
+    fine = linearise(problem, lam, panels=2 * steps)
     E_quad = lin.integrate(lin.basis_matrix @ F)  # F(t) = P(t) F, eq. (23)
-    E = J @ F
-    return (
-        float(np.max(np.abs(E_quad - E)) / np.max(np.abs(E))),
-        float(np.max(np.abs(lin.jacobian() - J)) / np.max(np.abs(J))),
+    E_quad_fine = fine.integrate(fine.basis_matrix @ F)
+    J_quad, J_quad_fine = lin.jacobian(), fine.jacobian()
+    E, E_fine = J @ F, J_fine @ F
+    k = RICHARDSON_MARGIN * RICHARDSON_RK4
+    floor = roundoff_bound(2 * steps + 1, 1.0)
+    return dict(
+        max_rel_E=rel(E_quad, E, E),
+        max_rel_J=rel(J_quad, J, J),
+        error_E=k * (rel(E_quad, E_quad_fine, E) + rel(E, E_fine, E)) + floor,
+        error_J=k * (rel(J_quad, J_quad_fine, J) + rel(J, J_fine, J)) + floor,
     )
 
 

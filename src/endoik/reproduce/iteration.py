@@ -143,6 +143,10 @@ def iterate(problem, lam0, par, scheme, cap, length, gamma, tol):
                 jnp.max(jnp.abs(DH @ X_lib)),  # annihilation (15)
             ]
         )
+        # Their round-off scales ‖J‖‖F‖‖E⁻¹‖ and ‖DH‖‖F‖‖E⁻¹‖ (Frobenius norms, E = J F).
+        F_lib = aug.kernel(lam)
+        inv_scale = jnp.linalg.norm(F_lib) * jnp.linalg.norm(jnp.linalg.inv(J @ F_lib))
+        scales = jnp.stack([jnp.linalg.norm(J), jnp.linalg.norm(DH)]) * inv_scale
         if scheme == "euler":
             lam_new = lam + h * k1
         else:
@@ -184,6 +188,7 @@ def iterate(problem, lam0, par, scheme, cap, length, gamma, tol):
             status=status,
             h_drift=keep(jnp.maximum(c["h_drift"], drift), c["h_drift"]),
             residuals=jnp.maximum(c["residuals"], residuals),
+            scales=jnp.maximum(c["scales"], scales),
             e_hist=keep(c["e_hist"].at[slot].set(e), c["e_hist"]),
             lam10=keep(c["lam10"].at[slot].set(lam_new[0]), c["lam10"]),
         )
@@ -203,6 +208,7 @@ def iterate(problem, lam0, par, scheme, cap, length, gamma, tol):
         ),
         h_drift=jnp.asarray(0.0),
         residuals=jnp.zeros(2),
+        scales=jnp.zeros(2),
         e_hist=jnp.full((cap + 1, e0.shape[0]), jnp.nan).at[0].set(e0),
         lam10=jnp.full((cap + 1,), jnp.nan).at[0].set(lam0[0]),
     )

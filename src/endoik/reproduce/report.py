@@ -427,26 +427,49 @@ def _study_findings(by_name, reported, norms) -> list[str]:
     return out
 
 
+_SYMBOL = {"<": "<", "<=": "≤", ">": ">", ">=": "≥"}
+
+
+def predicate_text(check) -> str:
+    """``measured op threshold: predicate`` for a numeric check, else the predicate in words."""
+    if check.numeric:
+        return (
+            f"{_g(check.measured, 3)} {_SYMBOL[check.op]} {_g(check.threshold, 3)}: "
+            f"{check.predicate}"
+        )
+    return check.predicate
+
+
 def _claims(claims) -> list[str]:
     out = ["## Claims checked", ""]
     n = {v: sum(c.verdict == v for c in claims) for v in (HOLDS, FAILS, UNCHECKABLE)}
     out.append(
         f"{len(claims)} claims: {n[HOLDS]} hold, {n[FAILS]} do not hold, {n[UNCHECKABLE]} "
-        "cannot be checked from the text."
+        "cannot be checked from the text. Each verdict is computed: a numeric claim holds "
+        "exactly when `measured op threshold` is true; the others state their predicate in "
+        "words (`claims.json` has both, with the measured values)."
     )
     out.append("")
     rows = [
-        (i + 1, c.where, c.statement, c.computed, f"**{c.verdict}**", c.reason)
+        (
+            i + 1,
+            c.source,
+            c.claim,
+            c.computed,
+            predicate_text(c.check),
+            f"**{c.verdict}**",
+            c.reason,
+        )
         for i, c in enumerate(claims)
     ]
-    out += _table(("#", "where", "claim", "computed", "verdict", "reason"), rows)
+    out += _table(("#", "where", "claim", "computed", "test", "verdict", "reason"), rows)
     out.append("")
     return out
 
 
 def _not_holding(claims) -> list[str]:
     out = ["## Where the paper does not hold", ""]
-    out += [f"- {c.where}: {c.statement} — {c.reason}." for c in claims if c.verdict == FAILS]
+    out += [f"- {c.source}: {c.claim} — {c.reason}." for c in claims if c.verdict == FAILS]
     out.append("")
     return out
 

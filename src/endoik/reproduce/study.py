@@ -141,7 +141,9 @@ class CaseResult:
     ``‖e‖₂ < tol`` at the last waypoint (the run itself went on to
     ``‖e‖₁ < tol``; see :meth:`first_below`).  ``residuals`` are the largest
     identity (14) and annihilation (15) residuals of the library's inverse
-    along the run; ``h_drift`` the largest relative change of ``H``.
+    along the run and ``residual_scales`` the largest of their round-off scales
+    ``‖J‖‖F‖‖E⁻¹‖`` and ``‖DH‖‖F‖‖E⁻¹‖``; ``h_drift`` the largest relative
+    change of ``H``.
     """
 
     case: Case
@@ -151,6 +153,7 @@ class CaseResult:
     turns: tuple[int, ...]
     h_drift: float
     residuals: tuple[float, float]
+    residual_scales: tuple[float, float]
     errors: np.ndarray  # (steps + 1, r): e_k along the run
     lam10: np.ndarray  # (steps + 1,)
 
@@ -251,6 +254,7 @@ def _result(case, raw, j, cap) -> CaseResult:
         turns=tuple(int(t) for t in raw["turns"][j][: legs - 1]),
         h_drift=float(raw["h_drift"][j]),
         residuals=(float(raw["residuals"][j][0]), float(raw["residuals"][j][1])),
+        residual_scales=(float(raw["scales"][j][0]), float(raw["scales"][j][1])),
         errors=raw["e_hist"][j, : min(k, cap) + 1],
         lam10=raw["lam10"][j, : min(k, cap) + 1],
     )
