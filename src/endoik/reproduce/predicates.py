@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import operator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -62,7 +62,6 @@ class Verdict:
     measured: object = None
     op: str | None = None
     threshold: float | None = None
-    extra: dict = field(default_factory=dict)
 
     @property
     def numeric(self) -> bool:
