@@ -11,7 +11,8 @@ from ._x64 import enable_x64
 from .bases import Basis, FourierBasis
 from .integrators import RK4, Adaptive
 from .systems import ControlSystem
-from .validate import as_vector
+from .resources import check_problem
+from .validate import coordinates
 
 
 @jax.tree_util.register_dataclass
@@ -55,6 +56,10 @@ class Problem:
         ``target`` defaults to the origin of the task space; ``basis`` to the
         system's default Fourier basis on ``T = 1``; ``integrator`` to ``RK4()``.
         Leading batch axes of ``q0`` and ``target`` are broadcast together.
+
+        Coordinates beyond ``1e6`` in magnitude, and sizes beyond the caps or
+        the estimated memory of :mod:`endoik.resources`, raise
+        :class:`~endoik.errors.InputError` before anything is allocated.
         """
         enable_x64()
         from .errors import InputError
@@ -74,9 +79,9 @@ class Problem:
                 f"{system.n_outputs}-dimensional task space",
                 f"{basis.size}",
             )
-        q0 = as_vector(q0, "q0", system.n_states, batch=True)
+        q0 = coordinates(q0, "q0", system.n_states, batch=True)
         target = np.zeros(system.n_outputs) if target is None else target
-        target = as_vector(target, "target", system.n_outputs, batch=True)
+        target = coordinates(target, "target", system.n_outputs, batch=True)
         batch = np.broadcast_shapes(q0.shape[:-1], target.shape[:-1])
         q0 = np.broadcast_to(q0, batch + q0.shape[-1:])
         target = np.broadcast_to(target, batch + target.shape[-1:])
@@ -84,6 +89,13 @@ class Problem:
             integrator = RK4()
         if not isinstance(integrator, RK4 | Adaptive):
             raise InputError("integrator", "RK4 or Adaptive", type(integrator).__name__)
+        check_problem(
+            system.n_states,
+            system.n_inputs,
+            basis.size,
+            integrator.steps if isinstance(integrator, RK4) else None,
+            int(np.prod(batch, dtype=np.int64)),
+        )
         return cls(q0=q0, target=target, system=system, basis=basis, integrator=integrator)
 
     @property

@@ -7,7 +7,8 @@
 >>> entry = registry.resolve("my_robot.toml")   # a name or a system file
 
 Names with a number are families: ``chained-N`` is the chained form with
-``N ≥ 3`` states and ``car-trailers-N`` the car with ``N ≥ 1`` trailers.
+``3 ≤ N ≤ 1000`` states and ``car-trailers-N`` the car with ``1 ≤ N ≤ 20``
+trailers (:data:`FAMILY_LIMITS`).
 ``car-chained`` is the car solved in chained-form coordinates: its entry
 carries the :class:`~endoik.robots.CarChainedForm` that maps car states to
 the chained form (16) and chained-form motions back to the car.
@@ -27,6 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .resources import MAX_STATES
+from .robots.trailers import MAX_TRAILERS
 from .systems import ControlSystem, chained_form
 
 INVERSES = ("extended", "pseudo", "damped")
@@ -148,6 +151,17 @@ def _trailers_n(n):
 _FAMILIES["chained"] = (_chained_n, 3)
 _FAMILIES["car-trailers"] = (_trailers_n, 1)
 
+FAMILY_LIMITS = {"chained": MAX_STATES, "car-trailers": MAX_TRAILERS}
+"""Largest ``N`` of each family.
+
+``chained-N`` has ``p = 2N`` default coefficients, so its fused state grows
+as ``N²``: ``chained-1000`` solves in seconds, ``chained-2000`` takes 16 s
+for five iterations and 1.3 GB.  ``car-trailers-N`` unrolls one trailer per
+term of ``G(q)``, so its compiled program grows with ``N``: 3 s at ``N = 10``
+and 12 s at ``N = 20`` for a short solve; at ``N = 100`` compilation did not
+finish in a minute.
+"""
+
 _LISTED = (
     "chained",
     "chained-5",
@@ -173,18 +187,28 @@ def get_entry(name: str) -> SystemEntry:
     key = name.strip().lower()
     if key in _FIXED:
         return _FIXED[key]()
-    match = re.fullmatch(r"([a-z-]+?)-(\d+)", key)
-    if match and match.group(1) in _FAMILIES:
-        build, low = _FAMILIES[match.group(1)]
-        n = int(match.group(2))
-        if n < low:
-            raise InputError("system", f"{match.group(1)}-N with N >= {low}", repr(name))
+    found = _family(key)
+    if found is not None:
+        family, n = found
+        build, low = _FAMILIES[family]
+        high = FAMILY_LIMITS[family]
+        if not low <= n <= high:
+            why = " (larger N do not solve in reasonable time and memory)" if n > high else ""
+            raise InputError("system", f"{family}-N with {low} <= N <= {high}{why}", repr(name))
         if key == "chained-4":
             return get_entry("chained")
         return build(n)
     raise InputError(
         "system", f"one of {', '.join(available())} (or chained-N, car-trailers-N)", repr(name)
     )
+
+
+def _family(text: str) -> tuple[str, int] | None:
+    """``("chained", 30)`` for ``"chained-30"``; ``None`` when ``text`` names no family."""
+    match = re.fullmatch(r"([a-z-]+?)-(\d+)", text.strip().lower())
+    if match and match.group(1) in _FAMILIES:
+        return match.group(1), int(match.group(2))
+    return None
 
 
 def get_system(name: str) -> ControlSystem:
@@ -208,6 +232,8 @@ def resolve(spec: str, argument: str = "system") -> SystemEntry:
     try:
         return get_entry(text)
     except InputError as exc:
+        if _family(text) is not None:  # a known family with N out of range: say which range
+            raise InputError(argument, exc.expected, exc.got) from None
         raise InputError(
             argument,
             f"a built-in system ({', '.join(available())}, chained-N, car-trailers-N) "
@@ -306,14 +332,15 @@ def make_inverse(name: str, basis, n_outputs: int, eps: float = 1e-6, argument: 
     from .augmenting import CoefficientScaling
     from .inverses import ClosedFormExtendedInverse, DampedPseudoinverse, Pseudoinverse
 
+    from .validate import regularisation
+
     key = str(name).strip().lower()
+    eps = regularisation(eps, "eps", strict=key == "damped")
     if key == "extended":
         coord = coordinating_coefficients(basis, n_outputs)
         return ClosedFormExtendedInverse(CoefficientScaling.create(basis, coord, eps))
     if key == "pseudo":
         return Pseudoinverse()
     if key == "damped":
-        if not eps > 0:
-            raise InputError("eps", "a number > 0 for the damped inverse (δ² = ε)", eps)
         return DampedPseudoinverse(float(np.sqrt(eps)))
     raise InputError(argument, f"one of {', '.join(INVERSES)}", repr(name))

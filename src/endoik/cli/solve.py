@@ -56,16 +56,18 @@ def run_solve(
     from ..integrators import RK4
     from ..problem import Problem
     from ..solver import JacobianIK, solve
-    from ..validate import integer_at_least, non_negative, positive
+    from ..resources import check_problem
+    from ..validate import coordinates, integer_at_least, positive, regularisation, step_length
+    from ..validate import tolerance
     from .common import parse_vector
 
     enable_x64()
     entry = registry.resolve(system, "--system")
     sys_ = entry.system
     T = positive(PAPER_T if T is None else T, "--T")
-    gamma = positive(gamma, "--gamma")
-    tol = positive(tol, "--tol")
-    eps = non_negative(eps, "--eps")
+    gamma = step_length(gamma, "--gamma")
+    tol = tolerance(tol, "--tol")
+    eps = regularisation(eps, "--eps")
     steps = integer_at_least(steps, "--steps", 1)
     max_iter = integer_at_least(max_iter, "--max-iter", 0)
     inverse_name = entry.default_inverse if inverse is None else inverse.strip().lower()
@@ -74,6 +76,13 @@ def run_solve(
 
     harmonics = _harmonics(basis, sys_.n_inputs) or registry.default_harmonics(sys_)
     fourier = FourierBasis(harmonics, T)
+    check_problem(
+        sys_.n_states,
+        sys_.n_inputs,
+        fourier.size,
+        steps,
+        names={"system": "--system", "basis": "--basis", "steps": "--steps"},
+    )
     r = sys_.n_outputs
     if fourier.size < r:
         raise InputError(
@@ -85,9 +94,13 @@ def run_solve(
 
     if q0 is None:
         raise InputError("--q0", f"the initial state ({', '.join(entry.state_names)})")
-    q0_user = parse_vector(q0, "--q0", len(entry.state_names))
+    q0_user = coordinates(parse_vector(q0, "--q0", len(entry.state_names)), "--q0")
     n_target = len(entry.output_names)
-    target_user = np.zeros(n_target) if target is None else parse_vector(target, "--target", None)
+    target_user = (
+        np.zeros(n_target)
+        if target is None
+        else coordinates(parse_vector(target, "--target", None), "--target")
+    )
     if target_user.shape[-1] != n_target:
         raise InputError(
             "--target", f"{n_target} entries ({', '.join(entry.output_names)})", target_user.size
@@ -101,7 +114,7 @@ def run_solve(
     if lam0 is None:
         lam_start = registry.initial_configuration(sys_, fourier)
     else:
-        lam_start = parse_vector(lam0, "--lam0", fourier.size)
+        lam_start = coordinates(parse_vector(lam0, "--lam0", fourier.size), "--lam0")
     if inverse_name == "damped" and not eps > 0:
         raise InputError("--eps", "a number > 0 for the damped inverse (δ² = ε)", eps)
     if inverse_name == "extended" and r < sys_.n_inputs:

@@ -24,6 +24,15 @@ from ..systems import ControlSystem
 from ..validate import integer_at_least, positive
 
 
+MAX_TRAILERS = 20
+"""Most trailers :func:`car_trailers` builds.
+
+``G(q)`` is unrolled trailer by trailer, so the compiled program grows with
+``n``: a short solve took 3 s at ``n = 10`` and 12 s at ``n = 20`` (two
+cores, compilation included); at ``n = 100`` it did not compile in a minute.
+"""
+
+
 def trailers_harmonics(n: int) -> tuple[int, int]:
     """Default Fourier harmonics for ``n`` trailers.
 
@@ -51,13 +60,20 @@ def car_trailers(
     Parameters
     ----------
     n : int
-        Number of trailers, ``n ≥ 1``.  One object per set of arguments (cached).
+        Number of trailers, ``1 ≤ n ≤ MAX_TRAILERS``.  One object per set of arguments (cached).
     wheelbase : float
         The car's ``l > 0``.
     lengths : float or sequence of float
         ``d_i > 0``, hitch-to-axle length of each trailer.
     """
     n = integer_at_least(n, "n", 1)
+    if n > MAX_TRAILERS:
+        raise InputError(
+            "n",
+            f"at most {MAX_TRAILERS} trailers (G(q) is unrolled trailer by trailer and "
+            "compilation time grows with n)",
+            n,
+        )
     l = positive(wheelbase, "wheelbase")
     if isinstance(lengths, int | float):
         lengths = (float(lengths),) * n
