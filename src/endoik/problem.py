@@ -10,8 +10,8 @@ import numpy as np
 from ._x64 import enable_x64
 from .bases import Basis, FourierBasis
 from .integrators import RK4, Adaptive
-from .systems import ControlSystem
 from .resources import check_problem
+from .systems import ControlSystem
 from .validate import coordinates
 
 

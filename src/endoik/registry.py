@@ -331,7 +331,6 @@ def make_inverse(name: str, basis, n_outputs: int, eps: float = 1e-6, argument: 
     """
     from .augmenting import CoefficientScaling
     from .inverses import ClosedFormExtendedInverse, DampedPseudoinverse, Pseudoinverse
-
     from .validate import regularisation
 
     key = str(name).strip().lower()

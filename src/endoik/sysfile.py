@@ -28,6 +28,22 @@ power), using the functions in :data:`FUNCTIONS` and the constants ``pi`` and
 ``E``; they are compiled to JAX with :func:`sympy.lambdify`.  Only those
 names are accepted, so a system file cannot run code.
 
+**Bounds.**  Each entry is checked on its syntax tree before SymPy sees it:
+at most :data:`MAX_EXPRESSION_CHARS` characters; every part made of numbers
+alone (``9**9**9**9``, ``9^9^9^9``) is evaluated in floating point first and
+must be finite with magnitude at most :data:`MAX_CONSTANT`; every exponent
+that is a number has magnitude at most :data:`MAX_EXPONENT`.  So no entry
+makes SymPy compute a huge exact integer.
+
+**Time limit.**  A file (TOML or Python) must load within
+:data:`LOAD_TIME_LIMIT` seconds (``$ENDOIK_LOAD_TIME_LIMIT`` overrides it);
+a file that takes longer, and a Python file that raises, calls
+``sys.exit`` or never returns, is reported as an
+:class:`~endoik.errors.InputError` naming the file.  The loading runs in a
+separate thread, which is asked to stop at the limit; Python code stops
+there, code blocked inside a C extension (or ``os._exit``) cannot be stopped
+that way.
+
 A Python file must define a module-level ``system``: an
 :class:`~endoik.systems.ControlSystem` (or a function returning one).
 
@@ -37,9 +53,13 @@ Every mistake raises :class:`~endoik.errors.InputError` (or its subclass
 
 from __future__ import annotations
 
+import ast
+import ctypes
 import io
 import keyword
 import math
+import os
+import threading
 import tokenize
 from pathlib import Path
 
@@ -54,6 +74,18 @@ FUNCTIONS = (
 """The functions a TOML expression may call."""
 
 CONSTANTS = ("pi", "E")
+
+MAX_EXPRESSION_CHARS = 10_000
+"""Longest entry of a TOML system file, in characters."""
+
+MAX_CONSTANT = 1e300
+"""Largest magnitude of a number, or of a part of an entry made of numbers alone."""
+
+MAX_EXPONENT = 1000
+"""Largest magnitude of an exponent that is a number."""
+
+LOAD_TIME_LIMIT = 30.0
+"""Seconds a system file may take to load (``$ENDOIK_LOAD_TIME_LIMIT`` overrides)."""
 
 _KEYS = {"name", "description", "states", "inputs", "G", "k", "output_names", "parameters"}
 _KEYS |= {"defaults"}
@@ -78,10 +110,63 @@ def load(path, argument: str = "system"):
         raise InputError(argument, "an existing .toml or .py system file", f"{str(path)!r}")
     suffix = path.suffix.lower()
     if suffix == ".toml":
-        return load_toml(path)
-    if suffix == ".py":
-        return load_python(path)
-    raise InputError(argument, "a system file ending in .toml or .py", f"{str(path)!r}")
+        loader = load_toml
+    elif suffix == ".py":
+        loader = load_python
+    else:
+        raise InputError(argument, "a system file ending in .toml or .py", f"{str(path)!r}")
+    return within_time_limit(lambda: loader(path), path.name, time_limit())
+
+
+def time_limit() -> float:
+    """:data:`LOAD_TIME_LIMIT`, or ``$ENDOIK_LOAD_TIME_LIMIT`` when set."""
+    text = os.environ.get("ENDOIK_LOAD_TIME_LIMIT", "").strip()
+    if not text:
+        return LOAD_TIME_LIMIT
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (math.isfinite(value) and value > 0):
+        raise InputError("ENDOIK_LOAD_TIME_LIMIT", "a number of seconds > 0", repr(text))
+    return value
+
+
+class _LoadTimeout(BaseException):
+    """Raised inside a loading thread that ran past its time limit (not an ``Exception``)."""
+
+
+def within_time_limit(fn, where: str, seconds: float):
+    """Run ``fn()`` in a thread; its result, its exception, or InputError after ``seconds``.
+
+    A thread still running at the limit is asked to stop (an asynchronous
+    exception, honoured by Python code) and left behind as a daemon.
+    """
+    box = {}
+
+    def run():
+        try:
+            box["value"] = fn()
+        except _LoadTimeout:
+            pass
+        except BaseException as exc:  # handed to the caller
+            box["error"] = exc
+
+    worker = threading.Thread(target=run, name=f"loading {where}", daemon=True)
+    worker.start()
+    worker.join(seconds)
+    if worker.is_alive():
+        ctypes.pythonapi.PyThreadState_SetAsyncExc(
+            ctypes.c_ulong(worker.ident), ctypes.py_object(_LoadTimeout)
+        )
+        raise InputError(
+            where,
+            f"a system file that loads within {seconds:g} s",
+            f"still loading after {seconds:g} s",
+        )
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
 
 
 # -- TOML ---------------------------------------------------------------------------
@@ -289,6 +374,10 @@ def _expression(entry, where, symbols, params, states, inputs=()):
         raise InputError(where, "a number or an expression string", repr(entry))
     text = entry.strip()
     allowed = ", ".join(states + tuple(params))
+    if len(text) > MAX_EXPRESSION_CHARS:
+        raise InputError(
+            where, f"an expression of at most {MAX_EXPRESSION_CHARS} characters", len(text)
+        )
     try:
         tokens = list(tokenize.generate_tokens(io.StringIO(text).readline))
     except (tokenize.TokenError, IndentationError, SyntaxError) as exc:
@@ -321,6 +410,7 @@ def _expression(entry, where, symbols, params, states, inputs=()):
             raise InputError(where, "an arithmetic expression", f"{text!r}")
         elif tok.type == tokenize.ERRORTOKEN and tok.string.strip():
             raise InputError(where, "an expression that parses", f"{text!r}")
+    _check_bounds(text, where)
     from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
     namespace = {f: getattr(sp, f) for f in FUNCTIONS}
@@ -346,6 +436,87 @@ def _expression(entry, where, symbols, params, states, inputs=()):
     if extra:
         raise InputError(where, f"an expression in ({allowed})", f"unknown symbol {extra.pop()}")
     return expr
+
+
+def _check_bounds(text: str, where: str) -> None:
+    """Refuse an entry whose numbers alone would make SymPy build a huge number.
+
+    Walks the Python syntax tree of ``text`` (``^`` read as ``**``): only
+    numbers, names, ``+ - * / **`` and calls; every sub-expression made of
+    numbers alone is evaluated in floating point and must be finite with
+    ``|value| <= MAX_CONSTANT``; a numeric exponent must satisfy
+    ``|k| <= MAX_EXPONENT``.
+    """
+    try:
+        tree = ast.parse(text.replace("^", "**"), mode="eval")
+        _bounded_value(tree.body, where, text)
+    except SyntaxError as exc:
+        raise InputError(where, "an expression that parses", f"{text!r} ({exc.msg})") from None
+    except (RecursionError, MemoryError):
+        raise InputError(where, "an expression nested less deeply", f"{text[:60]!r}…") from None
+
+
+_BINARY = {
+    ast.Add: lambda a, b: a + b,
+    ast.Sub: lambda a, b: a - b,
+    ast.Mult: lambda a, b: a * b,
+    ast.Div: lambda a, b: a / b,
+    ast.Pow: lambda a, b: a**b,
+}
+
+
+def _bounded_value(node, where: str, text: str) -> float | None:
+    """The float value of a numbers-only ``node``; ``None`` when it involves a name."""
+    if isinstance(node, ast.Constant):
+        if isinstance(node.value, bool) or not isinstance(node.value, int | float):
+            raise InputError(where, "an arithmetic expression", f"{text!r}")
+        return _checked(node.value, where, text)
+    if isinstance(node, ast.Name):
+        return None
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.UAdd | ast.USub):
+        value = _bounded_value(node.operand, where, text)
+        return None if value is None else (-value if isinstance(node.op, ast.USub) else value)
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+        left = _bounded_value(node.left, where, text)
+        right = _bounded_value(node.right, where, text)
+        if isinstance(node.op, ast.Pow) and right is not None and abs(right) > MAX_EXPONENT:
+            raise InputError(
+                where, f"numeric exponents of magnitude at most {MAX_EXPONENT}", f"{text!r}"
+            )
+        if left is None or right is None:
+            return None
+        try:
+            value = _BINARY[type(node.op)](left, right)
+        except ZeroDivisionError:
+            raise InputError(
+                where, "a finite expression (no division by zero)", f"{text!r}"
+            ) from None
+        except OverflowError:
+            value = math.inf
+        if isinstance(value, complex):
+            return None  # SymPy decides (and a complex entry is refused after parsing)
+        return _checked(value, where, text)
+    if isinstance(node, ast.Call):
+        if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS or node.keywords:
+            raise InputError(where, f"functions among {', '.join(FUNCTIONS)}", f"{text!r}")
+        for arg in node.args:
+            _bounded_value(arg, where, text)
+        return None
+    raise InputError(where, "an arithmetic expression (numbers, names, + - * / ^)", f"{text!r}")
+
+
+def _checked(value, where: str, text: str) -> float:
+    try:
+        value = float(value)
+    except OverflowError:
+        value = math.inf
+    if not (math.isfinite(value) and abs(value) <= MAX_CONSTANT):
+        raise InputError(
+            where,
+            f"numbers (and parts made of numbers alone) of magnitude at most {MAX_CONSTANT:g}",
+            f"{text!r}",
+        )
+    return value
 
 
 def _compile(expr, args):
@@ -388,8 +559,14 @@ def load_python(path):
         raise InputError(
             where, "valid Python", f"SyntaxError line {exc.lineno}: {exc.msg}"
         ) from None
-    except Exception as exc:
-        raise InputError(where, "a Python file that runs", f"{type(exc).__name__}: {exc}") from None
+    except SystemExit as exc:
+        raise InputError(
+            where, "a Python file that defines `system` without exiting", f"sys.exit({exc.code!r})"
+        ) from None
+    except _LoadTimeout:
+        raise
+    except BaseException as exc:  # the file's own doing: a user's Ctrl-C reaches another thread
+        raise InputError(where, "a Python file that runs", _described(exc)) from None
     finally:
         sys.modules.pop(module_name, None)
     if not hasattr(module, "system"):
@@ -402,12 +579,17 @@ def load_python(path):
             system = system()
         except EndoikError:
             raise
-        except Exception as exc:
+        except _LoadTimeout:
+            raise
+        except BaseException as exc:
             raise InputError(
-                f"{where}: system()",
-                "a function that returns a ControlSystem",
-                f"{type(exc).__name__}: {exc}",
+                f"{where}: system()", "a function that returns a ControlSystem", _described(exc)
             ) from None
     if not isinstance(system, ControlSystem):
         raise InputError(f"{where}: system", "an endoik ControlSystem", type(system).__name__)
     return system
+
+
+def _described(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__

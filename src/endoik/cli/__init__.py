@@ -2,12 +2,15 @@
 
 Each sub-command lives in its own module with a ``register(app)`` function.
 :func:`main` turns every :class:`~endoik.errors.InputError` and usage error
-into one line on stderr and exit code 2, never a traceback.
+into one line on stderr and exit code 2, never a traceback; Ctrl-C into
+``endoik: interrupted`` and exit code 130 within a fraction of a second.
 """
 
 from __future__ import annotations
 
+import os
 import sys
+import threading
 
 import typer
 
@@ -53,8 +56,61 @@ def fail(message: str, code: int = 2) -> None:
     raise SystemExit(code)
 
 
+INTERRUPT_POLL_SECONDS = 0.1
+"""How often the main thread checks for Ctrl-C while a command runs."""
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``endoik`` console script."""
+    """Entry point of the ``endoik`` console script.
+
+    The command runs in a worker thread while the main thread waits in short
+    joins, so Ctrl-C is seen at once even while compiled JAX code (a
+    ``while_loop`` that never returns to Python) is running: it prints
+    ``endoik: interrupted`` on stderr and ends the process with exit code 130
+    (files already written, such as finished atlas tiles, are kept).  Results,
+    exceptions and exit codes of the command reach the caller unchanged.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return _main(argv)
+    box: dict = {}
+
+    def work():
+        try:
+            box["value"] = _main(argv)
+        except BaseException as exc:  # re-raised in the calling thread
+            box["error"] = exc
+
+    worker = threading.Thread(target=work, name="endoik command", daemon=True)
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(INTERRUPT_POLL_SECONDS)
+    except KeyboardInterrupt:
+        _interrupted()
+    if "error" in box:
+        error = box.pop("error")
+        try:
+            raise error
+        finally:
+            del error
+    return box["value"]
+
+
+def _interrupted() -> None:
+    """One line on stderr, flush, and leave at once with exit code 130 (128 + SIGINT)."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    try:
+        print("endoik: interrupted", file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
+    os._exit(130)
+
+
+def _main(argv: list[str] | None) -> int:
     from ..errors import EndoikError
     from .common import setup_compilation_cache
 

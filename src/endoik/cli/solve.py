@@ -55,10 +55,16 @@ def run_solve(
     from ..drawing import Motion
     from ..integrators import RK4
     from ..problem import Problem
-    from ..solver import JacobianIK, solve
     from ..resources import check_problem
-    from ..validate import coordinates, integer_at_least, positive, regularisation, step_length
-    from ..validate import tolerance
+    from ..solver import JacobianIK, solve
+    from ..validate import (
+        coordinates,
+        integer_at_least,
+        positive,
+        regularisation,
+        step_length,
+        tolerance,
+    )
     from .common import parse_vector
 
     enable_x64()

@@ -23,7 +23,6 @@ from ..errors import InputError
 from ..systems import ControlSystem
 from ..validate import integer_at_least, positive
 
-
 MAX_TRAILERS = 20
 """Most trailers :func:`car_trailers` builds.
 
