@@ -581,6 +581,12 @@ def load_python(path):
             raise
         except _LoadTimeout:
             raise
+        except SystemExit as exc:
+            raise InputError(
+                f"{where}: system()",
+                "a function that returns a ControlSystem without exiting",
+                f"sys.exit({exc.code!r})",
+            ) from None
         except BaseException as exc:
             raise InputError(
                 f"{where}: system()", "a function that returns a ControlSystem", _described(exc)
