@@ -97,7 +97,17 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _interrupted() -> None:
-    """One line on stderr, flush, and leave at once with exit code 130 (128 + SIGINT)."""
+    """One line on stderr, flush, and leave at once with exit code 130 (128 + SIGINT).
+
+    Worker processes the command started through :mod:`multiprocessing` (the
+    atlas's local Dask cluster) are sent SIGTERM first, so none outlives it.
+    """
+    if "multiprocessing" in sys.modules:
+        for child in sys.modules["multiprocessing"].active_children():
+            try:
+                child.terminate()
+            except (OSError, ValueError, AttributeError):
+                pass
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()

@@ -219,11 +219,15 @@ def register(app) -> None:
             None, "--lam0", help="Initial coefficients λ0 (default: the system's)."
         ),
         inverse: str | None = typer.Option(None, "--inverse", help=_INVERSE_HELP),
-        gamma: float = typer.Option(PAPER_GAMMA, "--gamma", help="Step length γ of eq. (10)."),
-        eps: float = typer.Option(PAPER_EPS, "--eps", help="Regularisation ε of the map (19)."),
-        tol: float = typer.Option(PAPER_TOL, "--tol", help="Stop when ‖e‖ < tol."),
+        gamma: float = typer.Option(
+            PAPER_GAMMA, "--gamma", help="Step length γ of eq. (10), 0 < γ ≤ 2."
+        ),
+        eps: float = typer.Option(
+            PAPER_EPS, "--eps", help="Regularisation ε of the map (19), 0 ≤ ε ≤ 1e3."
+        ),
+        tol: float = typer.Option(PAPER_TOL, "--tol", help="Stop when ‖e‖ < tol, 1e-15 ≤ tol ≤ 1."),
         max_iter: int = typer.Option(1000, "--max-iter", help="Iteration limit."),
-        steps: int = typer.Option(PAPER_STEPS, "--steps", help="RK4 steps on [0, T]."),
+        steps: int = typer.Option(PAPER_STEPS, "--steps", help="RK4 steps on [0, T], at most 1e6."),
         plot: str | None = typer.Option(
             None, "--plot", help="Write the path, controls and error to FILE (.png, .pdf, .svg)."
         ),
