@@ -171,6 +171,7 @@ MAGNITUDES = {
     "tol 1e308": (A + ["--tol", "1e308"], "--tol", "[1e-15, 1]"),
     "tol below round-off": (A + ["--tol", "1e-20"], "--tol", "[1e-15, 1]"),
     "gamma 1e308": (A + ["--gamma", "1e308"], "--gamma", "(0, 2]"),
+    "max-iter 1e20": (A + ["--max-iter", "1" + "0" * 20], "--max-iter", "1000000000"),
 }
 
 

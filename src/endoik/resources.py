@@ -48,6 +48,7 @@ MEMORY_FRACTION = 0.75
 
 BYTES_PER_NUMBER = 8
 _TABLES, _FUSED, _SQUARE = 40, 16, 2
+_ALWAYS_FITS = 256 * 1024**2  # below this the available memory is not even read
 
 
 def estimate_bytes(n: int, m: int, p: int, steps: int, batch: int = 1) -> int:
@@ -114,6 +115,8 @@ def check_problem(
             steps,
         )
     need = estimate_bytes(n, m, p, steps or 0, batch)
+    if need <= _ALWAYS_FITS:
+        return
     have = available_bytes()
     if have is None or need <= MEMORY_FRACTION * have:
         return

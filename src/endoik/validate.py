@@ -19,6 +19,8 @@ refuse magnitudes outside them, naming the range:
   and the damped step shrinks towards nothing.
 - ``gamma``: the step length of eq. (10), ``GAMMA_RANGE = (0, 2]``.  To first
   order a step scales the error by ``1 − γ``, which does not shrink beyond 2.
+- ``max_iter``: at most ``MAX_ITERATIONS = 1e9``: a billion iterations of
+  the paper's problem take hours, and the compiled loop's counter is an integer.
 """
 
 from __future__ import annotations
@@ -41,6 +43,10 @@ EPS_RANGE = (0.0, 1e3)
 
 GAMMA_RANGE = (0.0, 2.0)
 """Range ``(low, high]`` of the step length ``γ`` of eq. (10)."""
+
+MAX_ITERATIONS = 1_000_000_000
+"""Largest iteration limit: beyond any solve that ends in reasonable time, within the
+integer counter of the compiled loop (a limit beyond int64 failed with a traceback)."""
 
 
 def as_vector(
@@ -152,6 +158,14 @@ def int_tuple(value: Sequence[int], name: str, low: int = 0) -> tuple[int, ...]:
     if not out or any(v < low for v in out):
         raise InputError(name, f"a non-empty sequence of integers >= {low}", repr(value))
     return out
+
+
+def iteration_limit(value: int, name: str = "max_iter") -> int:
+    """An iteration limit in ``[0, MAX_ITERATIONS]``."""
+    value = integer_at_least(value, name, 0)
+    if value > MAX_ITERATIONS:
+        raise InputError(name, f"an integer in [0, {MAX_ITERATIONS}]", value)
+    return value
 
 
 def _number(value: float, name: str) -> float:

@@ -60,6 +60,7 @@ def run_solve(
     from ..validate import (
         coordinates,
         integer_at_least,
+        iteration_limit,
         positive,
         regularisation,
         step_length,
@@ -75,7 +76,7 @@ def run_solve(
     tol = tolerance(tol, "--tol")
     eps = regularisation(eps, "--eps")
     steps = integer_at_least(steps, "--steps", 1)
-    max_iter = integer_at_least(max_iter, "--max-iter", 0)
+    max_iter = iteration_limit(max_iter, "--max-iter")
     inverse_name = entry.default_inverse if inverse is None else inverse.strip().lower()
     if inverse_name not in registry.INVERSES:
         raise InputError("--inverse", f"one of {', '.join(registry.INVERSES)}", repr(inverse))
