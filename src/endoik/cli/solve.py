@@ -55,25 +55,41 @@ def run_solve(
     from ..drawing import Motion
     from ..integrators import RK4
     from ..problem import Problem
+    from ..resources import check_problem
     from ..solver import JacobianIK, solve
-    from ..validate import integer_at_least, non_negative, positive
+    from ..validate import (
+        coordinates,
+        integer_at_least,
+        iteration_limit,
+        positive,
+        regularisation,
+        step_length,
+        tolerance,
+    )
     from .common import parse_vector
 
     enable_x64()
     entry = registry.resolve(system, "--system")
     sys_ = entry.system
     T = positive(PAPER_T if T is None else T, "--T")
-    gamma = positive(gamma, "--gamma")
-    tol = positive(tol, "--tol")
-    eps = non_negative(eps, "--eps")
+    gamma = step_length(gamma, "--gamma")
+    tol = tolerance(tol, "--tol")
+    eps = regularisation(eps, "--eps")
     steps = integer_at_least(steps, "--steps", 1)
-    max_iter = integer_at_least(max_iter, "--max-iter", 0)
+    max_iter = iteration_limit(max_iter, "--max-iter")
     inverse_name = entry.default_inverse if inverse is None else inverse.strip().lower()
     if inverse_name not in registry.INVERSES:
         raise InputError("--inverse", f"one of {', '.join(registry.INVERSES)}", repr(inverse))
 
     harmonics = _harmonics(basis, sys_.n_inputs) or registry.default_harmonics(sys_)
     fourier = FourierBasis(harmonics, T)
+    check_problem(
+        sys_.n_states,
+        sys_.n_inputs,
+        fourier.size,
+        steps,
+        names={"system": "--system", "basis": "--basis", "steps": "--steps"},
+    )
     r = sys_.n_outputs
     if fourier.size < r:
         raise InputError(
@@ -85,9 +101,13 @@ def run_solve(
 
     if q0 is None:
         raise InputError("--q0", f"the initial state ({', '.join(entry.state_names)})")
-    q0_user = parse_vector(q0, "--q0", len(entry.state_names))
+    q0_user = coordinates(parse_vector(q0, "--q0", len(entry.state_names)), "--q0")
     n_target = len(entry.output_names)
-    target_user = np.zeros(n_target) if target is None else parse_vector(target, "--target", None)
+    target_user = (
+        np.zeros(n_target)
+        if target is None
+        else coordinates(parse_vector(target, "--target", None), "--target")
+    )
     if target_user.shape[-1] != n_target:
         raise InputError(
             "--target", f"{n_target} entries ({', '.join(entry.output_names)})", target_user.size
@@ -101,7 +121,7 @@ def run_solve(
     if lam0 is None:
         lam_start = registry.initial_configuration(sys_, fourier)
     else:
-        lam_start = parse_vector(lam0, "--lam0", fourier.size)
+        lam_start = coordinates(parse_vector(lam0, "--lam0", fourier.size), "--lam0")
     if inverse_name == "damped" and not eps > 0:
         raise InputError("--eps", "a number > 0 for the damped inverse (δ² = ε)", eps)
     if inverse_name == "extended" and r < sys_.n_inputs:
@@ -200,11 +220,15 @@ def register(app) -> None:
             None, "--lam0", help="Initial coefficients λ0 (default: the system's)."
         ),
         inverse: str | None = typer.Option(None, "--inverse", help=_INVERSE_HELP),
-        gamma: float = typer.Option(PAPER_GAMMA, "--gamma", help="Step length γ of eq. (10)."),
-        eps: float = typer.Option(PAPER_EPS, "--eps", help="Regularisation ε of the map (19)."),
-        tol: float = typer.Option(PAPER_TOL, "--tol", help="Stop when ‖e‖ < tol."),
+        gamma: float = typer.Option(
+            PAPER_GAMMA, "--gamma", help="Step length γ of eq. (10), 0 < γ ≤ 2."
+        ),
+        eps: float = typer.Option(
+            PAPER_EPS, "--eps", help="Regularisation ε of the map (19), 0 ≤ ε ≤ 1e3."
+        ),
+        tol: float = typer.Option(PAPER_TOL, "--tol", help="Stop when ‖e‖ < tol, 1e-15 ≤ tol ≤ 1."),
         max_iter: int = typer.Option(1000, "--max-iter", help="Iteration limit."),
-        steps: int = typer.Option(PAPER_STEPS, "--steps", help="RK4 steps on [0, T]."),
+        steps: int = typer.Option(PAPER_STEPS, "--steps", help="RK4 steps on [0, T], at most 1e6."),
         plot: str | None = typer.Option(
             None, "--plot", help="Write the path, controls and error to FILE (.png, .pdf, .svg)."
         ),
