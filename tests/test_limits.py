@@ -96,6 +96,16 @@ SIZES = {
         "--system",
         "20",
     ),
+    "atlas steps 1e7": (
+        ["atlas", "--steps", "10000000", "--resolution", "5"],
+        "--steps",
+        "1000000",
+    ),
+    "track steps 1e7": (
+        ["track", "--steps", "10000000"],
+        "--steps",
+        str(resources.MAX_TRACKING_STEPS),
+    ),
 }
 
 
@@ -105,6 +115,15 @@ def test_sizes_beyond_the_machine_are_refused_before_allocating(args, flag, limi
     assert code == 2, err
     _one_error_line(err, flag, limit)
     assert peak < CHILD_PEAK_LIMIT, f"peak {peak / 1e9:.2f} GB"
+
+
+def test_an_atlas_too_large_is_refused_before_its_store_is_written(tmp_path):
+    out = tmp_path / "atlas"
+    args = ["atlas", "--steps", "10000000", "--resolution", "5", "--out", str(out)]
+    code, err, peak = _run_child(args)
+    assert code == 2, err
+    _one_error_line(err, "--steps", str(resources.MAX_STEPS))
+    assert not out.exists()
 
 
 def test_the_library_refuses_the_same_sizes():
@@ -195,6 +214,9 @@ def test_the_library_refuses_absurd_magnitudes():
     with pytest.raises(InputError, match="eps"):
         registry.make_inverse("damped", basis, 4, eps=0.0)
     ek.Problem.create(chained, [1e6, 0, 0, -1e6])  # the edge of the range is accepted
+    for bad in (dict(tol=1e308), dict(tol=0.0), dict(max_iter=10**20)):
+        with pytest.raises(InputError, match=next(iter(bad))):
+            ek.JacobianIK(ek.Pseudoinverse(), **bad)
 
 
 def test_a_tolerance_at_the_edge_of_its_range_is_an_honest_answer(capsys):

@@ -37,6 +37,10 @@ from .errors import InputError
 MAX_STEPS = 1_000_000
 """RK4 steps on ``[0, T]``; the verification integrates with twice as many."""
 
+MAX_TRACKING_STEPS = 1_000_000
+"""Steps of path tracking over all laps: each is one pass of the state equations,
+and each keeps a configuration, so time and memory grow with their number."""
+
 MAX_COEFFICIENTS = 10_000
 """Coefficients ``p`` of the basis (the size of ``λ``)."""
 
@@ -49,6 +53,18 @@ MEMORY_FRACTION = 0.75
 BYTES_PER_NUMBER = 8
 _TABLES, _FUSED, _SQUARE = 40, 16, 2
 _ALWAYS_FITS = 256 * 1024**2  # below this the available memory is not even read
+
+
+def check_tracking_steps(steps: int, laps: int = 1, name: str = "steps") -> int:
+    """Refuse more than :data:`MAX_TRACKING_STEPS` tracking steps over ``laps`` laps."""
+    if steps * max(laps, 1) > MAX_TRACKING_STEPS:
+        raise InputError(
+            name,
+            f"at most {MAX_TRACKING_STEPS} tracking steps over all laps (each is one integration "
+            "of the state equations and keeps a configuration)",
+            f"{steps} x {laps} laps",
+        )
+    return steps
 
 
 def estimate_bytes(n: int, m: int, p: int, steps: int, batch: int = 1) -> int:

@@ -29,7 +29,7 @@ from .kinematics import endpoint_and_jacobian, trajectory, verified_endpoint
 from .problem import Problem
 from .solution import Solution
 from .status import Status
-from .validate import integer_at_least, positive
+from .validate import integer_at_least, iteration_limit, positive, tolerance
 
 
 @dataclass(frozen=True)
@@ -87,8 +87,8 @@ class JacobianIK:
             from .errors import InputError
 
             raise InputError("step", "a step rule such as AdaptiveStep() or None", self.step)
-        positive(self.tol, "tol")
-        integer_at_least(self.max_iter, "max_iter", 0)
+        tolerance(self.tol, "tol")
+        iteration_limit(self.max_iter, "max_iter")
         integer_at_least(self.max_history, "max_history", 0)
         integer_at_least(self.refinements, "refinements", 0)
         positive(self.singular_rcond, "singular_rcond")

@@ -38,6 +38,7 @@ import numpy as np
 from ._x64 import enable_x64
 from .errors import SolveError
 from .kinematics import endpoint, endpoint_and_jacobian
+from .resources import check_tracking_steps
 from .status import Status
 from .validate import as_vector, integer_at_least, non_negative, positive
 
@@ -106,6 +107,7 @@ class PathTracker:
         from .errors import InputError
 
         integer_at_least(self.steps, "steps", 1)
+        check_tracking_steps(self.steps)
         non_negative(self.gamma, "gamma")
         positive(self.singular_rcond, "singular_rcond")
         if self.scheme not in SCHEMES:
@@ -189,6 +191,7 @@ def track(problem, path, tracker: PathTracker, lam_start, laps: int = 1) -> Trac
 
         raise InputError("problem", "an unbatched problem", f"batch {problem.batch_shape}")
     lam_start = problem.basis.check_lam(lam_start, "lam_start")
+    check_tracking_steps(tracker.steps, integer_at_least(laps, "laps", 1))
     lam, rconds = [jnp.asarray(lam_start)[None]], []
     for _ in range(laps):  # one compiled scan per lap, whatever the number of laps
         lams, rc = _lap(problem, path, tracker, lam[-1][-1])

@@ -241,6 +241,24 @@ def solver_parts(spec_json: str, setting: int):
     return system, basis, RK4(spec.steps), solver, np.asarray(s.lam0)
 
 
+def check_sizes(spec: AtlasSpec) -> None:
+    """Refuse a sweep whose tiles cannot be solved on this machine, before anything is written."""
+    from ..resources import check_problem
+
+    system = system_entry(spec.system).system
+    tr, tc = spec.tile_shape
+    for s in spec.settings:
+        basis = basis_from_spec(s.basis)
+        check_problem(
+            system.n_states,
+            system.n_inputs,
+            basis.size,
+            spec.steps,
+            batch=tr * tc,
+            names={"system": "--system", "basis": "--basis", "steps": "--steps"},
+        )
+
+
 def measure_name(spec: AtlasSpec, setting: int) -> str:
     """The singularity measure of a setting's inverse (``det E`` or ``σ_min(J)``)."""
     return solver_parts(spec.to_json(), setting)[3].inverse.measure_name

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..validate import integer_at_least
+from .build import check_sizes
 from .compute import solve_tile
 from .spec import AtlasSpec
 from .store import AtlasStore
@@ -93,6 +94,7 @@ def run_atlas(
         integer_at_least(workers, "workers", 1)
         if scheduler is not None or client is not None:
             raise InputError("workers", "no worker count for an existing cluster", workers)
+    check_sizes(spec)
     store = AtlasStore.open(path, spec)
     todo = store.missing()
     reused = spec.n_tasks - len(todo)

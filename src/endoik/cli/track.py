@@ -69,6 +69,7 @@ def register(app) -> None:
 def _settings(point, q0, centre, radius, laps, steps, scheme, gamma, inverses) -> dict:
     from ..errors import InputError
     from ..paper import POINTS, initial_state
+    from ..resources import check_tracking_steps
     from ..tracking import SCHEMES, CirclePath
     from ..validate import integer_at_least, non_negative
     from .common import parse_vector
@@ -88,12 +89,14 @@ def _settings(point, q0, centre, radius, laps, steps, scheme, gamma, inverses) -
     names = [n.strip().lower() for n in str(inverses).split(",") if n.strip()]
     if not names or any(n not in INVERSE_NAMES for n in names):
         raise InputError("--inverses", f"names among {', '.join(INVERSE_NAMES)}", repr(inverses))
+    laps = integer_at_least(laps, "--laps", 1)
+    steps = check_tracking_steps(integer_at_least(steps, "--steps", 1), laps, "--steps")
     return dict(
         q0=[float(v) for v in start],
         start_label=label,
         path=path,
-        laps=integer_at_least(laps, "--laps", 1),
-        steps=integer_at_least(steps, "--steps", 1),
+        laps=laps,
+        steps=steps,
         scheme=scheme,
         gamma=non_negative(gamma, "--gamma"),
         inverses=tuple(dict.fromkeys(names)),
