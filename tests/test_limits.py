@@ -96,11 +96,6 @@ SIZES = {
         "--system",
         "20",
     ),
-    "atlas steps 1e7": (
-        ["atlas", "--steps", "10000000", "--resolution", "5"],
-        "--steps",
-        "1000000",
-    ),
     "track steps 1e7": (
         ["track", "--steps", "10000000"],
         "--steps",
