@@ -163,9 +163,7 @@ def test_histories_do_not_grow_with_max_iter():
     assert big.history_length == big.max_history + 1
     assert sol.success and sol.error_history.shape == (int(sol.iterations) + 1,)
     capped = replace_solver(max_history=10)
-    short = ek.solve(
-        problem.replace(q0=problem.q0[0], target=problem.target[0]), capped, PAPER_LAM0
-    )
+    short = ek.solve(problem, capped, PAPER_LAM0)
     assert short.history_truncated and short.error_history.shape == (11,)
     np.testing.assert_array_equal(short.error_history, sol.error_history[:11])
     assert int(short.iterations) == int(sol.iterations)

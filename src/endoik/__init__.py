@@ -11,22 +11,26 @@ first call that needs it.
 """
 
 from .affinity import pin_to_one_core
-from .augmenting import CoefficientScaling
+from .augmenting import AugmentingMap, CoefficientScaling, FunctionMap
 from .bases import Basis, FourierBasis, LegendreBasis
 from .errors import EndoikError, InputError, SolveError, SystemDefinitionError
-from .integrators import RK4, Adaptive
+from .implicit import NoDerivativeError
+from .integrators import RK4, Adaptive, Integrator
 from .inverses import (
     ClosedFormExtendedInverse,
     DampedPseudoinverse,
     ExtendedInverse,
+    ExtendedRightInverse,
+    InverseResult,
     Pseudoinverse,
+    RightInverse,
 )
 from .kinematics import endpoint, endpoint_and_jacobian, jacobian, trajectory
 from .problem import Problem
 from .solution import Solution
 from .solver import JacobianIK, solve
 from .status import Status
-from .stepping import AdaptiveStep, FixedStep
+from .stepping import AdaptiveStep, FixedStep, StepResult, StepRule
 from .systems import ControlSystem, chained_form
 
 __version__ = "0.1.0"
@@ -35,6 +39,7 @@ __all__ = [
     "RK4",
     "Adaptive",
     "AdaptiveStep",
+    "AugmentingMap",
     "Basis",
     "ClosedFormExtendedInverse",
     "CoefficientScaling",
@@ -42,16 +47,24 @@ __all__ = [
     "DampedPseudoinverse",
     "EndoikError",
     "ExtendedInverse",
+    "ExtendedRightInverse",
     "FixedStep",
     "FourierBasis",
+    "FunctionMap",
     "InputError",
+    "Integrator",
+    "InverseResult",
     "JacobianIK",
     "LegendreBasis",
+    "NoDerivativeError",
     "Problem",
     "Pseudoinverse",
+    "RightInverse",
     "Solution",
     "SolveError",
     "Status",
+    "StepResult",
+    "StepRule",
     "SystemDefinitionError",
     "chained_form",
     "endpoint",

@@ -8,25 +8,71 @@ coordinating coefficients are ``(λ10, λ20, λ21, λ22)`` and::
 
     H(λ) = (λ11, λ12, λ23, λ24) / (√(λ10²+ε), √(λ10²+ε), √(λ20²+ε), √(λ20²+ε))
 
-Any other map can be used with :class:`~endoik.inverses.ExtendedInverse` by
-passing a plain JAX function of ``λ``.
+Every augmenting map is an :class:`AugmentingMap`: an equinox module (a
+PyTree) whose numbers, such as ``ε``, are array leaves, so that a sweep over
+them compiles once, and whose index tuples are static.  Subclass it with a
+``__call__(lam)`` to write your own; add ``kernel(lam)`` (the matrix ``F`` of
+eq. 23, whose columns span ``ker DH``) to use it with the closed form (26).
+A plain JAX function of ``λ`` also works with
+:class:`~endoik.inverses.ExtendedInverse`, which wraps it in
+:class:`FunctionMap`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+import abc
+from collections.abc import Callable, Sequence
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
 from .bases import Basis
 from .errors import InputError
-from .validate import non_negative
+from .validate import non_negative, number_leaf
 
 
-@dataclass(frozen=True)
-class CoefficientScaling:
+class AugmentingMap(eqx.Module):
+    """An augmenting kinematics map ``H: R^p → R^(p−r)`` of eq. (12) (abstract).
+
+    Subclasses implement ``__call__(lam) -> (p − r,)`` in JAX and may
+    implement ``kernel(lam) -> (p, r)``, a basis of ``ker DH(λ)`` in closed
+    form (needed by :class:`~endoik.inverses.ClosedFormExtendedInverse`).
+    """
+
+    @abc.abstractmethod
+    def __call__(self, lam):
+        """``H(λ)``."""
+
+    def kernel(self, lam):
+        """``F(λ)`` with ``DH(λ) F(λ) = 0``, columns spanning the kernel (eq. 23)."""
+        raise NotImplementedError(f"{type(self).__name__} has no closed-form kernel")
+
+    @classmethod
+    def has_kernel(cls) -> bool:
+        """Whether the map gives its kernel ``F`` in closed form."""
+        return cls.kernel is not AugmentingMap.kernel
+
+
+class FunctionMap(AugmentingMap):
+    """A plain JAX function ``H(λ)`` as an augmenting map (its settings are static)."""
+
+    function: Callable = eqx.field(static=True)
+
+    def __call__(self, lam):
+        return self.function(lam)
+
+
+def as_augmenting_map(value) -> AugmentingMap:
+    """``value`` itself if it is an :class:`AugmentingMap`, a :class:`FunctionMap` if callable."""
+    if isinstance(value, AugmentingMap):
+        return value
+    if callable(value):
+        return FunctionMap(value)
+    raise InputError("augmenting_map", "an AugmentingMap or a JAX function of λ", value)
+
+
+class CoefficientScaling(AugmentingMap):
     """The augmenting map (19), generalised to any basis and choice of coordinates.
 
     Parameters
@@ -41,10 +87,13 @@ class CoefficientScaling:
         The regularisation ``ε ≥ 0``.
     """
 
-    coordinating: tuple[int, ...]
-    quotient: tuple[int, ...]
-    scale_by: tuple[int, ...]
+    coordinating: tuple[int, ...] = eqx.field(static=True)
+    quotient: tuple[int, ...] = eqx.field(static=True)
+    scale_by: tuple[int, ...] = eqx.field(static=True)
     eps: float
+
+    def __post_init__(self):
+        self.eps = number_leaf(self.eps, non_negative, "eps")
 
     @classmethod
     def create(cls, basis: Basis, coordinating: Sequence[int], eps: float = 1e-6):

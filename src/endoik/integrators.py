@@ -25,6 +25,7 @@ control.  Both expose :meth:`refined`, the integrator used to verify a result.
 
 from __future__ import annotations
 
+import abc
 from dataclasses import dataclass
 
 import jax
@@ -65,8 +66,42 @@ def _controls(P, lam):
     return jnp.sum(P * lam, axis=-1)
 
 
+class Integrator(abc.ABC):
+    """How the end point map (3) and its sensitivities are evaluated (abstract).
+
+    An integrator is static: it decides what is compiled.  Concrete ones are
+    frozen (hashable) dataclasses with
+
+    * ``endpoint(system, basis, q0, lam) -> q(T)``;
+    * ``endpoint_and_sensitivity(system, basis, q0, lam) -> (q(T), ∂q(T)/∂λ)``;
+    * ``trajectory(system, basis, q0, lam) -> (t, q(t), u(t))``;
+    * ``refined()``, the integrator that checks this one's error, and
+      ``refinement_gain``, how much it cuts the error (``inf`` for an exact
+      map, whose check is itself);
+    * ``name``, for reports.
+    """
+
+    refinement_gain: float = 16.0
+
+    @property
+    @abc.abstractmethod
+    def name(self) -> str: ...
+
+    @abc.abstractmethod
+    def refined(self) -> Integrator: ...
+
+    @abc.abstractmethod
+    def endpoint(self, system, basis, q0, lam): ...
+
+    @abc.abstractmethod
+    def endpoint_and_sensitivity(self, system, basis, q0, lam): ...
+
+    @abc.abstractmethod
+    def trajectory(self, system, basis, q0, lam): ...
+
+
 @dataclass(frozen=True)
-class RK4:
+class RK4(Integrator):
     """Classical fixed-step Runge–Kutta of order 4 with ``steps`` equal steps on [0, T].
 
     Parameters
@@ -156,7 +191,7 @@ class RK4:
 
 
 @dataclass(frozen=True)
-class Adaptive:
+class Adaptive(Integrator):
     """Adaptive embedded Runge–Kutta integration with diffrax.
 
     Parameters

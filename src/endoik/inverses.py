@@ -1,8 +1,13 @@
 """Right inverses of the Jacobian, pluggable into the solver (like lineax solvers).
 
-Every inverse is an immutable object with one method,
+Every inverse is a :class:`RightInverse`: an immutable equinox module (a
+PyTree whose numbers, like ``δ``, are array leaves) with one method,
 ``inverse(problem, lam, J) -> InverseResult``, returning the matrix ``J#`` of
 shape ``(p, r)``, a singularity measure and a reciprocal condition number.
+Subclass :class:`RightInverse` to write your own; subclass
+:class:`ExtendedRightInverse` when your inverse keeps an augmenting map
+constant (``DH J# = 0``): then its solutions are differentiable
+(:mod:`endoik.implicit`).  The classes below are final.
 
 * :class:`Pseudoinverse` — the L² (Moore–Penrose) right inverse
   ``M⁻¹Jᵀ(J M⁻¹ Jᵀ)⁻¹``, with ``M`` the Gram matrix of the basis.  Its step is
@@ -18,17 +23,18 @@ shape ``(p, r)``, a singularity measure and a reciprocal condition number.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import NamedTuple
+import abc
+from typing import ClassVar, NamedTuple
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 import numpy as np
 
-from .augmenting import CoefficientScaling
-from .validate import positive
+from .augmenting import AugmentingMap, as_augmenting_map
+from .errors import InputError
+from .validate import number_leaf, positive
 
 
 class InverseResult(NamedTuple):
@@ -52,12 +58,37 @@ def _metric_inverse(problem):
     return jnp.asarray(1.0 / np.diag(problem.basis.gram()))
 
 
-@dataclass(frozen=True)
-class Pseudoinverse:
+class RightInverse(eqx.Module):
+    """A right inverse ``J#`` of the Jacobian (abstract): ``J J# = I``, or nearly.
+
+    Subclasses set the class attributes ``name`` and ``measure_name`` and
+    implement ``__call__(problem, lam, J) -> InverseResult``.
+    """
+
+    name: ClassVar[str] = "custom"
+    measure_name: ClassVar[str] = "measure"
+
+    @abc.abstractmethod
+    def __call__(self, problem, lam, J) -> InverseResult:
+        """``InverseResult(J#, measure, rcond)`` at ``λ`` with Jacobian ``J``."""
+
+
+class ExtendedRightInverse(RightInverse):
+    """A right inverse annihilated by ``DH`` for an augmenting map ``H`` (abstract).
+
+    Its runs stay on the leaf ``H(λ) = H(λ0)``, so the solution is a
+    function of the data (the implicit function theorem), with the extended
+    inverse as its derivative.  Subclasses have the field ``augmenting_map``.
+    """
+
+    augmenting_map: eqx.AbstractVar[AugmentingMap]
+
+
+class Pseudoinverse(RightInverse):
     """The L² pseudoinverse ``M⁻¹Jᵀ(J M⁻¹ Jᵀ)⁻¹`` (minimal-norm right inverse)."""
 
-    name = "pseudo"
-    measure_name = "σ_min(J)"
+    name: ClassVar[str] = "pseudo"
+    measure_name: ClassVar[str] = "σ_min(J)"
 
     def __call__(self, problem, lam, J):
         Minv = _metric_inverse(problem)
@@ -69,8 +100,7 @@ class Pseudoinverse:
         return InverseResult(JMi.T @ X, jnp.sqrt(jnp.maximum(evals[0], 0.0)), rcond)
 
 
-@dataclass(frozen=True)
-class DampedPseudoinverse:
+class DampedPseudoinverse(RightInverse):
     """The damped (singularity-robust) inverse ``M⁻¹Jᵀ(J M⁻¹ Jᵀ + δ² I)⁻¹``.
 
     Parameters
@@ -80,11 +110,11 @@ class DampedPseudoinverse:
     """
 
     damping: float = 1e-3
-    name = "damped"
-    measure_name = "σ_min(J)"
+    name: ClassVar[str] = "damped"
+    measure_name: ClassVar[str] = "σ_min(J)"
 
     def __post_init__(self):
-        positive(self.damping, "damping")
+        self.damping = number_leaf(self.damping, positive, "damping")
 
     def __call__(self, problem, lam, J):
         Minv = _metric_inverse(problem)
@@ -98,8 +128,7 @@ class DampedPseudoinverse:
         return InverseResult(JMi.T @ X, jnp.sqrt(jnp.maximum(evals[0], 0.0)), rcond)
 
 
-@dataclass(frozen=True)
-class ExtendedInverse:
+class ExtendedInverse(ExtendedRightInverse):
     """The extended Jacobian inverse (13) for any augmenting map ``H``.
 
     ``J̄ = [J; DH]`` (``p × p``) with ``DH`` by forward-mode autodiff, and
@@ -108,13 +137,18 @@ class ExtendedInverse:
 
     Parameters
     ----------
-    augmenting_map : callable
-        ``H(λ) -> (p − r,)``, a JAX function, e.g. a :class:`CoefficientScaling`.
+    augmenting_map : AugmentingMap or callable
+        ``H(λ) -> (p − r,)``: an :class:`~endoik.augmenting.AugmentingMap`
+        such as :class:`~endoik.augmenting.CoefficientScaling`, or a plain
+        JAX function (wrapped in :class:`~endoik.augmenting.FunctionMap`).
     """
 
-    augmenting_map: Callable
-    name = "extended"
-    measure_name = "det J̄"
+    augmenting_map: AugmentingMap
+    name: ClassVar[str] = "extended"
+    measure_name: ClassVar[str] = "det J̄"
+
+    def __post_init__(self):
+        self.augmenting_map = as_augmenting_map(self.augmenting_map)
 
     def __call__(self, problem, lam, J):
         r, p = J.shape
@@ -125,8 +159,7 @@ class ExtendedInverse:
         return InverseResult(X, det, rcond)
 
 
-@dataclass(frozen=True)
-class ClosedFormExtendedInverse:
+class ClosedFormExtendedInverse(ExtendedRightInverse):
     """The closed form ``J# = F E⁻¹`` of eq. (26), ``E = J F`` of eq. (25).
 
     Valid for the coefficient-scaling map (19) on any system: ``F`` (eq. 23)
@@ -135,12 +168,24 @@ class ClosedFormExtendedInverse:
 
     Parameters
     ----------
-    augmenting_map : CoefficientScaling
+    augmenting_map : AugmentingMap
+        A map with its kernel ``F`` in closed form, such as
+        :class:`~endoik.augmenting.CoefficientScaling` (eq. 23).
     """
 
-    augmenting_map: CoefficientScaling
-    name = "closed-form"
-    measure_name = "det E"
+    augmenting_map: AugmentingMap
+    name: ClassVar[str] = "closed-form"
+    measure_name: ClassVar[str] = "det E"
+
+    def __post_init__(self):
+        if not (
+            isinstance(self.augmenting_map, AugmentingMap) and self.augmenting_map.has_kernel()
+        ):
+            raise InputError(
+                "augmenting_map",
+                "an AugmentingMap with a closed-form kernel F (such as CoefficientScaling)",
+                type(self.augmenting_map).__name__,
+            )
 
     def __call__(self, problem, lam, J):
         F = self.augmenting_map.kernel(lam)
@@ -149,11 +194,6 @@ class ClosedFormExtendedInverse:
         return InverseResult(F @ X, det, rcond)
 
 
-def extended_matrix(problem, lam, J, augmenting_map):
-    """``J̄ = [J; DH]`` of the extended kinematics, for analysis."""
-    return jnp.concatenate([J, jax.jacfwd(augmenting_map)(lam)], axis=0)
-
-
-def E_matrix(lam, J, augmenting_map: CoefficientScaling):
+def E_matrix(lam, J, augmenting_map: AugmentingMap):
     """``E = J F`` of eq. (25) for the coefficient-scaling map."""
     return J @ augmenting_map.kernel(lam)

@@ -41,22 +41,22 @@ well as with :class:`~endoik.inverses.ExtendedInverse` (autodiff).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from .augmenting import AugmentingMap
 from .bases import Basis
 from .errors import InputError
-from .validate import non_negative
+from .validate import non_negative, number_leaf
 
 ESCAPE_BETA = 0.2
 """``β`` of :func:`escape_map`: the leaf through the paper's ``λ0`` multiplies
 ``ũ1`` by ``exp(β λ010²) ≈ 220`` when ``λ10`` reaches 0."""
 
 
-@dataclass(frozen=True)
-class AmplitudeExchange:
+class AmplitudeExchange(AugmentingMap):
     """``H(λ)``: quotient coefficients, those of input ``i`` scaled by ``exp(β λ_i0²)``.
 
     Parameters
@@ -72,10 +72,13 @@ class AmplitudeExchange:
         ``β ≥ 0``; ``β = 0`` gives the linear coordinate selection.
     """
 
-    coordinating: tuple[int, ...]
-    quotient: tuple[int, ...]
-    scale_by: tuple[int, ...]
+    coordinating: tuple[int, ...] = eqx.field(static=True)
+    quotient: tuple[int, ...] = eqx.field(static=True)
+    scale_by: tuple[int, ...] = eqx.field(static=True)
     beta: float
+
+    def __post_init__(self):
+        self.beta = number_leaf(self.beta, non_negative, "beta")
 
     @classmethod
     def create(

@@ -9,7 +9,7 @@ import numpy as np
 
 from ._x64 import enable_x64
 from .bases import Basis, FourierBasis
-from .integrators import RK4, Adaptive
+from .integrators import RK4, Integrator
 from .resources import check_problem
 from .systems import ControlSystem
 from .validate import coordinates
@@ -33,14 +33,15 @@ class Problem:
     system : ControlSystem
     basis : Basis
         Truncated basis of the controls; it carries the horizon ``T``.
-    integrator : RK4 or Adaptive
+    integrator : Integrator
+        ``RK4`` (default), ``Adaptive``, or any :class:`~endoik.integrators.Integrator`.
     """
 
     q0: jax.Array
     target: jax.Array
     system: ControlSystem = field(metadata=dict(static=True))
     basis: Basis = field(metadata=dict(static=True))
-    integrator: RK4 | Adaptive = field(metadata=dict(static=True), default=RK4())
+    integrator: Integrator = field(metadata=dict(static=True), default=RK4())
 
     @classmethod
     def create(
@@ -49,7 +50,7 @@ class Problem:
         q0,
         target=None,
         basis: Basis | None = None,
-        integrator: RK4 | Adaptive | None = None,
+        integrator: Integrator | None = None,
     ) -> Problem:
         """Check the arguments and build a problem.
 
@@ -87,8 +88,10 @@ class Problem:
         target = np.broadcast_to(target, batch + target.shape[-1:])
         if integrator is None:
             integrator = RK4()
-        if not isinstance(integrator, RK4 | Adaptive):
-            raise InputError("integrator", "RK4 or Adaptive", type(integrator).__name__)
+        if not isinstance(integrator, Integrator):
+            raise InputError(
+                "integrator", "an Integrator (RK4, Adaptive, ...)", type(integrator).__name__
+            )
         check_problem(
             system.n_states,
             system.n_inputs,

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
+import jax
 import numpy as np
 
 from .status import Status
 
 
 @dataclass(frozen=True)
-class Solution:
-    """What a Jacobian inverse kinematics run returns (NumPy arrays).
+class Solution:  # a PyTree: registered below
+    """What a Jacobian inverse kinematics run returns (NumPy arrays; JAX arrays under ``jit``).
 
     For a batch every array carries the batch axes first; index the solution
     (``sol[i]``) to get one run.  In a batch, histories are padded with NaN
@@ -95,7 +96,8 @@ class Solution:
     def from_raw(cls, raw: dict, solver, problem) -> Solution:
         raw = dict(raw)
         raw["status_code"] = raw.pop("status")
-        if np.ndim(raw["status_code"]) == 0:
+        traced = isinstance(raw["status_code"], jax.core.Tracer)
+        if np.ndim(raw["status_code"]) == 0 and not traced:
             raw.update(_trimmed_histories(raw, int(raw["iterations"]) + 1))
         return cls(
             **raw,
@@ -204,6 +206,9 @@ class Solution:
         )
 
 
+_META = ("measure_name", "labels", "integrator")
+"""Fields of a :class:`Solution` that are static in its PyTree (the rest are arrays)."""
+
 _HISTORIES = (
     "error_history",
     "measure_history",
@@ -222,3 +227,10 @@ def _replace(sol, **changes):
     from dataclasses import replace
 
     return replace(sol, **changes)
+
+
+jax.tree_util.register_dataclass(
+    Solution,
+    data_fields=[f.name for f in fields(Solution) if f.name not in _META],
+    meta_fields=list(_META),
+)

@@ -17,29 +17,39 @@ whole loop is one ``lax.while_loop`` inside ``jit``; batches run under ``vmap``.
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from ._compile import batch_chunk, batch_threads, jit, map_in_chunks
 from ._x64 import enable_x64
+from .errors import InputError, SolveError
+from .implicit import attach_derivative, is_traced, project_to_leaf
+from .inverses import ExtendedRightInverse, RightInverse
 from .kinematics import endpoint_and_jacobian, trajectory, verified_endpoint
 from .problem import Problem
 from .solution import Solution
 from .status import Status
-from .validate import integer_at_least, iteration_limit, positive, tolerance
+from .stepping import FixedStep, StepRule
+from .validate import integer_at_least, iteration_limit, number_leaf, positive, tolerance
 
 
-@dataclass(frozen=True)
-class JacobianIK:
+class JacobianIK(eqx.Module):
     """Settings of the continuation method (10).
+
+    An equinox module: ``gamma``, ``tol``, ``singular_rcond``,
+    ``divergence`` and the numbers inside ``inverse`` and ``step`` (``ε``,
+    ``δ``, …) are array leaves, so a sweep over them reuses one compiled
+    program; ``max_iter``, ``record``, ``max_history`` and ``refinements``
+    are static (they shape the program).
 
     Parameters
     ----------
-    inverse : right inverse
-        One of :mod:`endoik.inverses` (the algorithm is named after it).
+    inverse : RightInverse
+        One of :mod:`endoik.inverses`, or your own subclass of
+        :class:`~endoik.inverses.RightInverse` (the algorithm is named after it).
     gamma : float
         The decay rate ``γ > 0`` of eq. (9); the Euler step length.
     tol : float
@@ -53,6 +63,10 @@ class JacobianIK:
         Status ``diverged`` when ``‖e‖ > divergence · max(‖e_0‖, 1)``.
     record : bool
         Keep per-iteration histories and the final trajectory.
+    step : StepRule or None
+        How far to move along ``−J# e`` each iteration (:mod:`endoik.stepping`):
+        ``None`` (default) is the fixed Euler step ``FixedStep(gamma)``; an
+        ``AdaptiveStep()`` searches the length from 1 (``gamma`` is then unused).
     max_history : int
         The histories keep the first ``min(max_iter, max_history) + 1``
         iterates, so that memory does not grow with ``max_iter``
@@ -64,35 +78,33 @@ class JacobianIK:
         point re-integrated by the refined integrator misses ``tol``; the
         iteration then goes on from the λ reached, with the same ``max_iter``
         for each stage.  A run that still misses ends ``inaccurate``.
-    step : step rule or None
-        How far to move along ``−J# e`` each iteration (:mod:`endoik.stepping`):
-        ``None`` (default) is the fixed Euler step ``FixedStep(gamma)``; an
-        ``AdaptiveStep()`` searches the length from 1 (``gamma`` is then unused).
     """
 
-    inverse: object
+    inverse: RightInverse
     gamma: float = 0.2
     tol: float = 1e-6
-    max_iter: int = 1000
+    max_iter: int = eqx.field(static=True, default=1000)
     singular_rcond: float = 1e-13
     divergence: float = 1e6
-    record: bool = field(default=True)
-    step: object = None
-    max_history: int = 4096
-    refinements: int = 4
+    record: bool = eqx.field(static=True, default=True)
+    step: StepRule | None = None
+    max_history: int = eqx.field(static=True, default=4096)
+    refinements: int = eqx.field(static=True, default=4)
 
     def __post_init__(self):
-        positive(self.gamma, "gamma")
-        if self.step is not None and not callable(self.step):
-            from .errors import InputError
-
+        if not isinstance(self.inverse, RightInverse):
+            raise InputError(
+                "inverse", "a RightInverse (Pseudoinverse(), ExtendedInverse(H), ...)", self.inverse
+            )
+        if self.step is not None and not isinstance(self.step, StepRule):
             raise InputError("step", "a step rule such as AdaptiveStep() or None", self.step)
-        tolerance(self.tol, "tol")
+        self.gamma = number_leaf(self.gamma, positive, "gamma")
+        self.tol = number_leaf(self.tol, tolerance, "tol")
+        self.singular_rcond = number_leaf(self.singular_rcond, positive, "singular_rcond")
+        self.divergence = number_leaf(self.divergence, positive, "divergence")
         iteration_limit(self.max_iter, "max_iter")
         integer_at_least(self.max_history, "max_history", 0)
         integer_at_least(self.refinements, "refinements", 0)
-        positive(self.singular_rcond, "singular_rcond")
-        positive(self.divergence, "divergence")
 
     @property
     def history_length(self) -> int:
@@ -100,10 +112,8 @@ class JacobianIK:
         return min(self.max_iter, self.max_history) + 1 if self.record else 0
 
     @property
-    def step_rule(self):
+    def step_rule(self) -> StepRule:
         """The step rule in use: ``step``, or ``FixedStep(gamma)`` when it is ``None``."""
-        from .stepping import FixedStep
-
         return FixedStep(self.gamma) if self.step is None else self.step
 
 
@@ -125,9 +135,16 @@ def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) ->
     Returns
     -------
     Solution
-        NumPy arrays; batched fields carry the batch axes first.
+        NumPy arrays; batched fields carry the batch axes first.  Called
+        inside ``jax.jit``, ``vmap`` or ``grad`` (any of ``problem``,
+        ``solver`` or ``lam0`` holds a tracer), it returns JAX arrays and
+        is differentiable for extended inverses: see :func:`traced_solve`.
     """
     enable_x64()
+    if is_traced((problem, solver, lam0)):
+        if throw:
+            raise InputError("throw", "False inside jit/vmap/grad (a traced status)", throw)
+        return traced_solve(problem, solver, lam0)
     lam0 = problem.basis.check_lam(lam0)
     batch = np.broadcast_shapes(problem.batch_shape, lam0.shape[:-1])
     p = problem.basis.size
@@ -140,10 +157,41 @@ def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) ->
     raw = jax.tree_util.tree_map(lambda x: x.reshape(batch + x.shape[1:]), raw)
     sol = Solution.from_raw(raw, solver, problem)
     if throw and not np.all(sol.success):
-        from .errors import SolveError
-
         raise SolveError(sol.summary(), sol)
     return sol
+
+
+def traced_solve(problem, solver, lam0) -> Solution:
+    """:func:`solve` inside ``jit``/``vmap``/``grad``: JAX arrays, one stage.
+
+    Leading batch axes of ``q0``, ``target`` and ``lam0`` are mapped with
+    ``vmap``.  With an extended inverse the last iterate is moved onto the
+    leaf ``H(λ) = H(λ0)`` and ``sol.lam`` carries the implicit-function
+    derivative (:mod:`endoik.implicit`); the iterations themselves are not
+    differentiated.  The integration is not refined (that needs a new grid,
+    a new program): a run whose refined check fails ends ``inaccurate``.
+    """
+    lam0 = jnp.asarray(lam0)
+    batch = jnp.broadcast_shapes(problem.batch_shape, lam0.shape[:-1])
+    q0 = jnp.broadcast_to(problem.q0, batch + problem.q0.shape[-1:])
+    target = jnp.broadcast_to(problem.target, batch + problem.target.shape[-1:])
+    lam0 = jnp.broadcast_to(lam0, batch + lam0.shape[-1:])
+    stop = jax.lax.stop_gradient
+    dynamic, static = eqx.partition(solver, eqx.is_array)
+    quiet = eqx.combine(stop(dynamic), static)
+    on_leaf = isinstance(solver.inverse, ExtendedRightInverse)
+
+    def one(q, y, lam):
+        p = problem.replace(q0=q, target=y)
+        out = _run(stop(p), quiet, stop(lam), on_leaf=on_leaf)
+        out["lam"] = attach_derivative(out["lam"], p, solver.inverse, lam)
+        return out
+
+    for _ in batch:
+        one = jax.vmap(one)
+    raw = one(q0, target, lam0)
+    raw["refinements"] = jnp.zeros(batch, jnp.int32)
+    return Solution.from_raw(raw, solver, problem)
 
 
 def _solve_refining(problem, solver, lam, *, single: bool) -> dict:
@@ -239,20 +287,35 @@ def _solve_flat(problem, solver, lam):
     return jax.tree_util.tree_map(lambda *xs: np.concatenate(xs)[:size], *outs)
 
 
-def _run_batch(problem, solver, lam0):
+def _run_batch(problem, dynamic, static, lam0):
+    solver = eqx.combine(dynamic, static)
     return map_in_chunks(lambda p, lam: _run(p, solver, lam), (problem, lam0), batch_chunk())
 
 
-_solve_one = jit(lambda problem, solver, lam0: _run(problem, solver, lam0), static_argnums=(1,))
-_solve_batch = jit(_run_batch, static_argnums=(1,))
+_jit_one = jit(lambda p, dynamic, static, lam0: _run(p, eqx.combine(dynamic, static), lam0), (2,))
+_jit_batch = jit(_run_batch, static_argnums=(2,))
 
 
-def _run(problem, solver: JacobianIK, lam0):
-    """The iteration for one problem (pure JAX; vmapped for batches)."""
+def _solve_one(problem, solver, lam0):
+    """One compiled run; the solver's array leaves are data, the rest is static."""
+    return _jit_one(problem, *eqx.partition(solver, eqx.is_array), lam0)
+
+
+def _solve_batch(problem, solver, lam0):
+    return _jit_batch(problem, *eqx.partition(solver, eqx.is_array), lam0)
+
+
+def _run(problem, solver: JacobianIK, lam0, *, on_leaf: bool = False):
+    """The iteration for one problem (pure JAX; vmapped for batches).
+
+    With ``on_leaf`` (the traced, differentiable solve of an extended
+    inverse) the last iterate is moved onto the leaf ``H(λ) = H(λ0)`` by
+    :func:`~endoik.implicit.project_to_leaf` before it is verified.
+    """
     inverse = solver.inverse
     target = problem.target
     L = solver.history_length
-    aug = getattr(inverse, "augmenting_map", None)
+    aug = inverse.augmenting_map if isinstance(inverse, ExtendedRightInverse) else None
     h_size = aug(lam0).shape[0] if aug is not None and solver.record else 0
 
     y0, J0 = endpoint_and_jacobian(problem, lam0)
@@ -338,6 +401,9 @@ def _run(problem, solver: JacobianIK, lam0):
 
     c = jax.lax.while_loop(lambda c: c["status"] == Status.RUNNING, body, carry)
 
+    if on_leaf:
+        c["lam"], c["y"], c["J"] = project_to_leaf(problem, aug, c["lam"], lam0, c["J"])
+        c["err"] = jnp.linalg.norm(c["y"] - target)
     lam = c["lam"]
     final = inverse(problem, lam, c["J"])
     if L:

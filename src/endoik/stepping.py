@@ -16,7 +16,8 @@ is used.
   trust-region cap on the step length as a safeguard near singular
   configurations, where ``‖d‖`` blows up.
 
-A step rule is an immutable object called as
+A step rule is a :class:`StepRule`, an immutable equinox module (its
+numbers are array leaves: a sweep over them compiles once) called as
 ``rule(problem, lam, direction, error) -> StepResult`` (``error`` is the
 vector ``e(λ)``).  It may evaluate
 the kinematics at trial points (counted in ``StepResult.evaluations``); the
@@ -26,15 +27,16 @@ one fused pass, as with the fixed step.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import NamedTuple
+import abc
+from typing import ClassVar, NamedTuple
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .kinematics import endpoint
-from .validate import integer_at_least, positive
+from .validate import integer_at_least, number_leaf, positive
 
 
 class StepResult(NamedTuple):
@@ -43,8 +45,20 @@ class StepResult(NamedTuple):
     evaluations: jax.Array  # end-point evaluations spent on trial points
 
 
-@dataclass(frozen=True)
-class FixedStep:
+class StepRule(eqx.Module):
+    """How far to move along ``−J# e`` in one iteration (abstract).
+
+    Subclasses implement ``__call__(problem, lam, direction, error) -> StepResult``.
+    """
+
+    name: ClassVar[str] = "custom"
+
+    @abc.abstractmethod
+    def __call__(self, problem, lam, direction, error) -> StepResult:
+        """The accepted configuration, the step length and the trial evaluations spent."""
+
+
+class FixedStep(StepRule):
     """The explicit Euler step of eq. (10): ``λ_{k+1} = λ_k − γ J#(λ_k) e(λ_k)``.
 
     Parameters
@@ -54,10 +68,10 @@ class FixedStep:
     """
 
     gamma: float = 0.2
-    name = "fixed"
+    name: ClassVar[str] = "fixed"
 
     def __post_init__(self):
-        positive(self.gamma, "gamma")
+        self.gamma = number_leaf(self.gamma, positive, "gamma")
 
     def __call__(self, problem, lam, direction, error) -> StepResult:
         return StepResult(lam - self.gamma * direction, jnp.asarray(self.gamma), jnp.asarray(0))
@@ -66,8 +80,7 @@ class FixedStep:
         return f"fixed γ={self.gamma:g}"
 
 
-@dataclass(frozen=True)
-class AdaptiveStep:
+class AdaptiveStep(StepRule):
     """Step-length control along the right inverse's direction, starting from ``α = 1``.
 
     Eq. (9) asks the error to shrink along a straight line, ``de/dθ = −e``;
@@ -109,20 +122,16 @@ class AdaptiveStep:
     initial: float = 1.0
     shrink: float = 0.5
     agreement: float = 0.5
-    max_backtracks: int = 20
+    max_backtracks: int = eqx.field(static=True, default=20)
     max_length: float = 10.0
-    name = "adaptive"
+    name: ClassVar[str] = "adaptive"
 
     def __post_init__(self):
-        from .errors import InputError
-
-        positive(self.initial, "initial")
-        positive(self.max_length, "max_length")
+        self.initial = number_leaf(self.initial, positive, "initial")
+        self.max_length = number_leaf(self.max_length, positive, "max_length")
         integer_at_least(self.max_backtracks, "max_backtracks", 0)
-        if not 0.0 < float(self.shrink) < 1.0:
-            raise InputError("shrink", "a number in (0, 1)", self.shrink)
-        if not 0.0 < float(self.agreement) < 1.0:
-            raise InputError("agreement", "a number in (0, 1)", self.agreement)
+        self.shrink = number_leaf(self.shrink, _open_unit, "shrink")
+        self.agreement = number_leaf(self.agreement, _open_unit, "agreement")
 
     def __call__(self, problem, lam, direction, error) -> StepResult:
         m = jnp.asarray(np.diag(problem.basis.gram()))
@@ -153,3 +162,11 @@ class AdaptiveStep:
 
     def __str__(self) -> str:
         return "adaptive (backtracking from α=1)"
+
+
+def _open_unit(value, name: str) -> float:
+    from .errors import InputError
+
+    if not 0.0 < float(value) < 1.0:
+        raise InputError(name, "a number in (0, 1)", value)
+    return float(value)

@@ -181,3 +181,18 @@ def _number(value: float, name: str) -> float:
 def _short(arr: np.ndarray) -> str:
     text = np.array2string(arr, precision=4, threshold=8)
     return text.replace("\n", " ")
+
+
+def number_leaf(value, check, name: str):
+    """A numeric setting as an array leaf of a PyTree (``np.float64``).
+
+    A concrete number is checked with ``check(value, name)`` and stored as
+    ``np.float64``, so that a new value is new data, not a new compilation.
+    A JAX array or tracer (a setting swept inside ``jit`` or ``vmap``) is
+    kept as it is: its range cannot be checked while tracing.
+    """
+    import jax
+
+    if isinstance(value, jax.Array) or isinstance(value, jax.core.Tracer):
+        return value
+    return np.float64(check(value, name))
