@@ -14,6 +14,7 @@ from .affinity import pin_to_one_core
 from .augmenting import CoefficientScaling
 from .bases import Basis, FourierBasis, LegendreBasis
 from .errors import EndoikError, InputError, SolveError, SystemDefinitionError
+from .exact import Exact
 from .integrators import RK4, Adaptive
 from .inverses import (
     ClosedFormExtendedInverse,
@@ -41,6 +42,7 @@ __all__ = [
     "ControlSystem",
     "DampedPseudoinverse",
     "EndoikError",
+    "Exact",
     "ExtendedInverse",
     "FixedStep",
     "FourierBasis",

@@ -9,6 +9,7 @@ import numpy as np
 
 from ._x64 import enable_x64
 from .bases import Basis, FourierBasis
+from .exact import Exact
 from .integrators import RK4, Adaptive
 from .systems import ControlSystem
 from .validate import as_vector
@@ -32,14 +33,14 @@ class Problem:
     system : ControlSystem
     basis : Basis
         Truncated basis of the controls; it carries the horizon ``T``.
-    integrator : RK4 or Adaptive
+    integrator : RK4, Adaptive or Exact
     """
 
     q0: jax.Array
     target: jax.Array
     system: ControlSystem = field(metadata=dict(static=True))
     basis: Basis = field(metadata=dict(static=True))
-    integrator: RK4 | Adaptive = field(metadata=dict(static=True), default=RK4())
+    integrator: RK4 | Adaptive | Exact = field(metadata=dict(static=True), default=RK4())
 
     @classmethod
     def create(
@@ -48,7 +49,7 @@ class Problem:
         q0,
         target=None,
         basis: Basis | None = None,
-        integrator: RK4 | Adaptive | None = None,
+        integrator: RK4 | Adaptive | Exact | None = None,
     ) -> Problem:
         """Check the arguments and build a problem.
 
@@ -82,8 +83,10 @@ class Problem:
         target = np.broadcast_to(target, batch + target.shape[-1:])
         if integrator is None:
             integrator = RK4()
-        if not isinstance(integrator, RK4 | Adaptive):
-            raise InputError("integrator", "RK4 or Adaptive", type(integrator).__name__)
+        if not isinstance(integrator, RK4 | Adaptive | Exact):
+            raise InputError("integrator", "RK4, Adaptive or Exact", type(integrator).__name__)
+        if isinstance(integrator, Exact):
+            integrator.check(system)
         return cls(q0=q0, target=target, system=system, basis=basis, integrator=integrator)
 
     @property

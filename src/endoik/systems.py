@@ -44,6 +44,10 @@ class ControlSystem:
         A sensible initial configuration for the system's default basis.
     default_harmonics : tuple of int or None
         Harmonics per input of the default Fourier basis.
+    structure : str or None
+        A structure the system declares, checked when it is built:
+        ``"chained"`` for the chained form (16) in any dimension, which
+        :class:`~endoik.exact.Exact` evaluates exactly.
     """
 
     vector_fields: Callable
@@ -59,6 +63,7 @@ class ControlSystem:
     default_harmonics: tuple[int, ...] | None = None
     description: str = ""
     extras: dict = field(default_factory=dict)
+    structure: str | None = None
 
     @classmethod
     def from_functions(
@@ -75,6 +80,7 @@ class ControlSystem:
         default_harmonics: Sequence[int] | None = None,
         description: str = "",
         extras: dict | None = None,
+        structure: str | None = None,
     ) -> ControlSystem:
         """Build a system from ``G(q) -> (n, m)`` and ``k(q) -> (r,)``.
 
@@ -103,6 +109,8 @@ class ControlSystem:
         if len(k_shape) != 1 or k_shape[0] < 1:
             raise SystemDefinitionError("k", "k(q) of shape (r,) with r >= 1", k_shape)
         m, r = g_shape[1], k_shape[0]
+        if structure is not None:
+            _check_structure(G, n, m, structure)
         states = _names(state_names, n, "q", "state_names")
         inputs = _names(input_names, m, "u", "input_names")
         outputs = _names(output_names, r, "y", "output_names")
@@ -120,6 +128,7 @@ class ControlSystem:
             default_harmonics=None if default_harmonics is None else tuple(default_harmonics),
             description=description,
             extras=dict(extras or {}),
+            structure=structure,
         )
 
     def velocity(self, q, u):
@@ -150,6 +159,29 @@ def _names(names, count, prefix, argument):
     return names
 
 
+def chained_vector_fields(q):
+    """``G(q)`` of the chained form: ``g1 = (1, 0, q2, …, q_{n-1})``, ``g2 = e2``."""
+    n = q.shape[0]
+    g1 = jnp.concatenate([jnp.ones(1), jnp.zeros(1), q[1 : n - 1]])
+    g2 = jnp.zeros(n).at[1].set(1.0)
+    return jnp.stack([g1, g2], axis=1)
+
+
+def _check_structure(G, n, m, structure):
+    """A declared structure must hold: ``G`` is compared with it at random states."""
+    if structure != "chained":
+        raise SystemDefinitionError("structure", "None or 'chained'", repr(structure))
+    if m != 2 or n < 3:
+        raise SystemDefinitionError("structure", "'chained' needs 2 inputs and n >= 3", (n, m))
+    q = np.random.default_rng(0).standard_normal((3, n))
+    got = np.stack([np.asarray(G(jnp.asarray(x))) for x in q])
+    want = np.stack([np.asarray(chained_vector_fields(jnp.asarray(x))) for x in q])
+    if not np.allclose(got, want, rtol=1e-12, atol=1e-12):
+        raise SystemDefinitionError(
+            "structure", "G equal to the chained form's vector fields (16)", "a different G"
+        )
+
+
 def chained_form(n_states: int = 4) -> ControlSystem:
     """The chained form with two inputs, eq. (16) for ``n_states = 4``.
 
@@ -159,11 +191,6 @@ def chained_form(n_states: int = 4) -> ControlSystem:
     paper's ``λ0`` for n = 4, with the basis ``h = (1, 2)``.
     """
     n = integer_at_least(n_states, "n_states", 3)
-
-    def G(q):
-        g1 = jnp.concatenate([jnp.ones(1), jnp.zeros(1), q[1 : n - 1]])
-        g2 = jnp.zeros(n).at[1].set(1.0)
-        return jnp.stack([g1, g2], axis=1)
 
     lam0 = None
     harmonics = None
@@ -175,8 +202,9 @@ def chained_form(n_states: int = 4) -> ControlSystem:
         harmonics = (1, n - 2)
         lam0 = tuple(_default_chained_lam0(harmonics))
     return ControlSystem.from_functions(
-        G,
+        chained_vector_fields,
         n_states=n,
+        structure="chained",
         name="chained" if n == 4 else f"chained{n}",
         default_lam0=lam0,
         default_harmonics=harmonics,
