@@ -179,11 +179,11 @@ def compare(
     return rows
 
 
-def paper_point_problems(points: str, steps: int):
-    """The paper's points as unbatched problems ``[(label, Problem), ...]``."""
+def paper_point_problems(points: str, steps: int, integrator=None):
+    """The paper's points as unbatched problems ``[(label, Problem), ...]`` (RK4(steps) default)."""
     from .paper import paper_problem
 
-    batch = paper_problem(points, steps)
+    batch = paper_problem(points, steps, integrator)
     return [
         (p, batch.replace(q0=batch.q0[i], target=batch.target[i])) for i, p in enumerate(points)
     ]

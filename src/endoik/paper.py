@@ -49,8 +49,11 @@ PAPER_STEPS = 100
 """RK4 steps on [0, T]; the paper does not say how it integrated (16)."""
 
 
-def paper_problem(points: str = POINTS, steps: int = PAPER_STEPS):
-    """The batched :class:`~endoik.problem.Problem` of the given points (target 0)."""
+def paper_problem(points: str = POINTS, steps: int = PAPER_STEPS, integrator=None):
+    """The batched :class:`~endoik.problem.Problem` of the given points (target 0).
+
+    ``integrator`` defaults to ``RK4(steps)``.
+    """
     from .bases import FourierBasis
     from .integrators import RK4
     from .problem import Problem
@@ -58,7 +61,8 @@ def paper_problem(points: str = POINTS, steps: int = PAPER_STEPS):
 
     q0 = [initial_state(p) for p in points]
     basis = FourierBasis(PAPER_HARMONICS, PAPER_T)
-    return Problem.create(chained_form(), q0, basis=basis, integrator=RK4(steps))
+    integrator = RK4(steps) if integrator is None else integrator
+    return Problem.create(chained_form(), q0, basis=basis, integrator=integrator)
 
 
 def paper_inverse(eps: float = PAPER_EPS, basis=None):
@@ -80,7 +84,7 @@ def paper_solver(gamma: float = PAPER_GAMMA, inverse=None, max_iter: int = 1000,
     )
 
 
-def run_experiment(points: str = POINTS, *, steps: int = PAPER_STEPS, solver=None):
+def run_experiment(points: str = POINTS, *, steps: int = PAPER_STEPS, solver=None, integrator=None):
     """Run the paper's experiment; one dict per point, ours beside the paper's.
 
     Each dict has ``point``, ``angle_deg``, ``q0``, ``status``, ``iterations``,
@@ -89,7 +93,7 @@ def run_experiment(points: str = POINTS, *, steps: int = PAPER_STEPS, solver=Non
     """
     from .solver import solve
 
-    problem = paper_problem(points, steps)
+    problem = paper_problem(points, steps, integrator)
     sol = solve(problem, solver or paper_solver(), PAPER_LAM0)
     reported = paper_reported()
     rows = []

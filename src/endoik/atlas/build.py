@@ -164,6 +164,7 @@ def make_spec(
     steps: int = DEFAULTS["steps"],
     tol: float = DEFAULTS["tol"],
     max_iter: int = DEFAULTS["max_iter"],
+    integrator: str = "rk4",
     **settings,
 ) -> AtlasSpec:
     """Build and check a sweep; ``settings`` are the lists of :func:`make_settings`.
@@ -177,6 +178,11 @@ def make_spec(
     ``car-chained``).
     """
     entry = system_entry(system)
+    integrator = str(integrator).strip().lower()
+    if integrator == "exact":
+        from ..exact import check_system
+
+        check_system(entry.system, "--integrator")
     names = tuple(entry.state_names)
     target = np.zeros(len(entry.output_names)) if target is None else target
     target = as_vector(target, "target", len(entry.output_names))
@@ -202,6 +208,7 @@ def make_spec(
         tol=tol,
         max_iter=max_iter,
         chunk=chunk,
+        integrator=integrator,
     )
     if entry.transform is not None:  # every grid state must map to the solver's coordinates
         n = grid.resolution
@@ -222,6 +229,7 @@ def to_solver(spec: AtlasSpec, states, name: str = "q0") -> np.ndarray:
 @lru_cache(maxsize=32)
 def solver_parts(spec_json: str, setting: int):
     """``(system, basis, integrator, solver, lam0)`` of one setting, built once per process."""
+    from ..exact import Exact
     from ..integrators import RK4
     from ..solver import JacobianIK
 
@@ -238,7 +246,8 @@ def solver_parts(spec_json: str, setting: int):
         record=False,
         step=make_step(s.step),
     )
-    return system, basis, RK4(spec.steps), solver, np.asarray(s.lam0)
+    integrator = Exact() if spec.integrator == "exact" else RK4(spec.steps)
+    return system, basis, integrator, solver, np.asarray(s.lam0)
 
 
 def measure_name(spec: AtlasSpec, setting: int) -> str:

@@ -117,6 +117,8 @@ class AtlasSpec:
         Iteration limit of each run.
     chunk : int
         Grid points per task (see :meth:`tile_shape`).
+    integrator : str
+        ``rk4`` (RK4 with ``steps`` steps) or ``exact`` (:class:`~endoik.exact.Exact`).
     """
 
     system: str
@@ -129,12 +131,15 @@ class AtlasSpec:
     max_iter: int = 500
     chunk: int = 1024
     format: int = field(default=ATLAS_FORMAT)
+    integrator: str = "rk4"
 
     def __post_init__(self):
         integer_at_least(self.steps, "steps", 1)
         positive(self.tol, "tol")
         integer_at_least(self.max_iter, "max_iter", 1)
         integer_at_least(self.chunk, "chunk", 1)
+        if self.integrator not in ("rk4", "exact"):
+            raise InputError("integrator", "rk4 or exact", repr(self.integrator))
         if not self.settings:
             raise InputError("settings", "at least one setting")
         as_vector(self.grid.center, "center", len(self.state_names))
@@ -212,6 +217,8 @@ class AtlasSpec:
     # -- JSON ------------------------------------------------------------------------
     def to_json(self) -> str:
         data = asdict(self)
+        if data["integrator"] == "rk4":  # specs stored before the choice existed stay equal
+            del data["integrator"]
         return json.dumps(data, sort_keys=True, allow_nan=False)
 
     @classmethod

@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from ..atlas.build import DEFAULTS
+from .integration import integrator_option
 
 _SWEPT = "Repeat the option, or give a comma list, to sweep it."
 
@@ -86,6 +87,7 @@ def register(app) -> None:
         basis: list[str] = _BASIS,
         step: list[str] = _STEP,
         steps: int = typer.Option(DEFAULTS["steps"], "--steps", help="RK4 steps on 0 ≤ t ≤ T."),
+        integrator: str = integrator_option(),
         tol: float = typer.Option(DEFAULTS["tol"], "--tol", help="Stop when ‖e‖₂ < tol."),
         max_iter: int = typer.Option(
             DEFAULTS["max_iter"], "--max-iter", help="Iteration limit of each run."
@@ -135,6 +137,7 @@ def register(app) -> None:
             steps=steps,
             tol=tol,
             max_iter=max_iter,
+            integrator=integrator,
             **settings,
         )
         out = Path(out)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import typer
 
+from .integration import integrator_option, make_integrator
+
 
 def register(app) -> None:
     @app.command("compare")
@@ -25,6 +27,7 @@ def register(app) -> None:
             help="RK4 steps on [0, T]; 200 keeps the integration error of every "
             "solution below the tolerance.",
         ),
+        integrator: str = integrator_option(),
         tol: float = typer.Option(1e-6, "--tol", help="Stop when ‖e‖₂ < tol."),
         max_iter: int = typer.Option(1000, "--max-iter", help="Iteration limit of each run."),
         repeats: int = typer.Option(
@@ -53,7 +56,7 @@ def register(app) -> None:
         positive(tol, "--tol")
         names = [n.strip() for n in methods.split(",") if n.strip()] if methods else None
         chosen = select_methods(paper_methods(), names)
-        problems = paper_point_problems(labels, steps)
+        problems = paper_point_problems(labels, steps, make_integrator(integrator, steps))
         rows = _with_progress(
             progress and not json_out,
             len(chosen) * len(problems),

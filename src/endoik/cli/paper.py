@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import typer
 
+from .integration import integrator_option, make_integrator
+
 
 def register(app) -> None:
     @app.command("paper")
@@ -13,6 +15,7 @@ def register(app) -> None:
         ),
         steps: int = typer.Option(100, "--steps", help="RK4 steps on [0, T]."),
         gamma: float = typer.Option(0.2, "--gamma", help="Step length γ of eq. (10)."),
+        integrator: str = integrator_option(),
     ):
         """Run points A–H at the paper's settings; print ours beside the paper's."""
         from ..paper import paper_solver, run_experiment
@@ -21,7 +24,11 @@ def register(app) -> None:
 
         integer_at_least(steps, "--steps", 1)
         positive(gamma, "--gamma")
-        rows = run_experiment(steps=steps, solver=paper_solver(gamma=gamma))
+        rows = run_experiment(
+            steps=steps,
+            solver=paper_solver(gamma=gamma),
+            integrator=make_integrator(integrator, steps),
+        )
         if json_out:
             keys = (
                 "point",

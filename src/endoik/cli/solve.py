@@ -17,6 +17,7 @@ import typer
 
 from ..errors import InputError
 from ..paper import PAPER_EPS, PAPER_GAMMA, PAPER_STEPS, PAPER_T, PAPER_TOL
+from .integration import integrator_option
 
 _INVERSE_HELP = (
     "Right inverse: extended (closed form F E⁻¹ of eq. 26 for the map 19), pseudo (L²), or "
@@ -47,17 +48,18 @@ def run_solve(
     tol: float = PAPER_TOL,
     max_iter: int = 1000,
     steps: int = PAPER_STEPS,
+    integrator: str = "rk4",
 ) -> SolveRun:
     """Check the options (as the command line spells them), solve, and build the report."""
     from .. import registry
     from .._x64 import enable_x64
     from ..bases import FourierBasis
     from ..drawing import Motion
-    from ..integrators import RK4
     from ..problem import Problem
     from ..solver import JacobianIK, solve
     from ..validate import integer_at_least, non_negative, positive
     from .common import parse_vector
+    from .integration import make_integrator
 
     enable_x64()
     entry = registry.resolve(system, "--system")
@@ -67,6 +69,7 @@ def run_solve(
     tol = positive(tol, "--tol")
     eps = non_negative(eps, "--eps")
     steps = integer_at_least(steps, "--steps", 1)
+    integration = make_integrator(integrator, steps, sys_)
     max_iter = integer_at_least(max_iter, "--max-iter", 0)
     inverse_name = entry.default_inverse if inverse is None else inverse.strip().lower()
     if inverse_name not in registry.INVERSES:
@@ -114,7 +117,7 @@ def run_solve(
         )
     inv = registry.make_inverse(inverse_name, fourier, r, eps, argument="--inverse")
 
-    problem = Problem.create(sys_, q0_solver, target_solver, basis=fourier, integrator=RK4(steps))
+    problem = Problem.create(sys_, q0_solver, target_solver, basis=fourier, integrator=integration)
     solver = JacobianIK(inv, gamma=gamma, tol=tol, max_iter=max_iter)
     start = time.perf_counter()
     sol = solve(problem, solver, lam_start)
@@ -137,6 +140,7 @@ def run_solve(
         "tol": tol,
         "max_iter": max_iter,
         "steps": steps,
+        "integrator": integration.name,
         "state_names": list(entry.state_names),
         "input_names": list(sys_.input_names),
     }
@@ -205,6 +209,7 @@ def register(app) -> None:
         tol: float = typer.Option(PAPER_TOL, "--tol", help="Stop when ‖e‖ < tol."),
         max_iter: int = typer.Option(1000, "--max-iter", help="Iteration limit."),
         steps: int = typer.Option(PAPER_STEPS, "--steps", help="RK4 steps on [0, T]."),
+        integrator: str = integrator_option(),
         plot: str | None = typer.Option(
             None, "--plot", help="Write the path, controls and error to FILE (.png, .pdf, .svg)."
         ),
@@ -223,7 +228,19 @@ def register(app) -> None:
             not json_out,
             "solving",
             lambda: run_solve(
-                system, q0, target, T, basis, lam0, inverse, gamma, eps, tol, max_iter, steps
+                system,
+                q0,
+                target,
+                T,
+                basis,
+                lam0,
+                inverse,
+                gamma,
+                eps,
+                tol,
+                max_iter,
+                steps,
+                integrator,
             ),
         )
         drawable = bool(np.all(np.isfinite(run.motion.states)))
@@ -338,6 +355,12 @@ def _animate(motion, path, animate_motion, quiet: bool):
         animate_motion(motion, path, progress=tick)
 
 
+def _verified_by(report: dict) -> str:
+    if report.get("integrator") == "exact":
+        return "exact end-point map, exact to round-off"
+    return "twice the RK4 steps"
+
+
 def print_report(report: dict) -> None:
     """A short human-readable summary of a solve."""
     from rich.console import Console
@@ -354,7 +377,7 @@ def print_report(report: dict) -> None:
         ("message", report["message"]),
         ("iterations", str(report["iterations"])),
         ("error ‖e‖", f"{report['error']:.4e}"),
-        ("verified error", f"{report['verified_error']:.4e} (twice the RK4 steps)"),
+        ("verified error", f"{report['verified_error']:.4e} ({_verified_by(report)})"),
         ("q0", vec(report["q0"])),
         ("target", vec(report["target"])),
         ("q(T)", vec(report["q_final"])),

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import typer
 
+from .integration import integrator_option, make_integrator
+
 INVERSE_NAMES = ("extended", "exchange", "pseudo", "damped")
 
 
@@ -36,6 +38,7 @@ def register(app) -> None:
             True, "--half-step/--no-half-step", help="Also track with twice the steps."
         ),
         rk4_steps: int = typer.Option(100, "--rk4-steps", help="RK4 steps on [0, T]."),
+        integrator: str = integrator_option(),
         out: str = typer.Option("results/track", "--out", help="Directory of the plots."),
         plots: bool = typer.Option(True, "--plots/--no-plots", help="Write the plots."),
         progress: bool = typer.Option(
@@ -49,7 +52,7 @@ def register(app) -> None:
         from .common import print_json
 
         settings = _settings(point, q0, centre, radius, laps, steps, scheme, gamma, inverses)
-        settings.update(rk4_steps=rk4_steps)
+        settings.update(rk4_steps=rk4_steps, integrator=integrator)
         runs = _run(settings, half_step, progress and not json_out)
         report = [_report(name, pair, settings) for name, pair in runs.items()]
         if plots:
@@ -110,7 +113,6 @@ def runs_basis(settings):
 def _run(settings, half_step: bool, show: bool) -> dict:
     from .. import registry
     from ..comparison import paper_methods
-    from ..integrators import RK4
     from ..paper import PAPER_LAM0
     from ..problem import Problem
     from ..tracking import PathTracker, start_on_path, track
@@ -119,7 +121,10 @@ def _run(settings, half_step: bool, show: bool) -> dict:
     basis = runs_basis(settings)
     steps_rk4 = integer_at_least(settings["rk4_steps"], "--rk4-steps", 1)
     problem = Problem.create(
-        registry.get_system("chained"), settings["q0"], basis=basis, integrator=RK4(steps_rk4)
+        registry.get_system("chained"),
+        settings["q0"],
+        basis=basis,
+        integrator=make_integrator(settings.get("integrator", "rk4"), steps_rk4),
     )
     path = settings["path"]
     inverses = {m.name: m.inverse for m in paper_methods(basis) if m.step is None}
