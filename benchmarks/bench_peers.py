@@ -65,12 +65,12 @@ class EndoikSingle:
 
     kind = "endoik"
 
-    def __init__(self, name, solver):
+    def __init__(self, name, solver, integrator=None):
         from endoik.paper import paper_problem
 
         self.name = name
         self.solver = solver
-        base = paper_problem("A")
+        base = paper_problem("A", integrator=integrator)
         self.base = base.replace(q0=base.q0[0], target=base.target[0])
         self.build_time = None
 
@@ -95,12 +95,12 @@ class EndoikBatch:
 
     kind = "endoik"
 
-    def __init__(self, name, solver):
+    def __init__(self, name, solver, integrator=None):
         from endoik.paper import paper_problem
 
         self.name = name
         self.solver = solver
-        self.problem = paper_problem()
+        self.problem = paper_problem(integrator=integrator)
         self.build_time = None
 
     def build(self) -> float:
@@ -117,6 +117,7 @@ class EndoikBatch:
 
 
 def endoik_solvers():
+    import endoik as ek
     from endoik.paper import paper_solver
 
     out = [
@@ -132,6 +133,9 @@ def endoik_solvers():
         out.append(EndoikSingle("endoik adaptive step", paper_solver(step=AdaptiveStep())))
     out.append(EndoikBatch("endoik batch of 8, γ = 0.2", paper_solver(gamma=0.2)))
     out.append(EndoikBatch("endoik batch of 8, γ = 1", paper_solver(gamma=1.0)))
+    fast = paper_solver(gamma=1.0, record=False)
+    out.append(EndoikSingle("endoik exact γ = 1, no hist.", fast, ek.Exact()))
+    out.append(EndoikBatch("endoik exact batch 8, γ = 1", fast, ek.Exact()))
     return out
 
 
@@ -238,24 +242,27 @@ def unpinned_worker(repeat: int) -> None:
     print(json.dumps(row))
 
 
-def throughput(count: int, threads: int | None = None) -> dict:
+def throughput(count: int, threads: int | None = None, integrator: str = "rk4") -> dict:
     """Solve ``count`` random states at γ = 1 in a fresh process; rate and memory peak."""
     env = dict(os.environ)
     if threads:
         env["ENDOIK_NUM_THREADS"] = str(threads)
     cmd = [sys.executable, str(Path(__file__).resolve()), "--throughput-worker", str(count)]
+    cmd += ["--throughput-integrator", integrator]
     out = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def throughput_worker(count: int) -> None:
+def throughput_worker(count: int, integrator: str = "rk4") -> None:
     import resource
 
     import endoik as ek
     from endoik._compile import batch_threads
     from endoik.paper import PAPER_LAM0, paper_problem, paper_solver
 
-    problem = paper_problem("A").replace(q0=random_states(count), target=np.zeros((count, 4)))
+    chosen = ek.Exact() if integrator == "exact" else None
+    problem = paper_problem("A", integrator=chosen)
+    problem = problem.replace(q0=random_states(count), target=np.zeros((count, 4)))
     solver = paper_solver(gamma=1.0, record=False)
     sol, first = timed(lambda: ek.solve(problem, solver, PAPER_LAM0))
     runs = [timed(lambda: ek.solve(problem, solver, PAPER_LAM0))[1] for _ in range(3)]
@@ -263,6 +270,7 @@ def throughput_worker(count: int) -> None:
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # kB on Linux
     report = {
         "states": count,
+        "integrator": problem.integrator.name,
         "threads": batch_threads(),
         "backend": machine()["backend"],
         "first_call_s": first,
@@ -293,8 +301,9 @@ def print_table(rows, runs) -> None:
             f"{'throughput, γ = 1':28s} {'threads':>7s} {'solves/s':>10s} {'memory peak MB':>15s}"
         )
         for t in runs:
+            label = f"{t['states']} random" + (", exact" if t.get("integrator") == "exact" else "")
             print(
-                f"{str(t['states']) + ' random states':28s} {t['threads']:7d} "
+                f"{label:28s} {t['threads']:7d} "
                 f"{t['solves_per_s']:10.0f} {t['memory_peak_mb']:15.0f}"
                 f"   ({t['converged']}/{t['states']} converged, {t['backend']})"
             )
@@ -333,11 +342,15 @@ def main() -> None:
         default=True,
         help="measure single solves pinned to one core (default: on)",
     )
+    parser.add_argument(
+        "--exact-throughput", default="100000,1000000", help="batch sizes with the exact map"
+    )
     parser.add_argument("--throughput-worker", type=int, default=None, help=argparse.SUPPRESS)
+    parser.add_argument("--throughput-integrator", default="rk4", help=argparse.SUPPRESS)
     parser.add_argument("--unpinned-worker", type=int, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.throughput_worker:
-        throughput_worker(args.throughput_worker)
+        throughput_worker(args.throughput_worker, args.throughput_integrator)
         return
     if args.unpinned_worker:
         unpinned_worker(args.unpinned_worker)
@@ -349,6 +362,8 @@ def main() -> None:
         if n == min(sizes):
             runs.append(throughput(n, threads=1))
         runs.append(throughput(n))
+    for n in [int(s) for s in args.exact_throughput.split(",") if s.strip()]:
+        runs.append(throughput(n, integrator="exact"))
     extra = unpinned_row(args.repeat) if args.pin else None
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     # Before JAX starts, so that every thread it creates inherits the affinity.
