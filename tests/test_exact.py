@@ -209,6 +209,55 @@ def test_quadrature_rule_is_exact_for_polynomials():
     assert rule.nodes <= (degree + 1) // 2 + 2
 
 
+# --- The power form ------------------------------------------------------------------------
+
+
+def test_power_form_equals_symbolic_integration():
+    """q1' = u1, q2' = u2, q_k' = q1^{k-2}/(k-2)! u2, integrated by SymPy (n = 4)."""
+    basis = ek.FourierBasis((1, 1), T=1.5)
+    t, s = sp.symbols("t s", real=True)
+    u1, u2 = (
+        sum(c * f for c, f in zip(cs, block, strict=True))
+        for cs, block in zip(
+            (
+                [sp.Rational(3, 4), sp.Rational(-1, 2), sp.Rational(1, 4)],
+                [sp.Rational(1, 8), sp.Rational(5, 8), sp.Rational(-3, 8)],
+            ),
+            _sympy_functions(basis, t),
+            strict=True,
+        )
+    )
+    q0 = [sp.Rational(1, 2), sp.Rational(-1, 4), sp.Rational(1, 3), sp.Rational(2, 3)]
+    q1 = q0[0] + sp.integrate(u1.subs(t, s), (s, 0, t))
+    T = sp.nsimplify(basis.T)
+    want = [q1.subs(t, T), q0[1] + sp.integrate(u2.subs(t, s), (s, 0, T))]
+    for k in (3, 4):
+        integrand = sp.expand((q1 ** (k - 2) / sp.factorial(k - 2) * u2).subs(t, s))
+        want.append(q0[k - 1] + sp.integrate(integrand, (s, 0, T)))
+    lam = np.array([0.75, -0.5, 0.25, 0.125, 0.625, -0.375])
+    got = ek.Exact().endpoint(ek.power_form(4), basis, jnp.asarray(np.array(q0, float)), lam)
+    np.testing.assert_allclose(got, [float(sp.N(w, 30)) for w in want], rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.parametrize("basis", BASES[:3], ids=str)
+def test_power_form_against_rk4_and_autodiff(basis):
+    n = 5
+    system = ek.power_form(n)
+    q0, lam = _random(basis, n, 11)
+    q0, lam = jnp.asarray(q0), jnp.asarray(lam)
+    integrator = ek.Exact()
+    q, S = integrator.endpoint_and_sensitivity(system, basis, q0, lam)
+    auto = jax.jacfwd(lambda x: integrator.endpoint(system, basis, q0, x))(lam)
+    np.testing.assert_allclose(S, auto, rtol=1e-12, atol=1e-13)
+    qr, Sr = ek.RK4(2000).endpoint_and_sensitivity(system, basis, q0, lam)
+    np.testing.assert_allclose(q, qr, atol=1e-10)
+    np.testing.assert_allclose(S, Sr, atol=1e-10)
+    t, traj, _ = ek.Exact(points=11).trajectory(system, basis, q0, lam)
+    fine = ek.RK4(10 * 200).trajectory(system, basis, q0, lam)[1]
+    np.testing.assert_allclose(traj, np.asarray(fine)[::200], atol=1e-10)
+    np.testing.assert_allclose(traj[-1], q, atol=1e-13)
+
+
 # --- Declared structure and refusal ----------------------------------------------------------
 
 

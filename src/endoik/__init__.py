@@ -28,7 +28,7 @@ from .solution import Solution
 from .solver import JacobianIK, solve
 from .status import Status
 from .stepping import AdaptiveStep, FixedStep
-from .systems import ControlSystem, chained_form
+from .systems import ControlSystem, chained_form, power_form
 
 __version__ = "0.1.0"
 
@@ -60,6 +60,7 @@ __all__ = [
     "endpoint_and_jacobian",
     "jacobian",
     "pin_to_one_core",
+    "power_form",
     "solve",
     "trajectory",
 ]

@@ -31,7 +31,11 @@ evaluates ``K`` and ``J`` exactly to round-off, so its :meth:`Exact.refined`
 is itself, the verified error equals the error and the integration error is 0.
 It accepts only systems that declare the chained structure
 (``ControlSystem.structure == "chained"``, as :func:`~endoik.systems.chained_form`
-does); any other system is refused with :class:`~endoik.errors.InputError`.
+does) or the power form ``q_k' = q1^{k-2}/(k-2)! u2`` (``"power"``,
+:func:`~endoik.systems.power_form`), whose end point
+``q_k(T) = q_k(0) + ∫ X^{k-2}/(k-2)! u2`` with ``X = q1(0) + U`` is evaluated
+by the same rule; any other system is refused with
+:class:`~endoik.errors.InputError`.
 """
 
 from __future__ import annotations
@@ -49,6 +53,8 @@ from .validate import integer_at_least
 
 CHAINED = "chained"
 """The value of ``ControlSystem.structure`` for the chained form (16) in any dimension."""
+POWER = "power"
+"""The value of ``ControlSystem.structure`` for the power form (``systems.power_form``)."""
 
 _NODE_COUNTS = (4, 6, 8, 10, 12, 14, 16, 20, 24, 28, 32, 40, 48, 56, 64, 80, 96, 112, 128)
 _REFERENCE_NODES = 256
@@ -56,12 +62,12 @@ _AGREEMENT = 64.0 * np.finfo(float).eps
 
 
 def check_system(system, argument: str = "integrator") -> None:
-    """Raise :class:`InputError` unless ``system`` declares the chained structure."""
-    if getattr(system, "structure", None) != CHAINED or system.n_inputs != 2:
+    """Raise :class:`InputError` unless ``system`` declares the chained or the power structure."""
+    if getattr(system, "structure", None) not in (CHAINED, POWER) or system.n_inputs != 2:
         raise InputError(
             argument,
-            "a system in chained form (16) for the exact end-point map (the built-in "
-            "chained, chained-N and car-chained); use RK4 for other systems",
+            "a system in chained form (16) or power form for the exact end-point map (the "
+            "built-in chained, chained-N and car-chained); use RK4 for other systems",
             f"Exact() with the system {getattr(system, 'name', type(system).__name__)!r}",
         )
 
@@ -105,6 +111,7 @@ class _Rule:
     """Nodes on [0, T] and the basis values the exact map contracts, for one ``(basis, n)``."""
 
     weights: np.ndarray  # (G,)
+    phi1: np.ndarray  # (G, p1): Φ1(s_g)
     dphi: np.ndarray  # (G, p1): Φ1(T) − Φ1(s_g)
     phi1_T: np.ndarray  # (p1,): Φ1(T)
     psi: np.ndarray  # (G, p2): input 2's functions at s_g
@@ -120,7 +127,7 @@ def _rule_with(basis, G: int) -> _Rule:
     phi1 = _antiderivatives(basis, s, p1, 0)
     phi1_T = _antiderivatives(basis, np.array(T), p1, 0)
     psi = _functions(basis, 1, s, p2)
-    return _Rule(weights, phi1_T[None] - phi1, phi1_T, psi, weights[:, None] * psi, G)
+    return _Rule(weights, phi1, phi1_T[None] - phi1, phi1_T, psi, weights[:, None] * psi, G)
 
 
 def _moments(rule: _Rule, degree: int) -> np.ndarray:
@@ -184,6 +191,8 @@ def _q0_part(q0, UT, n):
 
 def exact_endpoint(system, basis, q0, lam):
     """``q(T)`` of the chained form, exact to round-off (no time grid)."""
+    if system.structure == POWER:
+        return power_endpoint_and_sensitivity(system, basis, q0, lam, jacobian=False)
     n = system.n_states
     rule = quadrature_rule(basis, n)
     l1, l2 = _split(basis, lam)
@@ -196,6 +205,8 @@ def exact_endpoint(system, basis, q0, lam):
 
 def exact_endpoint_and_sensitivity(system, basis, q0, lam):
     """``(q(T), ∂q(T)/∂λ)`` of the chained form: the polynomial and its exact derivative."""
+    if system.structure == POWER:
+        return power_endpoint_and_sensitivity(system, basis, q0, lam)
     n = system.n_states
     rule = quadrature_rule(basis, n)
     l1, l2 = _split(basis, lam)
@@ -222,6 +233,26 @@ def exact_endpoint_and_sensitivity(system, basis, q0, lam):
     return qT, jnp.concatenate([rows_l1, rows_l2], axis=1)
 
 
+def power_endpoint_and_sensitivity(system, basis, q0, lam, jacobian: bool = True):
+    """The power form ``q_k' = q1^{k-2}/(k-2)! u2``: ``q_k(T) = q_k(0) + ∫ X^{k-2}/(k-2)! u2``
+    with ``X(s) = q1(0) + U(s)``; with ``jacobian`` also ``∂q(T)/∂λ``."""
+    n = system.n_states
+    rule = quadrature_rule(basis, n)
+    l1, l2 = _split(basis, lam)
+    X = q0[0] + rule.phi1 @ l1  # q1(s_g)
+    UT = rule.phi1_T @ l1
+    u2w = rule.wpsi @ l2
+    Pw = _powers(X, n - 2)
+    qT = jnp.concatenate([(q0[0] + UT)[None], q0[1:] + u2w @ Pw])
+    if not jacobian:
+        return qT
+    lower = jnp.concatenate([jnp.zeros((1, Pw.shape[0])), (Pw[:, :-1] * u2w[:, None]).T])
+    rows_l1 = jnp.concatenate([rule.phi1_T[None], lower @ rule.phi1], axis=0)
+    da_dl2 = Pw.T @ rule.wpsi
+    rows_l2 = jnp.concatenate([jnp.zeros((1, da_dl2.shape[1])), da_dl2], axis=0)
+    return qT, jnp.concatenate([rows_l1, rows_l2], axis=1)
+
+
 @functools.lru_cache(maxsize=16)
 def _trajectory_rule(basis, n_states: int, points: int):
     """Nested rules on ``[0, t_k]`` for the grid ``t_k`` (variable upper limit)."""
@@ -242,8 +273,13 @@ def exact_trajectory(system, basis, q0, lam, points: int):
     n = system.n_states
     t, phi1_t, dphi, wpsi, P = _trajectory_rule(basis, n, points)
     l1, l2 = _split(basis, lam)
-    D = dphi @ l1  # (K, G)
     Ut = phi1_t @ l1  # (K,)
+    if system.structure == POWER:
+        X = q0[0] + (phi1_t[:, None, :] - dphi) @ l1  # q1 at the nested nodes
+        a = jnp.einsum("kg,kgm->km", wpsi @ l2, _powers(X, n - 2))
+        q = jnp.concatenate([(q0[0] + Ut)[:, None], q0[1:] + a], axis=1)
+        return jnp.asarray(t), q, jnp.sum(P * lam, axis=-1)
+    D = dphi @ l1  # (K, G)
     a = jnp.einsum("kg,kgm->km", wpsi @ l2, _powers(D, n - 2))  # (K, n-1)
     e = [jnp.ones_like(Ut)]
     for m in range(1, n - 1):
@@ -256,12 +292,12 @@ def exact_trajectory(system, basis, q0, lam, points: int):
 
 @dataclass(frozen=True)
 class Exact:
-    """The exact end-point map of the chained form (16), in any dimension.
+    """The exact end-point map of the chained form (16) (and the power form), in any dimension.
 
     ``K(λ)`` and ``J(λ)`` are evaluated as the polynomial they are (see the
     module docstring): exact to round-off, with no time grid.  Use it like
     :class:`~endoik.integrators.RK4`: ``Problem.create(..., integrator=Exact())``.
-    Only systems with ``structure == "chained"`` are accepted.
+    Only systems with ``structure`` ``"chained"`` or ``"power"`` are accepted.
 
     Parameters
     ----------

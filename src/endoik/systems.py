@@ -47,7 +47,8 @@ class ControlSystem:
     structure : str or None
         A structure the system declares, checked when it is built:
         ``"chained"`` for the chained form (16) in any dimension, which
-        :class:`~endoik.exact.Exact` evaluates exactly.
+        :class:`~endoik.exact.Exact` evaluates exactly; ``"power"`` for the power
+        form (:func:`power_form`).
     """
 
     vector_fields: Callable
@@ -167,18 +168,35 @@ def chained_vector_fields(q):
     return jnp.stack([g1, g2], axis=1)
 
 
+def power_vector_fields(q):
+    """``G(q)`` of the power form: ``g1 = e1``, ``g2 = (0, 1, q1, q1²/2!, …, q1^{n-2}/(n-2)!)``."""
+    n = q.shape[0]
+    g1 = jnp.zeros(n).at[0].set(1.0)
+    tail = [jnp.ones(())]
+    for k in range(1, n - 1):
+        tail.append(tail[-1] * q[0] / k)
+    g2 = jnp.concatenate([jnp.zeros(1), jnp.stack(tail)])
+    return jnp.stack([g1, g2], axis=1)
+
+
+STRUCTURES = {"chained": chained_vector_fields, "power": power_vector_fields}
+"""Structures a system may declare, with the vector fields they stand for."""
+
+
 def _check_structure(G, n, m, structure):
     """A declared structure must hold: ``G`` is compared with it at random states."""
-    if structure != "chained":
-        raise SystemDefinitionError("structure", "None or 'chained'", repr(structure))
+    if structure not in STRUCTURES:
+        raise SystemDefinitionError(
+            "structure", f"None or one of {', '.join(map(repr, STRUCTURES))}", repr(structure)
+        )
     if m != 2 or n < 3:
-        raise SystemDefinitionError("structure", "'chained' needs 2 inputs and n >= 3", (n, m))
+        raise SystemDefinitionError("structure", f"{structure!r}: 2 inputs and n >= 3", (n, m))
     q = np.random.default_rng(0).standard_normal((3, n))
     got = np.stack([np.asarray(G(jnp.asarray(x))) for x in q])
-    want = np.stack([np.asarray(chained_vector_fields(jnp.asarray(x))) for x in q])
+    want = np.stack([np.asarray(STRUCTURES[structure](jnp.asarray(x))) for x in q])
     if not np.allclose(got, want, rtol=1e-12, atol=1e-12):
         raise SystemDefinitionError(
-            "structure", "G equal to the chained form's vector fields (16)", "a different G"
+            "structure", f"G equal to the vector fields of the {structure} form", "a different G"
         )
 
 
@@ -209,6 +227,26 @@ def chained_form(n_states: int = 4) -> ControlSystem:
         default_lam0=lam0,
         default_harmonics=harmonics,
         description=f"{n}-state chained form (eq. 16 for n = 4)",
+    )
+
+
+def power_form(n_states: int = 4) -> ControlSystem:
+    """The power form with two inputs (Murray & Sastry): ``q1' = u1``, ``q2' = u2``,
+    ``q_k' = q1^{k-2}/(k-2)! u2`` for ``k = 3..n``, and ``y = q``.
+
+    Like the chained form it is nilpotent and triangular, so
+    :class:`~endoik.exact.Exact` evaluates its end point exactly.
+    """
+    n = integer_at_least(n_states, "n_states", 3)
+    harmonics = (1, n - 2)
+    return ControlSystem.from_functions(
+        power_vector_fields,
+        n_states=n,
+        structure="power",
+        name=f"power{n}",
+        default_lam0=tuple(_default_chained_lam0(harmonics)),
+        default_harmonics=harmonics,
+        description=f"{n}-state power form",
     )
 
 
