@@ -287,6 +287,7 @@ def test_declared_structure_is_checked():
 def test_refined_is_itself():
     integrator = ek.Exact()
     assert integrator.refined() is integrator and integrator.name == "exact"
+    assert integrator.is_exact and not getattr(ek.RK4(), "is_exact", False)
 
 
 # --- The paper's experiment ------------------------------------------------------------------

@@ -43,6 +43,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import jax.numpy as jnp
 import numpy as np
@@ -307,6 +308,8 @@ class Exact:
     """
 
     points: int = 201
+    is_exact: ClassVar[bool] = True
+    """The end point is exact to round-off: nothing to refine or verify by integration."""
 
     def __post_init__(self):
         enable_x64()
