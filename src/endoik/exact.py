@@ -132,7 +132,12 @@ def _rule_with(basis, G: int) -> _Rule:
 
 
 def _moments(rule: _Rule, degree: int) -> np.ndarray:
-    """``Σ_g w_g ΔΦ_a(s_g)^m ψ_b(s_g)`` for ``m = 0..degree``: the diagonals of ``M_m``."""
+    """``Σ_g w_g ΔΦ_a(s_g)^m ψ_b(s_g)`` for ``m = 0..degree``: the diagonals of ``M_m``.
+
+    The diagonals hold the integrands of the highest degree (Legendre) and the
+    highest frequencies and powers of ``t`` (Fourier) that occur in ``M_m``,
+    so a rule that integrates them to round-off integrates the whole tensor.
+    """
     powers = rule.dphi[None] ** np.arange(degree + 1)[:, None, None]  # (m, G, p1)
     return np.concatenate(
         [np.einsum("mga,gb->mab", powers, rule.wpsi).ravel(), rule.phi1_T, rule.weights @ rule.dphi]
