@@ -2,6 +2,8 @@
 
     python examples/ompl_local_planner.py [--runs 5] [--time 2] [--plot maze.png]
 
+Needs the optional dependencies ``pip install -e ".[planning]"`` (OMPL, Shapely).
+
 The car ``(x, y, θ, φ)`` is solved in chained coordinates with the exact
 end-point map (``car-chained``, ``ek.Exact()``). OMPL's Python bindings accept
 a motion validator written in Python, so PRM is given one that connects two
