@@ -14,6 +14,7 @@ from .affinity import pin_to_one_core
 from .augmenting import AugmentingMap, CoefficientScaling, FunctionMap
 from .bases import Basis, FourierBasis, LegendreBasis
 from .errors import EndoikError, InputError, SolveError, SystemDefinitionError
+from .exact import Exact
 from .implicit import NoDerivativeError
 from .integrators import RK4, Adaptive, Integrator
 from .inverses import (
@@ -31,7 +32,7 @@ from .solution import Solution
 from .solver import JacobianIK, solve
 from .status import Status
 from .stepping import AdaptiveStep, FixedStep, StepResult, StepRule
-from .systems import ControlSystem, chained_form
+from .systems import ControlSystem, chained_form, power_form
 
 __version__ = "0.1.0"
 
@@ -46,6 +47,7 @@ __all__ = [
     "ControlSystem",
     "DampedPseudoinverse",
     "EndoikError",
+    "Exact",
     "ExtendedInverse",
     "ExtendedRightInverse",
     "FixedStep",
@@ -71,6 +73,7 @@ __all__ = [
     "endpoint_and_jacobian",
     "jacobian",
     "pin_to_one_core",
+    "power_form",
     "solve",
     "trajectory",
 ]

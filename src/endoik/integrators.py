@@ -78,14 +78,20 @@ class Integrator(abc.ABC):
     * ``refined()``, the integrator that checks this one's error, and
       ``refinement_gain``, how much it cuts the error (``inf`` for an exact
       map, whose check is itself);
-    * ``name``, for reports.
+    * ``name``, for reports, and ``check(system)``, which refuses a system
+      the integrator cannot evaluate (the exact map needs a chained form).
     """
 
     refinement_gain: float = 16.0
+    is_exact: bool = False
 
     @property
     @abc.abstractmethod
     def name(self) -> str: ...
+
+    def check(self, system) -> None:  # noqa: B027 (a hook: most integrators take any system)
+        """Raise :class:`~endoik.errors.InputError` if this cannot evaluate ``system``."""
+        return None
 
     @abc.abstractmethod
     def refined(self) -> Integrator: ...

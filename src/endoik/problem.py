@@ -99,6 +99,7 @@ class Problem:
             integrator.steps if isinstance(integrator, RK4) else None,
             int(np.prod(batch, dtype=np.int64)),
         )
+        integrator.check(system)
         return cls(q0=q0, target=target, system=system, basis=basis, integrator=integrator)
 
     @property

@@ -44,6 +44,11 @@ class ControlSystem:
         A sensible initial configuration for the system's default basis.
     default_harmonics : tuple of int or None
         Harmonics per input of the default Fourier basis.
+    structure : str or None
+        A structure the system declares, checked when it is built:
+        ``"chained"`` for the chained form (16) in any dimension, which
+        :class:`~endoik.exact.Exact` evaluates exactly; ``"power"`` for the power
+        form (:func:`power_form`).
     """
 
     vector_fields: Callable
@@ -59,6 +64,7 @@ class ControlSystem:
     default_harmonics: tuple[int, ...] | None = None
     description: str = ""
     extras: dict = field(default_factory=dict)
+    structure: str | None = None
 
     @classmethod
     def from_functions(
@@ -75,6 +81,7 @@ class ControlSystem:
         default_harmonics: Sequence[int] | None = None,
         description: str = "",
         extras: dict | None = None,
+        structure: str | None = None,
     ) -> ControlSystem:
         """Build a system from ``G(q) -> (n, m)`` and ``k(q) -> (r,)``.
 
@@ -103,6 +110,8 @@ class ControlSystem:
         if len(k_shape) != 1 or k_shape[0] < 1:
             raise SystemDefinitionError("k", "k(q) of shape (r,) with r >= 1", k_shape)
         m, r = g_shape[1], k_shape[0]
+        if structure is not None:
+            _check_structure(G, n, m, structure)
         states = _names(state_names, n, "q", "state_names")
         inputs = _names(input_names, m, "u", "input_names")
         outputs = _names(output_names, r, "y", "output_names")
@@ -120,6 +129,7 @@ class ControlSystem:
             default_harmonics=None if default_harmonics is None else tuple(default_harmonics),
             description=description,
             extras=dict(extras or {}),
+            structure=structure,
         )
 
     def velocity(self, q, u):
@@ -150,6 +160,46 @@ def _names(names, count, prefix, argument):
     return names
 
 
+def chained_vector_fields(q):
+    """``G(q)`` of the chained form: ``g1 = (1, 0, q2, …, q_{n-1})``, ``g2 = e2``."""
+    n = q.shape[0]
+    g1 = jnp.concatenate([jnp.ones(1), jnp.zeros(1), q[1 : n - 1]])
+    g2 = jnp.zeros(n).at[1].set(1.0)
+    return jnp.stack([g1, g2], axis=1)
+
+
+def power_vector_fields(q):
+    """``G(q)`` of the power form: ``g1 = e1``, ``g2 = (0, 1, q1, q1²/2!, …, q1^{n-2}/(n-2)!)``."""
+    n = q.shape[0]
+    g1 = jnp.zeros(n).at[0].set(1.0)
+    tail = [jnp.ones(())]
+    for k in range(1, n - 1):
+        tail.append(tail[-1] * q[0] / k)
+    g2 = jnp.concatenate([jnp.zeros(1), jnp.stack(tail)])
+    return jnp.stack([g1, g2], axis=1)
+
+
+STRUCTURES = {"chained": chained_vector_fields, "power": power_vector_fields}
+"""Structures a system may declare, with the vector fields they stand for."""
+
+
+def _check_structure(G, n, m, structure):
+    """A declared structure must hold: ``G`` is compared with it at random states."""
+    if structure not in STRUCTURES:
+        raise SystemDefinitionError(
+            "structure", f"None or one of {', '.join(map(repr, STRUCTURES))}", repr(structure)
+        )
+    if m != 2 or n < 3:
+        raise SystemDefinitionError("structure", f"{structure!r}: 2 inputs and n >= 3", (n, m))
+    q = np.random.default_rng(0).standard_normal((3, n))
+    got = np.stack([np.asarray(G(jnp.asarray(x))) for x in q])
+    want = np.stack([np.asarray(STRUCTURES[structure](jnp.asarray(x))) for x in q])
+    if not np.allclose(got, want, rtol=1e-12, atol=1e-12):
+        raise SystemDefinitionError(
+            "structure", f"G equal to the vector fields of the {structure} form", "a different G"
+        )
+
+
 def chained_form(n_states: int = 4) -> ControlSystem:
     """The chained form with two inputs, eq. (16) for ``n_states = 4``.
 
@@ -159,11 +209,6 @@ def chained_form(n_states: int = 4) -> ControlSystem:
     paper's ``λ0`` for n = 4, with the basis ``h = (1, 2)``.
     """
     n = integer_at_least(n_states, "n_states", 3)
-
-    def G(q):
-        g1 = jnp.concatenate([jnp.ones(1), jnp.zeros(1), q[1 : n - 1]])
-        g2 = jnp.zeros(n).at[1].set(1.0)
-        return jnp.stack([g1, g2], axis=1)
 
     lam0 = None
     harmonics = None
@@ -175,12 +220,33 @@ def chained_form(n_states: int = 4) -> ControlSystem:
         harmonics = (1, n - 2)
         lam0 = tuple(_default_chained_lam0(harmonics))
     return ControlSystem.from_functions(
-        G,
+        chained_vector_fields,
         n_states=n,
+        structure="chained",
         name="chained" if n == 4 else f"chained{n}",
         default_lam0=lam0,
         default_harmonics=harmonics,
         description=f"{n}-state chained form (eq. 16 for n = 4)",
+    )
+
+
+def power_form(n_states: int = 4) -> ControlSystem:
+    """The power form with two inputs (Murray & Sastry): ``q1' = u1``, ``q2' = u2``,
+    ``q_k' = q1^{k-2}/(k-2)! u2`` for ``k = 3..n``, and ``y = q``.
+
+    Like the chained form it is nilpotent and triangular, so
+    :class:`~endoik.exact.Exact` evaluates its end point exactly.
+    """
+    n = integer_at_least(n_states, "n_states", 3)
+    harmonics = (1, n - 2)
+    return ControlSystem.from_functions(
+        power_vector_fields,
+        n_states=n,
+        structure="power",
+        name=f"power{n}",
+        default_lam0=tuple(_default_chained_lam0(harmonics)),
+        default_harmonics=harmonics,
+        description=f"{n}-state power form",
     )
 
 

@@ -17,6 +17,7 @@ import typer
 
 from ..errors import InputError
 from ..paper import PAPER_EPS, PAPER_GAMMA, PAPER_STEPS, PAPER_T, PAPER_TOL
+from .integration import integrator_option
 
 _INVERSE_HELP = (
     "Right inverse: extended (closed form F E⁻¹ of eq. 26 for the map 19), pseudo (L²), or "
@@ -47,13 +48,13 @@ def run_solve(
     tol: float = PAPER_TOL,
     max_iter: int = 1000,
     steps: int = PAPER_STEPS,
+    integrator: str = "rk4",
 ) -> SolveRun:
     """Check the options (as the command line spells them), solve, and build the report."""
     from .. import registry
     from .._x64 import enable_x64
     from ..bases import FourierBasis
     from ..drawing import Motion
-    from ..integrators import RK4
     from ..problem import Problem
     from ..resources import check_problem
     from ..solver import JacobianIK, solve
@@ -67,6 +68,7 @@ def run_solve(
         tolerance,
     )
     from .common import parse_vector
+    from .integration import make_integrator
 
     enable_x64()
     entry = registry.resolve(system, "--system")
@@ -77,6 +79,7 @@ def run_solve(
     eps = regularisation(eps, "--eps")
     steps = integer_at_least(steps, "--steps", 1)
     max_iter = iteration_limit(max_iter, "--max-iter")
+    integration = make_integrator(integrator, steps, sys_)
     inverse_name = entry.default_inverse if inverse is None else inverse.strip().lower()
     if inverse_name not in registry.INVERSES:
         raise InputError("--inverse", f"one of {', '.join(registry.INVERSES)}", repr(inverse))
@@ -134,7 +137,7 @@ def run_solve(
         )
     inv = registry.make_inverse(inverse_name, fourier, r, eps, argument="--inverse")
 
-    problem = Problem.create(sys_, q0_solver, target_solver, basis=fourier, integrator=RK4(steps))
+    problem = Problem.create(sys_, q0_solver, target_solver, basis=fourier, integrator=integration)
     solver = JacobianIK(inv, gamma=gamma, tol=tol, max_iter=max_iter)
     start = time.perf_counter()
     sol = solve(problem, solver, lam_start)
@@ -229,6 +232,7 @@ def register(app) -> None:
         tol: float = typer.Option(PAPER_TOL, "--tol", help="Stop when ‖e‖ < tol, 1e-15 ≤ tol ≤ 1."),
         max_iter: int = typer.Option(1000, "--max-iter", help="Iteration limit."),
         steps: int = typer.Option(PAPER_STEPS, "--steps", help="RK4 steps on [0, T], at most 1e6."),
+        integrator: str = integrator_option(),
         plot: str | None = typer.Option(
             None, "--plot", help="Write the path, controls and error to FILE (.png, .pdf, .svg)."
         ),
@@ -247,7 +251,19 @@ def register(app) -> None:
             not json_out,
             "solving",
             lambda: run_solve(
-                system, q0, target, T, basis, lam0, inverse, gamma, eps, tol, max_iter, steps
+                system,
+                q0,
+                target,
+                T,
+                basis,
+                lam0,
+                inverse,
+                gamma,
+                eps,
+                tol,
+                max_iter,
+                steps,
+                integrator,
             ),
         )
         drawable = bool(np.all(np.isfinite(run.motion.states)))
@@ -362,6 +378,12 @@ def _animate(motion, path, animate_motion, quiet: bool):
         animate_motion(motion, path, progress=tick)
 
 
+def _verified_by(report: dict) -> str:
+    if report.get("integrator") == "exact":
+        return "exact end-point map, exact to round-off"
+    return f"the refined check of {report['integrator']}"
+
+
 def print_report(report: dict) -> None:
     """A short human-readable summary of a solve."""
     from rich.console import Console
@@ -380,8 +402,8 @@ def print_report(report: dict) -> None:
         ("error ‖e‖", f"{report['error']:.4e}"),
         (
             "verified error",
-            f"{report['verified_error']:.4e} (refined integrator; integration error "
-            f"{report['integration_error']:.2e}, {report['integrator']})",
+            f"{report['verified_error']:.4e} ({_verified_by(report)}; integration error "
+            f"{report['integration_error']:.2e})",
         ),
         ("q0", vec(report["q0"])),
         ("target", vec(report["target"])),
