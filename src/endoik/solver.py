@@ -16,6 +16,7 @@ whole loop is one ``lax.while_loop`` inside ``jit``; batches run under ``vmap``.
 
 from __future__ import annotations
 
+import weakref
 from concurrent.futures import ThreadPoolExecutor
 
 import equinox as eqx
@@ -141,20 +142,24 @@ def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) ->
         is differentiable for extended inverses: see :func:`traced_solve`.
     """
     enable_x64()
-    if is_traced((problem, solver, lam0)):
+    if is_traced((problem.q0, problem.target, lam0, _parts(solver)[0])):
         if throw:
             raise InputError("throw", "False inside jit/vmap/grad (a traced status)", throw)
         return traced_solve(problem, solver, lam0)
     lam0 = problem.basis.check_lam(lam0)
     batch = np.broadcast_shapes(problem.batch_shape, lam0.shape[:-1])
-    p = problem.basis.size
-    flat = int(np.prod(batch))
-    q0 = np.broadcast_to(problem.q0, batch + problem.q0.shape[-1:]).reshape(flat, -1)
-    target = np.broadcast_to(problem.target, batch + problem.target.shape[-1:])
-    lam = np.broadcast_to(lam0, batch + (p,)).reshape(flat, p)
-    flat_problem = problem.replace(q0=q0, target=target.reshape(flat, -1))
-    raw = _solve_refining(flat_problem, solver, lam, single=not batch)
-    raw = jax.tree_util.tree_map(lambda x: x.reshape(batch + x.shape[1:]), raw)
+    if not batch:
+        raw = _solve_refining(problem, solver, lam0[None], single=True)
+        raw = {k: v[0] for k, v in raw.items()}
+    else:
+        p = problem.basis.size
+        flat = int(np.prod(batch))
+        q0 = np.broadcast_to(problem.q0, batch + problem.q0.shape[-1:]).reshape(flat, -1)
+        target = np.broadcast_to(problem.target, batch + problem.target.shape[-1:])
+        lam = np.broadcast_to(lam0, batch + (p,)).reshape(flat, p)
+        flat_problem = problem.replace(q0=q0, target=target.reshape(flat, -1))
+        raw = _solve_refining(flat_problem, solver, lam, single=False)
+        raw = {k: v.reshape(batch + v.shape[1:]) for k, v in raw.items()}
     sol = Solution.from_raw(raw, solver, problem)
     if throw and not np.all(sol.success):
         raise SolveError(sol.summary(), sol)
@@ -197,6 +202,9 @@ def traced_solve(problem, solver, lam0) -> Solution:
 def _solve_refining(problem, solver, lam, *, single: bool) -> dict:
     """Solve a flat batch; re-solve the ``inaccurate`` runs with a refined integrator.
 
+    ``single``: ``problem`` is unbatched and ``lam`` is one row (shape ``(1, p)``);
+    the results still carry a leading axis of length 1.
+
     Each stage continues from the λ the last one reached, on the refined
     integrator (twice the RK4 steps), until every run is decided or
     ``solver.refinements`` stages are spent.  The runs' histories are joined
@@ -214,7 +222,7 @@ def _solve_refining(problem, solver, lam, *, single: bool) -> dict:
         if level == 1:
             raw = {k: np.array(v) for k, v in raw.items()}  # writable copies
         stage = stage.replace(integrator=stage.integrator.refined())
-        part = stage.replace(q0=problem.q0[todo], target=problem.target[todo])
+        part = stage if single else stage.replace(q0=problem.q0[todo], target=problem.target[todo])
         more = _solve_stage(part, solver, raw["lam"][todo], single)
         _merge_stage(raw, more, todo, level, single)
     return raw
@@ -222,10 +230,7 @@ def _solve_refining(problem, solver, lam, *, single: bool) -> dict:
 
 def _solve_stage(problem, solver, lam, single: bool) -> dict:
     if single:
-        one = _solve_one(
-            problem.replace(q0=problem.q0[0], target=problem.target[0]), solver, lam[0]
-        )
-        return {k: np.asarray(v)[None] for k, v in jax.device_get(one).items()}
+        return {k: v[None] for k, v in _solve_one(problem, solver, lam[0]).items()}
     return _solve_flat(problem, solver, lam)
 
 
@@ -278,31 +283,112 @@ def _solve_flat(problem, solver, lam):
         min(batch_threads(), size // (THREAD_MIN_BATCH // 2)) if size >= THREAD_MIN_BATCH else 1
     )
     if threads <= 1:
-        return jax.tree_util.tree_map(np.asarray, _solve_batch(problem, solver, lam))
+        return _solve_batch(problem, solver, lam)
     share = -(-size // threads)
     index = np.minimum(np.arange(threads * share), size - 1).reshape(threads, share)
     parts = [(problem.replace(q0=problem.q0[i], target=problem.target[i]), lam[i]) for i in index]
     with ThreadPoolExecutor(threads) as pool:
-        outs = list(pool.map(lambda a: jax.device_get(_solve_batch(a[0], solver, a[1])), parts))
+        outs = list(pool.map(lambda a: _solve_batch(a[0], solver, a[1]), parts))
     return jax.tree_util.tree_map(lambda *xs: np.concatenate(xs)[:size], *outs)
 
 
+_SCALARS = (
+    "status",
+    "iterations",
+    "function_evaluations",
+    "error",
+    "measure",
+    "min_rcond",
+    "min_measure",
+    "verified_error",
+    "integration_error",
+)
+"""Per-run numbers returned packed in one array (one transfer instead of nine)."""
+_INTEGERS = ("status", "iterations", "function_evaluations")
+
+
+def _pack(out: dict, record: bool) -> dict:
+    """Inside ``jit``: the scalars stacked in ``"scalars"``; no empty histories."""
+    out = dict(out)
+    out["scalars"] = jnp.stack([out.pop(k).astype(jnp.float64) for k in _SCALARS], axis=-1)
+    if not record:
+        for k in _JOINED + ("augmenting_history",):
+            del out[k]
+    return out
+
+
+def _unpack(packed: dict, solver, lam) -> dict:
+    """NumPy arrays of :func:`_pack`'s output, histories restored (empty without ``record``)."""
+    out = jax.device_get(packed)
+    scalars = out.pop("scalars")
+    for i, k in enumerate(_SCALARS):
+        out[k] = scalars[..., i].astype(np.int64) if k in _INTEGERS else scalars[..., i]
+    if not solver.record:
+        lead = lam.shape[:-1] + (0,)
+        out.update({k: np.empty(lead) for k in _JOINED[:3]})
+        out["lam_history"] = np.empty(lead + lam.shape[-1:])
+        out["augmenting_history"] = np.empty(lead + (0,))
+    return out
+
+
+class _Static:
+    """The static part of a solver as a ``jit`` static argument, its hash computed once.
+
+    ``jit`` hashes (and on a hit compares) its static arguments on every call;
+    an equinox module hashes by flattening itself, a cost per solve.
+    """
+
+    __slots__ = ("tree", "_hash")
+
+    def __init__(self, tree):
+        self.tree = tree
+        self._hash = hash(tree)
+
+    def __hash__(self):
+        return self._hash
+
+    def __eq__(self, other):
+        return self is other or (isinstance(other, _Static) and bool(self.tree == other.tree))
+
+
 def _run_batch(problem, dynamic, static, lam0):
-    solver = eqx.combine(dynamic, static)
-    return map_in_chunks(lambda p, lam: _run(p, solver, lam), (problem, lam0), batch_chunk())
+    solver = eqx.combine(dynamic, static.tree)
+    out = map_in_chunks(lambda p, lam: _run(p, solver, lam), (problem, lam0), batch_chunk())
+    return _pack(out, solver.record)
 
 
-_jit_one = jit(lambda p, dynamic, static, lam0: _run(p, eqx.combine(dynamic, static), lam0), (2,))
+def _run_one(problem, dynamic, static, lam0):
+    solver = eqx.combine(dynamic, static.tree)
+    return _pack(_run(problem, solver, lam0), solver.record)
+
+
+_jit_one = jit(_run_one, static_argnums=(2,))
 _jit_batch = jit(_run_batch, static_argnums=(2,))
 
-
-def _solve_one(problem, solver, lam0):
-    """One compiled run; the solver's array leaves are data, the rest is static."""
-    return _jit_one(problem, *eqx.partition(solver, eqx.is_array), lam0)
+_PARTITIONS: dict = {}
 
 
-def _solve_batch(problem, solver, lam0):
-    return _jit_batch(problem, *eqx.partition(solver, eqx.is_array), lam0)
+def _parts(solver):
+    """``(array leaves, static rest)`` of the solver, kept while it lives (it is immutable)."""
+    hit = _PARTITIONS.get(id(solver))
+    if hit is not None and hit[0]() is solver:
+        return hit[1]
+    if len(_PARTITIONS) > 256:
+        _PARTITIONS.clear()
+    dynamic, static = eqx.partition(solver, eqx.is_array)
+    # On the device once: not a transfer of every setting at every call.
+    parts = (jax.device_put(dynamic), _Static(static))
+    _PARTITIONS[id(solver)] = (weakref.ref(solver), parts)
+    return parts
+
+
+def _solve_one(problem, solver, lam0) -> dict:
+    """One compiled run as NumPy arrays; the solver's array leaves are data, the rest static."""
+    return _unpack(_jit_one(problem, *_parts(solver), lam0), solver, lam0)
+
+
+def _solve_batch(problem, solver, lam0) -> dict:
+    return _unpack(_jit_batch(problem, *_parts(solver), lam0), solver, lam0)
 
 
 def _run(problem, solver: JacobianIK, lam0, *, on_leaf: bool = False):
