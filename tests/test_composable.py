@@ -215,3 +215,20 @@ def test_replace_keeps_settings_as_data():
     solver = paper_solver()
     faster = replace(solver, gamma=0.7)
     assert float(faster.gamma) == 0.7 and faster.inverse == solver.inverse
+
+
+def test_second_derivatives_are_implicit_too(point_a, basis):
+    """d²E/ds² of the plan's control energy along a line of targets, against differences."""
+    solver = paper_solver(gamma=1.0)
+    gram = jnp.asarray(np.diag(basis.gram()))
+    b = jnp.array([0.0, 1.0, 0.0, 0.5])
+
+    def energy(s):
+        lam = ek.solve(point_a.replace(target=s * b), solver, PAPER_LAM0).lam
+        return jnp.sum(gram * lam * lam)
+
+    slope = jax.jit(jax.grad(energy))
+    curvature = float(jax.jit(jax.grad(jax.grad(energy)))(0.3))
+    h = 1e-4
+    fd = (float(slope(0.3 + h)) - float(slope(0.3 - h))) / (2 * h)
+    assert curvature == pytest.approx(fd, rel=1e-6)

@@ -113,16 +113,18 @@ def _on_leaf(static, lam_star, data):
 def _on_leaf_jvp(static, primals, tangents):
     lam_star, data = primals
     _, d_data = tangents
-    lam_star = jax.lax.stop_gradient(lam_star)
+    # λ* as a function of the data again (not a constant), so that the tangent
+    # below is itself differentiable: second derivatives are implicit too.
+    lam = _on_leaf(static, lam_star, data)
 
     def R(d):
         problem, augmenting_map, lam0 = eqx.combine(d, static)
-        return _residual(problem, augmenting_map, lam_star, lam0)
+        return _residual(problem, augmenting_map, lam, lam0)
 
     _, dR = jax.jvp(R, (data,), (d_data,))
-    problem, augmenting_map, _ = eqx.combine(jax.lax.stop_gradient(data), static)
-    _, _, Jbar = _extended_jacobian(problem, augmenting_map, lam_star)
-    return lam_star, -jnp.linalg.solve(Jbar, dR)
+    problem, augmenting_map, _ = eqx.combine(data, static)
+    _, _, Jbar = _extended_jacobian(problem, augmenting_map, lam)
+    return lam, -jnp.linalg.solve(Jbar, dR)
 
 
 @jax.custom_jvp
