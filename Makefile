@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test lint format bench bench-peers bench-atlas clean
+.PHONY: setup demo test fuzz lint format bench bench-peers bench-atlas clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,6 +21,10 @@ demo: $(STAMP)
 ## The whole test suite (ruff first).
 test: $(STAMP) lint
 	$(PY) -m pytest
+
+## The property tests with random seeds and 20 times their examples (for hunting bugs).
+fuzz: $(STAMP)
+	HYPOTHESIS_PROFILE=fuzz $(PY) -m pytest -m hypothesis
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

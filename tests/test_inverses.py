@@ -8,7 +8,7 @@ import math
 import jax
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -42,8 +42,7 @@ def test_identity_and_annihilation(make_problem, paper_map, lam, q0):
     DH = np.asarray(jax.jacfwd(paper_map)(lam))
     for inverse in (ek.ExtendedInverse(paper_map), ek.ClosedFormExtendedInverse(paper_map)):
         res = inverse(problem, lam, J)
-        if res.rcond < 1e-10:  # an algorithmic singularity: the inverse does not exist
-            continue
+        assume(res.rcond >= 1e-10)  # else an algorithmic singularity: no inverse exists
         X = np.asarray(res.matrix)
         cond = 1.0 / float(res.rcond)
         np.testing.assert_allclose(J @ X, np.eye(4), atol=1e-12 * cond)  # eq. (14)
@@ -57,8 +56,7 @@ def test_closed_form_equals_generic(make_problem, paper_map, lam, q0):
     J = jac(problem, lam)
     generic = ek.ExtendedInverse(paper_map)(problem, lam, J)
     closed = ek.ClosedFormExtendedInverse(paper_map)(problem, lam, J)
-    if closed.rcond < 1e-8:
-        return
+    assume(closed.rcond >= 1e-8)  # away from the algorithmic singularities
     scale = np.abs(np.asarray(closed.matrix)).max()
     np.testing.assert_allclose(
         np.asarray(closed.matrix),
@@ -154,8 +152,7 @@ def test_extended_inverse_for_an_arbitrary_map(make_problem, lam, q0):
     problem = make_problem(q0)
     J = jac(problem, lam)
     res = ek.ExtendedInverse(nonlinear_map)(problem, lam, J)
-    if res.rcond < 1e-10:
-        return
+    assume(res.rcond >= 1e-10)  # where J and DH together have full rank
     X = np.asarray(res.matrix)
     DH = np.asarray(jax.jacfwd(nonlinear_map)(lam))
     cond = 1.0 / float(res.rcond)

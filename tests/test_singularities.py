@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import endoik as ek
@@ -52,20 +52,68 @@ def test_formula_and_solver_roots_agree(paper_roots):
     lam12=st.floats(-0.5, 0.5),
     log_eps=st.floats(-8.0, -2.0),
 )
+# A close pair next to the exact zero at λ10 = 0 (three roots within 1e-6).
+@example(lam10=-0.5, lam11=0.0, lam12=1e-05, log_eps=-2.0)
+# |λ11| = |λ12|: λ10 = 0 is a root of even multiplicity.
+@example(lam10=-1.0, lam11=0.5, lam12=0.5, log_eps=-2.0)
+# λ11 = λ12 = 0: a triple root at 0, which Brent's method bisects towards for long.
+@example(lam10=-1.0, lam11=0.0, lam12=0.0, log_eps=-5.0)
 def test_roots_are_sign_changes_for_any_lam0_and_eps(lam10, lam11, lam12, log_eps):
     lam0 = np.array(PAPER_LAM0)
     lam0[:3] = lam10, lam11, lam12
     eps = 10.0**log_eps
+
+    def det(x):
+        return sing.det_e_formula(x, lam0, eps)
+
     found = sing.algorithmic_singularities(lam0, eps, method="formula")
-    for r in found.roots:
-        assert _changes_sign(lambda x: sing.det_e_formula(x, lam0, eps), r)
+    # Every root is a sign change, except those flagged even: exact zeros without one.
+    even = np.isin(found.roots, found.even)
+    for r, is_even in zip(found.roots, even, strict=True):
+        if is_even:
+            assert det(np.array([r]))[0] == 0.0
+            assert not _changes_sign(det, r)
+        else:
+            assert _changes_sign(det, r)
+    # λ10 = 0 is always a root (the factor λ10 of eq. 30).  The other factor is
+    # ε(λ12² − λ11²)√(ε + λ010²) at λ10 = 0 and has slope −6λ12(ε + λ010²)√ε there:
+    # a double root when |λ11| = |λ12| ≠ 0, a triple one (a sign change) when both are 0.
+    assert found.at_zero.size == 1
+    assert (found.even.size == 1) == (abs(lam11) == abs(lam12) != 0.0)
+    np.testing.assert_array_equal(found.even, found.at_zero[: found.even.size])
     # Between consecutive roots (and beyond them) det E keeps one sign on a fine grid.
     edges = np.concatenate([[-1.0], found.roots, [1.0]])
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         x = np.linspace(a, b, 203)[1:-1]
-        d = sing.det_e_formula(x, lam0, eps)
+        d = det(x)
         d = d[np.abs(d) > 1e-12 * np.abs(d).max()]
         assert np.all(d > 0) or np.all(d < 0)
+
+
+def test_find_roots_exact_zero_does_not_mask_its_neighbouring_cell():
+    # f = x (x - 0.3): the root 0 is on the grid, 0.3 inside the cell (0, 0.5).
+    grid = np.linspace(-1.0, 1.0, 5)
+    roots, odd = sing.find_roots(lambda x: x * (x - 0.3), grid, with_parity=True)
+    np.testing.assert_allclose(roots, [0.0, 0.3], rtol=1e-12, atol=1e-15)
+    assert odd.all()
+
+
+def test_find_roots_flags_an_even_root_on_the_grid():
+    grid = np.linspace(-1.0, 1.0, 9)
+    roots, odd = sing.find_roots(lambda x: x**2 * (x - 0.7), grid, with_parity=True)
+    np.testing.assert_allclose(roots, [0.0, 0.7], rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(odd, [False, True])
+
+
+def test_find_roots_returns_a_close_pair_whole():
+    # Two roots 1e-4 apart, far inside one cell of width 0.25: no sign change on the grid.
+    grid = np.linspace(-1.0, 1.0, 9)
+    a, b = 0.1, 0.1 + 1e-4
+    roots, odd = sing.find_roots(lambda x: (x - a) * (x - b), grid, with_parity=True)
+    np.testing.assert_allclose(roots, [a, b], rtol=1e-10)
+    assert odd.all()
+    # Shifted above 0 the dip does not reach it: neither root, never one alone.
+    assert sing.find_roots(lambda x: (x - a) * (x - b) + 1e-8, grid).size == 0
 
 
 def test_find_roots_of_a_known_cubic():

@@ -19,19 +19,20 @@ eq. 31).  On this one-parameter family ``det E`` (eq. 25) is a function of
   (the paper's basis ``h = (1, 2)`` only).
 
 :func:`algorithmic_singularities` finds the zeros by bracketing sign changes
-on a grid dense around 0 and refining each with Brent's method.
+on a grid dense around 0 and refining each with Brent's method; exact zeros
+and close pairs of roots are handled as :func:`find_roots` states.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache, partial
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from ._x64 import enable_x64
 from .augmenting import CoefficientScaling
@@ -191,25 +192,137 @@ def default_grid(lam0=None, eps: float | None = None, points: int = 4001) -> np.
     reach = 10.0 * max(abs(float(np.asarray(lam0)[0])), 1.0)
     c = 1e-3 * np.sqrt(eps) if eps > 0 else 1e-9
     s_max = np.arcsinh(reach / c)
-    return c * np.sinh(np.linspace(-s_max, s_max, points | 1))
+    half = c * np.sinh(np.linspace(0.0, s_max, (points | 1) // 2 + 1))
+    return np.concatenate([-half[:0:-1], half])  # symmetric, with 0 exactly
 
 
-def find_roots(f: Callable, grid: Sequence[float]) -> np.ndarray:
-    """Zeros of a scalar function ``f`` bracketed by sign changes on ``grid``.
+def find_roots(f: Callable, grid: Sequence[float], *, with_parity: bool = False):
+    """Zeros of a scalar function ``f`` located from its values on ``grid``.
 
-    ``f`` takes an array of points and returns an array.  Each sign change
-    between neighbours is refined by Brent's method; a grid point where ``f``
-    is exactly 0 is a root.  Roots closer together than the grid spacing can
-    be missed in pairs (no sign change).
+    ``f`` takes an array of points and returns an array of finite values.
+
+    What is returned, and what is promised:
+
+    * **Sign changes.** Between two neighbouring grid points where ``f`` has
+      opposite signs, one root is refined by Brent's method (to a few ulps).
+    * **Exact zeros.** A grid point where ``f`` is exactly 0 is a root.  Its
+      two sides are probed a millionth of the cell away, so a sign change
+      in a cell next to it is still bracketed (it is not masked by the 0).
+      It is a sign change when the probes have opposite signs, otherwise a
+      root of even multiplicity.
+    * **Close pairs.** Two roots inside the cells around one grid point give
+      no sign change on the grid.  Where ``|f|`` has a local minimum on the
+      grid with no sign change on either side, the extremum of ``f`` between
+      the two neighbours is located (bounded Brent minimisation, to 1e-10 of
+      the interval): if ``f`` has the other sign there, both roots are
+      returned (by Brent's method on each side); if ``f`` is exactly 0
+      there, that point is returned as a root of even multiplicity.  A pair
+      is returned whole or not at all, never one root of it alone, so the
+      number of sign changes returned between two grid points always has the
+      parity of the sign change between their values.
+    * **Roots of even multiplicity** (``f`` touches 0 without changing sign)
+      are returned only where ``f`` evaluates to exactly 0, on the grid or
+      at a located extremum, and are then flagged as not a sign change.
+      Where rounding keeps ``f`` on one side of 0 they cannot be told from a
+      near miss and are not returned; where rounding makes ``f`` cross 0 they
+      come out as a close pair of sign changes.
+    * Missed, therefore: pairs (or any even number of roots) with no
+      local minimum of ``|f|`` on the grid, e.g. more than two roots between
+      three grid points, and pairs closer than the minimisation resolves.
+
+    Consequently every returned root is a sign change of ``f`` or an exact 0
+    of it, and between two consecutive returned roots ``f`` has one sign at
+    every grid point and at every located extremum.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x)`` for an array ``x``, returning an array of the same shape.
+    grid : array (N,)
+        Points to evaluate ``f`` on (sorted here).
+    with_parity : bool
+        Also return, for each root, whether ``f`` changes sign there.
+
+    Returns
+    -------
+    roots : ndarray
+        Increasing.
+    sign_change : ndarray of bool, only with ``with_parity=True``
+        ``False`` for the roots of even multiplicity.
     """
-    x = np.sort(np.asarray(grid, dtype=float))
-    y = np.asarray(f(x), dtype=float)
+    x = np.unique(np.asarray(grid, dtype=float))
+    y = _finite(f(x))
+    found: list[tuple[float, bool]] = []
+
+    def bracket(a, fa, b, fb):
+        if fa * fb < 0.0:
+            # A root of high multiplicity at 0 makes Brent's method bisect down to
+            # xtol: up to ~2100 halvings across the range of floats.
+            r = brentq(
+                _scalar(f), a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=_MAXITER
+            )
+            found.append((r, True))
+
+    for i in np.flatnonzero(y[:-1] * y[1:] < 0.0):
+        bracket(x[i], y[i], x[i + 1], y[i + 1])
+
+    # Exact zeros on the grid: probe both sides so neighbouring cells are not masked.
+    zeros = np.flatnonzero(y == 0.0)
+    if zeros.size:
+        cells = np.diff(x) if x.size > 1 else np.ones(1)
+        below = cells[np.maximum(zeros - 1, 0)]  # at either end: the one cell there
+        above = cells[np.minimum(zeros, cells.size - 1)]
+        left = x[zeros] - 1e-6 * np.where(zeros > 0, below, above)
+        right = x[zeros] + 1e-6 * np.where(zeros < x.size - 1, above, below)
+        probes = _finite(f(np.concatenate([left, right])))
+        p_left, p_right = probes[: zeros.size], probes[zeros.size :]
+        for k, i in enumerate(zeros):
+            if i > 0:
+                bracket(x[i - 1], y[i - 1], left[k], p_left[k])
+            if i < x.size - 1:
+                bracket(right[k], p_right[k], x[i + 1], y[i + 1])
+            found.append((x[i], bool(p_left[k] * p_right[k] < 0.0)))
+
+    # Close pairs: a dip of |f| towards 0 between grid points of one sign.
+    a = np.abs(y)
+    inner = np.arange(1, x.size - 1)
+    dips = inner[
+        (y[inner - 1] * y[inner] > 0.0)
+        & (y[inner] * y[inner + 1] > 0.0)
+        & (a[inner] < a[inner - 1])
+        & (a[inner] <= a[inner + 1])
+    ]
+    for i in dips:
+        s = np.sign(y[i])
+        lo, hi = x[i - 1], x[i + 1]
+        best = minimize_scalar(
+            lambda v, s=s: s * _scalar(f)(v),
+            bounds=(lo, hi),
+            method="bounded",
+            options=dict(xatol=1e-10 * (hi - lo)),
+        )
+        xm = float(best.x)
+        fm = _scalar(f)(xm)
+        if fm == 0.0:
+            found.append((xm, False))
+        elif s * fm < 0.0:
+            bracket(lo, y[i - 1], xm, fm)
+            bracket(xm, fm, hi, y[i + 1])
+
+    found.sort()
+    roots = np.array([r for r, _ in found], dtype=float)
+    odd = np.array([c for _, c in found], dtype=bool)
+    return (roots, odd) if with_parity else roots
+
+
+_MAXITER = 4000
+
+
+def _finite(values) -> np.ndarray:
+    y = np.asarray(values, dtype=float)
     if not np.all(np.isfinite(y)):
         raise InputError("f", "finite values on the grid", "non-finite values")
-    roots = [x[i] for i in np.flatnonzero(y == 0.0)]
-    for i in np.flatnonzero(y[:-1] * y[1:] < 0.0):
-        roots.append(brentq(_scalar(f), x[i], x[i + 1], xtol=1e-300, rtol=4 * np.finfo(float).eps))
-    return np.array(sorted(roots))
+    return y
 
 
 def _scalar(f):
@@ -235,6 +348,11 @@ class SingularityAnalysis:
         ``σ_min(J)`` (L² metric) at each root: the kinematics' own regularity.
     method : str
         ``"formula"`` (SymPy closed form) or ``"numerical"`` (``det(J F)``).
+    even : ndarray
+        The zeros (also in ``roots``) where ``det E`` touches 0 without
+        changing sign, a root of even multiplicity: ``λ10 = 0`` when
+        ``|λ011| = |λ012|``, where the second factor of eq. (30) vanishes
+        too.  See :func:`find_roots` for what is found near such roots.
     """
 
     lam0: tuple[float, ...]
@@ -245,6 +363,7 @@ class SingularityAnalysis:
     algorithmic: np.ndarray
     sigma_min: np.ndarray
     method: str
+    even: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def to_dict(self) -> dict:
         return dict(
@@ -252,6 +371,7 @@ class SingularityAnalysis:
             at_zero=[float(r) for r in self.at_zero],
             algorithmic=[float(r) for r in self.algorithmic],
             sigma_min=[float(s) for s in self.sigma_min],
+            even=[float(r) for r in self.even],
             method=self.method,
             eps=self.eps,
             T=self.T,
@@ -302,7 +422,7 @@ def algorithmic_singularities(
     else:
         raise InputError("method", "'numerical' or 'formula'", repr(method))
     grid = default_grid(lam0, eps) if grid is None else np.asarray(grid, dtype=float)
-    roots = find_roots(f, grid)
+    roots, sign_change = find_roots(f, grid, with_parity=True)
     scale = np.sqrt(eps) if eps > 0 else 1.0
     zero = np.abs(roots) <= 1e-9 * scale
     _, sigma = det_e_numerical(roots, lam0, eps, basis, integrator, with_sigma=True)
@@ -315,6 +435,7 @@ def algorithmic_singularities(
         algorithmic=roots[~zero],
         sigma_min=sigma,
         method=method,
+        even=roots[~sign_change],
     )
 
 
