@@ -1,19 +1,27 @@
-"""The convergence atlas: per-point results, resuming after SIGKILL, losing a worker.
+"""The convergence atlas: per-point results, resuming after SIGKILL or Ctrl-C, losing a
+worker, damaged tiles.
 
 Grids are tiny; the solves that would be slow are shared through module-scoped
 fixtures.  Worker processes and command-line runs share one on-disk
 compilation cache, so only the first process that needs a program compiles it.
+
+No outcome depends on the speed of the machine: an interrupted run is held
+after a given number of finished tiles (:data:`_GATED_CLI`), and a worker is
+killed while it holds a task that waits for it (:data:`_HOLD_ONE_TASK`); the
+tests wait on those events, with a generous timeout only as a safety net.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import select
+import shutil
 import signal
 import subprocess
 import sys
 import threading
-import time
+import warnings
 
 import numpy as np
 import pytest
@@ -30,6 +38,7 @@ from endoik.atlas import (
 )
 from endoik.atlas.build import DEFAULTS, basis_from_spec
 from endoik.atlas.plugin import CompilationCache
+from endoik.atlas.store import DamagedTileWarning
 from endoik.errors import InputError
 
 distributed = pytest.importorskip("distributed")
@@ -106,16 +115,63 @@ def _completed(path) -> int:
         return 0
 
 
-def _cli(args, cache_dir, **kwargs):
+def _cli(args, cache_dir, code="from endoik.cli import main; main()", **kwargs):
     env = dict(os.environ, ENDOIK_CACHE_DIR=str(cache_dir))
     return subprocess.Popen(
-        [sys.executable, "-c", "from endoik.cli import main; main()", *args],
+        [sys.executable, "-c", code, *args],
         env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         **kwargs,
     )
+
+
+SAFETY_NET = 300
+"""Seconds after which a wait for an event gives up (the events come far sooner)."""
+
+_GATED_CLI = """
+import os, sys, threading
+from endoik.atlas.store import AtlasStore
+from endoik.cli import main
+
+fd, after = int(sys.argv[1]), int(sys.argv[2])
+write, written = AtlasStore.write, []
+
+def gated(self, task, result):
+    if len(written) == after:  # hold the run here: `after` tiles are on disk
+        os.write(fd, b"held\\n")
+        threading.Event().wait()
+    write(self, task, result)
+    written.append(task)
+
+AtlasStore.write = gated
+sys.exit(main(sys.argv[3:]))
+"""
+"""``endoik`` that writes ``after`` tiles, says so on the pipe ``fd``, and waits to be ended."""
+
+
+def _gated_cli(args, cache_dir, after: int):
+    """Start the gated command; return it once it holds with ``after`` finished tiles."""
+    read, write = os.pipe()
+    proc = _cli(
+        [str(write), str(after), *args],
+        cache_dir,
+        code=_GATED_CLI,
+        pass_fds=(write,),
+        start_new_session=True,  # its own process group, as a shell job has
+    )
+    os.close(write)
+    try:
+        ready, _, _ = select.select([read], [], [], SAFETY_NET)
+        said = os.read(read, 16) if ready else b""
+    finally:
+        os.close(read)
+    if said != b"held\n":
+        os.killpg(proc.pid, signal.SIGKILL)
+        _, err = proc.communicate()
+        pytest.fail(f"the run did not reach {after} finished tiles: {err[-2000:]}")
+    return proc
 
 
 # -- the solver's per-run minimum of the measure ------------------------------------------
@@ -239,26 +295,41 @@ def test_a_tile_with_data_but_no_completion_flag_is_computed_again(tmp_path, thr
 def test_sigkill_then_rerun_equals_an_uninterrupted_run(tmp_path, cache_dir, slow_reference):
     path = tmp_path / "killed.zarr"
     args = ["atlas", "--out", str(path), *SLOW_CLI, "--workers", "1", "--no-pictures", "--json"]
-    proc = _cli(args, cache_dir, start_new_session=True)
-    deadline = time.monotonic() + 240
-    while _completed(path) < 2 and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
+    done = 2
+    proc = _gated_cli(args, cache_dir, after=done)
     os.killpg(proc.pid, signal.SIGKILL)  # the command, its cluster and its workers
     proc.communicate()
-    done = _completed(path)
-    assert 2 <= done < SLOW_TASKS, f"not interrupted partway ({done} of {SLOW_TASKS} tiles)"
+    assert _completed(path) == done
     # Every chunk file of the finished tiles, as the killed run left it.
     finished = _finished_tile_files(path)
     assert len(finished) >= 2 * done  # at least the status and the flag of each
+    _resume_equals_reference(path, args, cache_dir, slow_reference, done, finished)
 
+
+def test_ctrl_c_keeps_the_finished_tiles_and_exits_130(tmp_path, cache_dir, slow_reference):
+    path = tmp_path / "interrupted.zarr"
+    args = ["atlas", "--out", str(path), *SLOW_CLI, "--workers", "1", "--no-pictures", "--json"]
+    proc = _gated_cli(args, cache_dir, after=1)
+    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C sends: the whole process group
+    out, err = proc.communicate(timeout=SAFETY_NET)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err, err  # neither the command's nor a worker's
+    assert out == ""
+    assert _completed(path) == 1
+    finished = _finished_tile_files(path)
+    _resume_equals_reference(path, args, cache_dir, slow_reference, 1, finished)
+
+
+def _resume_equals_reference(path, args, cache_dir, reference, done, finished):
+    """Run ``args`` again: it computes what is missing, and the store equals ``reference``."""
     rerun = _cli(args, cache_dir)
-    out, err = rerun.communicate(timeout=240)
+    out, err = rerun.communicate(timeout=SAFETY_NET)
     assert rerun.returncode == 0, err
     summary = json.loads(out)
     assert summary["chunks_total"] == SLOW_TASKS
     assert summary["chunks_reused"] == done
     assert summary["chunks_computed"] == SLOW_TASKS - done
-    _assert_same_store(path, slow_reference)
+    _assert_same_store(path, reference)
     # No finished tile was computed, or written, again: its files are the same files.
     for file, stamp in finished.items():
         assert (file.stat().st_ino, file.stat().st_mtime_ns) == stamp, file
@@ -285,21 +356,43 @@ def _finished_tile_files(path) -> dict:
 # -- losing a worker -----------------------------------------------------------------------
 
 
+_HOLD_ONE_TASK = """
+import os
+import distributed
+import endoik.atlas.compute as compute
+
+solve_tile = compute.solve_tile
+
+def held_once(spec_json, setting, tile_row, tile_col):
+    if [setting, tile_row, tile_col] == list(HELD):
+        try:  # the first worker to get this task holds it until it is killed
+            os.close(os.open(FLAG, os.O_CREAT | os.O_EXCL))
+        except FileExistsError:
+            pass
+        else:
+            distributed.Event(EVENT).set()
+            distributed.Event(EVENT + "-never").wait()
+    return solve_tile(spec_json, setting, tile_row, tile_col)
+
+compute.solve_tile = held_once  # what a task's function unpickles to on this worker
+"""
+"""Run in each worker before the sweep: the task ``HELD`` blocks once, on one worker."""
+
+
 def test_a_worker_killed_mid_sweep_does_not_stop_the_sweep(tmp_path, cache_dir, slow_reference):
     path = tmp_path / "worker.zarr"
     spec = make_spec(**SLOW)
+    held, event = (0, 2, 0), "endoik-test-held-task"
     killed = {}
 
-    def kill_a_busy_worker(client):
-        deadline = time.monotonic() + 240
-        while _completed(path) < 2 and time.monotonic() < deadline:
-            time.sleep(0.01)
+    def kill_the_holding_worker(client):
+        if not distributed.Event(event, client=client).wait(timeout=SAFETY_NET):
+            return
         pids = client.run(os.getpid)
         for address, keys in client.processing().items():
-            if keys:
+            if any(str(k).endswith("-{}-{}-{}".format(*held)) for k in keys):
                 killed.update(address=address, keys=list(keys))
                 os.kill(pids[address], signal.SIGKILL)
-                return
 
     with (
         distributed.LocalCluster(
@@ -308,12 +401,59 @@ def test_a_worker_killed_mid_sweep_does_not_stop_the_sweep(tmp_path, cache_dir, 
         distributed.Client(cluster) as client,
     ):
         client.register_plugin(CompilationCache())
-        killer = threading.Thread(target=kill_a_busy_worker, args=(client,))
+        names = dict(HELD=held, FLAG=str(tmp_path / "held"), EVENT=event)
+        client.run(exec, _HOLD_ONE_TASK, names)
+        killer = threading.Thread(target=kill_the_holding_worker, args=(client,))
         killer.start()
         run = run_atlas(spec, path, client=client, progress=False)
         killer.join()
-    assert killed, "no busy worker was found to kill"
+    assert killed, "the worker holding the task was not found"
     assert run.chunks_computed == SLOW_TASKS
+    _assert_same_store(path, slow_reference)
+
+
+# -- damaged tiles -------------------------------------------------------------------------
+
+
+def test_damaged_tiles_are_named_and_computed_again(tmp_path, threads_client, small_atlas):
+    path = tmp_path / "damaged.zarr"
+    shutil.copytree(small_atlas, path)
+    spec = read_spec(path)
+    # Garbage in a data chunk and in a flag, and a chunk file gone.
+    (path / "lam" / "c" / "0" / "1" / "0" / "0").write_bytes(b"\x28\xb5\x2f\xfd garbage")
+    (path / "completed" / "c" / "1" / "2" / "0").write_bytes(b"garbage")
+    (path / "status" / "c" / "1" / "0" / "0").unlink()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        run = run_atlas(spec, path, client=threads_client, progress=False)
+    messages = [str(w.message) for w in caught if issubclass(w.category, DamagedTileWarning)]
+    assert len(messages) == 3, messages
+    for (s, r, c), why in zip(
+        [(0, 1, 0), (1, 0, 0), (1, 2, 0)], ["lam: ", "status: ", "completed: "], strict=True
+    ):
+        named = [m for m in messages if f"(setting {s}, tile row {r}, tile column {c})" in m]
+        assert len(named) == 1 and why in named[0], messages
+    assert (run.chunks_computed, run.chunks_reused) == (3, spec.n_tasks - 3)
+    _assert_same_store(path, small_atlas)
+
+
+def test_resuming_a_store_with_a_damaged_chunk_warns_and_recomputes_it(
+    tmp_path, cache_dir, slow_reference
+):
+    path = tmp_path / "garbage.zarr"
+    shutil.copytree(slow_reference, path)
+    chunk = path / "error" / "c" / "0" / "3" / "0"
+    chunk.write_bytes(os.urandom(chunk.stat().st_size))
+    args = ["atlas", "--out", str(path), *SLOW_CLI, "--workers", "1", "--no-pictures", "--json"]
+    proc = _cli(args, cache_dir)
+    out, err = proc.communicate(timeout=SAFETY_NET)
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err
+    warned = [line for line in err.splitlines() if line.startswith("endoik: warning:")]
+    assert len(warned) == 1, err
+    assert "(setting 0, tile row 3, tile column 0)" in warned[0] and "error" in warned[0]
+    summary = json.loads(out)
+    assert (summary["chunks_computed"], summary["chunks_reused"]) == (1, SLOW_TASKS - 1)
     _assert_same_store(path, slow_reference)
 
 

@@ -79,6 +79,9 @@ def run_atlas(
     spec : AtlasSpec
     path : path-like
         The zarr store; created if absent, resumed if it holds the same sweep.
+        A resumed store's finished tiles are read back first; a damaged one is
+        named in a :class:`~endoik.atlas.store.DamagedTileWarning` and
+        computed again (:meth:`AtlasStore.recover`).
     client : distributed.Client, optional
         Use this client (and its cluster) as it is.
     scheduler : str, optional
@@ -94,6 +97,7 @@ def run_atlas(
         if scheduler is not None or client is not None:
             raise InputError("workers", "no worker count for an existing cluster", workers)
     store = AtlasStore.open(path, spec)
+    store.recover()  # damaged finished tiles: warned about, then computed again
     todo = store.missing()
     reused = spec.n_tasks - len(todo)
     n_workers = 0
@@ -149,11 +153,43 @@ def _connect(client, scheduler, workers):
             dashboard_address=None,
             scheduler_kwargs={"dashboard_address": ":0"},  # no dashboard; any free port
             silence_logs=logging.ERROR,
+            preload=[__name__],  # runs dask_setup in each worker process
         ) as cluster,
         Client(cluster) as c,
     ):
         c.register_plugin(CompilationCache())
-        yield c
+        try:
+            yield c
+        except KeyboardInterrupt:
+            _end_workers(cluster)  # now, rather than once their tasks finish
+            raise
+
+
+def _end_workers(cluster) -> None:
+    """SIGKILL the worker processes of a LocalCluster (nothing of theirs is on disk)."""
+    import signal
+
+    for nanny in list(getattr(cluster, "workers", {}).values()):
+        process = getattr(getattr(nanny, "process", None), "process", None)
+        pid = getattr(process, "pid", None)
+        if pid:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+
+
+def dask_setup(worker) -> None:
+    """Start-up of a worker process of the embedded cluster: it ignores Ctrl-C.
+
+    Ctrl-C sends SIGINT to the whole process group, the workers included.
+    Only the client handles it: it stops the sweep, keeps the finished tiles
+    and closes the cluster, which ends the workers.  (A worker that took the
+    signal itself would die with a traceback of its own.)
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _sweep(client, spec: AtlasSpec, store: AtlasStore, todo, progress: bool):

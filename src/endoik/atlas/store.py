@@ -18,6 +18,13 @@ only once its flag is on disk.  A re-run computes the tiles without a flag and
 overwrites whatever partial data they hold.  Unfinished points read as status
 ``-1`` and NaN.  (This protects against the process being killed; surviving a
 power cut would also need the operating system to flush its caches.)
+
+Every chunk carries a CRC-32C checksum (zstd, then the ``crc32c`` codec).
+:meth:`AtlasStore.recover`, which a resumed sweep runs first, reads every
+finished tile back: a chunk that fails its checksum or does not decode, a
+finished tile whose statuses read as not computed (a chunk file gone), or an
+unreadable ``completed`` flag marks the tile as damaged.  It is reported by
+name with a :class:`DamagedTileWarning` and computed again, never read as data.
 """
 
 from __future__ import annotations
@@ -54,6 +61,21 @@ _DESCRIPTIONS = dict(
 )
 
 
+class DamagedTileWarning(UserWarning):
+    """A finished tile of an atlas store could not be read back; it is computed again."""
+
+
+_SLAB_BYTES = 64 * 2**20
+"""Bytes read at once when checking the finished tiles."""
+
+
+def _codecs() -> dict:
+    """zstd (as zarr's default), then a CRC-32C checksum of each stored chunk."""
+    from zarr.codecs import Crc32cCodec, ZstdCodec
+
+    return {"compressors": (ZstdCodec(level=0), Crc32cCodec())}
+
+
 class AtlasStore:
     """An atlas store on disk for one sweep (create it with :meth:`open`)."""
 
@@ -88,8 +110,92 @@ class AtlasStore:
 
     # -- progress --------------------------------------------------------------------
     def completed(self) -> np.ndarray:
-        """``(settings, tile_rows, tile_cols)`` booleans: which tasks are finished."""
-        return np.asarray(self._arrays["completed"][...]) == 1
+        """``(settings, tile_rows, tile_cols)`` booleans: which tasks are finished.
+
+        A flag that cannot be read counts as not finished (see :meth:`recover`).
+        """
+        return self._flags()[0]
+
+    def _flags(self) -> tuple[np.ndarray, dict]:
+        """The finished flags, and ``{task: reason}`` for the flags that cannot be read."""
+        flags = self._arrays["completed"]
+        try:
+            return np.asarray(flags[...]) == 1, {}
+        except Exception:  # a damaged flag chunk: read the flags one by one
+            pass
+        done = np.zeros(flags.shape, dtype=bool)
+        unreadable = {}
+        for task in self.spec.tasks():
+            try:
+                done[task] = int(flags[task]) == 1
+            except Exception as exc:
+                unreadable[task] = f"completed: {_reason(exc)}"
+        return done, unreadable
+
+    def recover(self) -> list[tuple[tuple[int, int, int], str]]:
+        """Find the damaged finished tiles, warn about each and mark it unfinished.
+
+        Reads every finished tile of every variable back.  A tile is damaged
+        when one of its chunks fails its checksum or does not decode, when
+        its statuses read as not computed although its flag says finished
+        (a chunk file is gone), or when its flag cannot be read.  Each is
+        named in a :class:`DamagedTileWarning`, and its flag is cleared so
+        that :meth:`missing` lists it again.
+
+        Returns
+        -------
+        list of (task, reason)
+            The damaged tiles, in sweep order.
+        """
+        done, damaged = self._flags()
+        for name in _WRITE_ORDER:
+            for task, reason in self._check(name, done).items():
+                damaged.setdefault(task, reason)
+        found = [(t, damaged[t]) for t in self.spec.tasks() if t in damaged]
+        for task, reason in found:
+            s, r, c = task
+            warnings.warn(
+                f"atlas tile (setting {s}, tile row {r}, tile column {c}) of {self.path} "
+                f"is damaged ({reason}); computing it again",
+                DamagedTileWarning,
+                stacklevel=2,
+            )
+            self._arrays["completed"][s, r, c] = 0
+        return found
+
+    def _check(self, name: str, done: np.ndarray) -> dict:
+        """``{task: reason}`` for the finished tiles whose ``name`` chunk is unreadable."""
+        array = self._arrays[name]
+        tr, tc = self.spec.tile_shape
+        n_rows, n_cols = self.spec.tiles_per_setting
+        row_bytes = tr * array.shape[2] * int(np.prod(array.shape[3:])) * array.dtype.itemsize
+        step = max(1, _SLAB_BYTES // max(row_bytes, 1))
+        bad = {}
+        for s in range(done.shape[0]):
+            for r0 in range(0, n_rows, step):
+                r1 = min(r0 + step, n_rows)
+                if not done[s, r0:r1].any():
+                    continue
+                try:
+                    slab = np.asarray(array[s, r0 * tr : r1 * tr])
+                except Exception:  # find the tiles: one by one
+                    slab = None
+                for r in range(r0, r1):
+                    for c in range(n_cols):
+                        if not done[s, r, c]:
+                            continue
+                        rows, cols = self.spec.tile_slices(r, c)
+                        try:
+                            if slab is None:
+                                tile = np.asarray(array[s, rows, cols])
+                            else:
+                                tile = slab[rows.start - r0 * tr : rows.stop - r0 * tr, cols]
+                        except Exception as exc:
+                            bad[(s, r, c)] = f"{name}: {_reason(exc)}"
+                            continue
+                        if name == "status" and np.any(tile == NOT_COMPUTED):
+                            bad[(s, r, c)] = "status: points not computed in a finished tile"
+        return bad
 
     def missing(self) -> list[tuple[int, int, int]]:
         """Tasks still to compute, in sweep order."""
@@ -110,6 +216,15 @@ class AtlasStore:
                 value = full
             self._arrays[name][s, rows, cols] = value
         self._arrays["completed"][s, tile_row, tile_col] = 1
+
+
+def _reason(exc: BaseException) -> str:
+    """Why a chunk could not be read, in a few words."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    if "checksum" in text.lower():
+        return "its chunk fails its CRC-32C checksum"
+    text = text if len(text) <= 100 else text[:97] + "..."
+    return f"its chunk does not decode: {text}"
 
 
 def read_spec(path) -> AtlasSpec:
@@ -162,17 +277,17 @@ def _create(path: Path, spec: AtlasSpec) -> None:
             "function_evaluations": (np.int32, -1),
         }.get(name, (np.float64, np.nan))
         data[name] = (grid_dims, lazy((n_set, n, n), (1, tr, tc), dtype, fill))
-        encoding[name] = {"fill_value": fill}
+        encoding[name] = {"fill_value": fill, **_codecs()}
     data["lam"] = (
         grid_dims + ("coefficient",),
         lazy((n_set, n, n, p), (1, tr, tc, p), float, np.nan),
     )
-    encoding["lam"] = {"fill_value": np.nan}
+    encoding["lam"] = {"fill_value": np.nan, **_codecs()}
     data["completed"] = (
         ("setting", "tile_row", "tile_col"),
         lazy((n_set, tile_rows, tile_cols), (1, 1, 1), np.uint8, 0),
     )
-    encoding["completed"] = {"fill_value": 0}
+    encoding["completed"] = {"fill_value": 0, **_codecs()}
 
     labels = np.full((n_set, p), "", dtype=object)
     lam0 = np.full((n_set, p), np.nan)

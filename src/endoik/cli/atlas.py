@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -171,15 +172,29 @@ def register(app) -> None:
 
 
 def _run(spec, out, scheduler, workers, progress):
+    import warnings
+
     from ..atlas import run_atlas
+    from ..atlas.store import DamagedTileWarning
     from . import fail
 
     try:
         from distributed import KilledWorker
     except ImportError:  # pragma: no cover - distributed is a dependency
         KilledWorker = RuntimeError
+    shown = warnings.showwarning
+
+    def one_line(message, category, *args, **kwargs):
+        if issubclass(category, DamagedTileWarning):
+            print(f"endoik: warning: {message}", file=sys.stderr)
+        else:
+            shown(message, category, *args, **kwargs)
+
     try:
-        return run_atlas(spec, out, scheduler=scheduler, workers=workers, progress=progress)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", DamagedTileWarning)
+            warnings.showwarning = one_line
+            return run_atlas(spec, out, scheduler=scheduler, workers=workers, progress=progress)
     except KilledWorker as exc:
         fail(f"a task failed on every worker it was given to ({exc}); rerun to resume", 1)
 
