@@ -8,7 +8,7 @@ import math
 import jax
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -88,6 +88,8 @@ def test_eq_30_det_E(make_problem, paper_map, lam, q0):
 
 @settings(max_examples=30, deadline=None)
 @given(lam=lam_strategy, q0=q0_strategy, z=arrays(np.float64, 8, elements=st.floats(-1, 1)))
+# z almost in the range of Mᐨ¹Jᵀ: its kernel part is round-off (found by make fuzz).
+@example(lam=np.ones(8), q0=[0.0, 0.0, 0.0, 0.0], z=np.eye(8)[0])
 def test_pseudoinverse_step_is_l2_minimal(make_problem, basis, lam, q0, z):
     """Among all steps s with J s = η, the pseudoinverse's has the least L² norm (metric M)."""
     problem = make_problem(q0)
@@ -102,10 +104,9 @@ def test_pseudoinverse_step_is_l2_minimal(make_problem, basis, lam, q0, z):
     Minv = np.linalg.inv(M)
     z_ker = z - Minv @ J.T @ np.linalg.solve(J @ Minv @ J.T, J @ z)
     np.testing.assert_allclose(J @ z_ker, 0, atol=1e-8 * (1 + np.abs(z).max()) / float(res.rcond))
-    assert (
-        abs(s @ M @ z_ker)
-        <= 1e-8 * np.sqrt(s @ M @ s) * np.sqrt(z_ker @ M @ z_ker) / float(res.rcond) + 1e-14
-    )
+    # z_ker is z minus its projection: it carries a round-off of order ‖z‖/rcond.
+    z_size = np.sqrt(z_ker @ M @ z_ker) + 1e-7 * np.sqrt(z @ M @ z)
+    assert abs(s @ M @ z_ker) <= 1e-8 * np.sqrt(s @ M @ s) * z_size / float(res.rcond)
     assert (s + z_ker) @ M @ (s + z_ker) >= s @ M @ s * (1 - 1e-12)
 
 

@@ -58,6 +58,8 @@ def test_formula_and_solver_roots_agree(paper_roots):
 @example(lam10=-1.0, lam11=0.5, lam12=0.5, log_eps=-2.0)
 # λ11 = λ12 = 0: a triple root at 0, which Brent's method bisects towards for long.
 @example(lam10=-1.0, lam11=0.0, lam12=0.0, log_eps=-5.0)
+# |λ11| = |λ12| ≠ 0 with x* ≈ 1e-133, far below any grid: 0 counts as a sign change.
+@example(lam10=-1.0, lam11=8.849520858055231e-133, lam12=8.849520858055231e-133, log_eps=-2.0)
 def test_roots_are_sign_changes_for_any_lam0_and_eps(lam10, lam11, lam12, log_eps):
     lam0 = np.array(PAPER_LAM0)
     lam0[:3] = lam10, lam11, lam12
@@ -75,12 +77,15 @@ def test_roots_are_sign_changes_for_any_lam0_and_eps(lam10, lam11, lam12, log_ep
             assert not _changes_sign(det, r)
         else:
             assert _changes_sign(det, r)
-    # λ10 = 0 is always a root (the factor λ10 of eq. 30).  The other factor is
-    # ε(λ12² − λ11²)√(ε + λ010²) at λ10 = 0 and has slope −6λ12(ε + λ010²)√ε there:
-    # a double root when |λ11| = |λ12| ≠ 0, a triple one (a sign change) when both are 0.
-    assert found.at_zero.size == 1
-    assert (found.even.size == 1) == (abs(lam11) == abs(lam12) != 0.0)
-    np.testing.assert_array_equal(found.even, found.at_zero[: found.even.size])
+    # λ10 = 0 is always a root (the factor λ10 of eq. 30), and the only exact zero.
+    assert 0.0 in found.at_zero
+    assert found.even.size == 0 or found.even.tolist() == [0.0]
+    # At |λ11| = |λ12|, det E ∝ λ10²(8λ10√(ε + λ010²) − 6λ12√(ε + λ10²)): a double root
+    # at 0 and a simple one at x*.  Where x* is resolved, 0 is flagged even and x* found.
+    x_star = 6 * lam12 * np.sqrt(eps) / np.sqrt(64 * (eps + lam10**2) - 36 * lam12**2)
+    if abs(lam11) == abs(lam12) and abs(x_star) > 1e-6 * np.sqrt(eps):
+        assert found.even.tolist() == [0.0]
+        assert np.min(np.abs(found.roots - x_star)) <= 1e-9 * abs(x_star)
     # Between consecutive roots (and beyond them) det E keeps one sign on a fine grid.
     edges = np.concatenate([[-1.0], found.roots, [1.0]])
     for a, b in zip(edges[:-1], edges[1:], strict=True):
@@ -88,6 +93,12 @@ def test_roots_are_sign_changes_for_any_lam0_and_eps(lam10, lam11, lam12, log_ep
         d = det(x)
         d = d[np.abs(d) > 1e-12 * np.abs(d).max()]
         assert np.all(d > 0) or np.all(d < 0)
+
+
+def test_find_roots_of_tiny_values():
+    # Neighbouring values of 1e-200: their product underflows to 0, their signs do not.
+    roots = sing.find_roots(lambda x: 1e-200 * (x - 0.3) * (x + 0.55), np.linspace(-1, 1, 11))
+    np.testing.assert_allclose(roots, [-0.55, 0.3], rtol=1e-12)
 
 
 def test_find_roots_exact_zero_does_not_mask_its_neighbouring_cell():

@@ -209,7 +209,9 @@ def find_roots(f: Callable, grid: Sequence[float], *, with_parity: bool = False)
       two sides are probed a millionth of the cell away, so a sign change
       in a cell next to it is still bracketed (it is not masked by the 0).
       It is a sign change when the probes have opposite signs, otherwise a
-      root of even multiplicity.
+      root of even multiplicity (at the probes' resolution: roots closer to
+      it than the probes count with it, e.g. a double root and a simple one
+      1e-133 away make one sign change).
     * **Close pairs.** Two roots inside the cells around one grid point give
       no sign change on the grid.  Where ``|f|`` has a local minimum on the
       grid with no sign change on either side, the extremum of ``f`` between
@@ -255,7 +257,7 @@ def find_roots(f: Callable, grid: Sequence[float], *, with_parity: bool = False)
     found: list[tuple[float, bool]] = []
 
     def bracket(a, fa, b, fb):
-        if fa * fb < 0.0:
+        if np.sign(fa) * np.sign(fb) < 0.0:  # signs, not products: those can underflow
             # A root of high multiplicity at 0 makes Brent's method bisect down to
             # xtol: up to ~2100 halvings across the range of floats.
             r = brentq(
@@ -263,7 +265,8 @@ def find_roots(f: Callable, grid: Sequence[float], *, with_parity: bool = False)
             )
             found.append((r, True))
 
-    for i in np.flatnonzero(y[:-1] * y[1:] < 0.0):
+    sign = np.sign(y)
+    for i in np.flatnonzero(sign[:-1] * sign[1:] < 0.0):
         bracket(x[i], y[i], x[i + 1], y[i + 1])
 
     # Exact zeros on the grid: probe both sides so neighbouring cells are not masked.
@@ -281,14 +284,14 @@ def find_roots(f: Callable, grid: Sequence[float], *, with_parity: bool = False)
                 bracket(x[i - 1], y[i - 1], left[k], p_left[k])
             if i < x.size - 1:
                 bracket(right[k], p_right[k], x[i + 1], y[i + 1])
-            found.append((x[i], bool(p_left[k] * p_right[k] < 0.0)))
+            found.append((x[i], bool(np.sign(p_left[k]) * np.sign(p_right[k]) < 0.0)))
 
     # Close pairs: a dip of |f| towards 0 between grid points of one sign.
     a = np.abs(y)
     inner = np.arange(1, x.size - 1)
     dips = inner[
-        (y[inner - 1] * y[inner] > 0.0)
-        & (y[inner] * y[inner + 1] > 0.0)
+        (sign[inner - 1] * sign[inner] > 0.0)
+        & (sign[inner] * sign[inner + 1] > 0.0)
         & (a[inner] < a[inner - 1])
         & (a[inner] <= a[inner + 1])
     ]
