@@ -90,6 +90,8 @@ def test_eq_30_det_E(make_problem, paper_map, lam, q0):
 @given(lam=lam_strategy, q0=q0_strategy, z=arrays(np.float64, 8, elements=st.floats(-1, 1)))
 # z almost in the range of Mᐨ¹Jᵀ: its kernel part is round-off (found by make fuzz).
 @example(lam=np.ones(8), q0=[0.0, 0.0, 0.0, 0.0], z=np.eye(8)[0])
+# z of 1e-260: z·M·z underflows to 0 (found by make fuzz).
+@example(lam=np.ones(8), q0=[0.0, 0.0, 0.0, 0.0], z=np.full(8, 2.45740542e-260))
 def test_pseudoinverse_step_is_l2_minimal(make_problem, basis, lam, q0, z):
     """Among all steps s with J s = η, the pseudoinverse's has the least L² norm (metric M)."""
     problem = make_problem(q0)
@@ -100,6 +102,8 @@ def test_pseudoinverse_step_is_l2_minimal(make_problem, basis, lam, q0, z):
     eta = np.array([1.0, -2.0, 0.5, 3.0])
     s = X @ eta
     M = basis.gram()
+    # The property is homogeneous in z: scale it to max |z| = 1, so that no square underflows.
+    z = z / np.abs(z).max() if np.any(z) else z
     # Project z onto ker J: any s + z_ker has the same J·step.
     Minv = np.linalg.inv(M)
     z_ker = z - Minv @ J.T @ np.linalg.solve(J @ Minv @ J.T, J @ z)
