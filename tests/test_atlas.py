@@ -320,6 +320,14 @@ def test_ctrl_c_keeps_the_finished_tiles_and_exits_130(tmp_path, cache_dir, slow
     _resume_equals_reference(path, args, cache_dir, slow_reference, 1, finished)
 
 
+def test_the_workers_of_the_embedded_cluster_leave_ctrl_c_to_the_client(cache_dir):
+    from endoik.atlas.driver import _connect
+
+    with _connect(None, None, 1) as client:
+        handlers = client.run(signal.getsignal, signal.SIGINT)
+    assert list(handlers.values()) == [signal.SIG_IGN]
+
+
 def _resume_equals_reference(path, args, cache_dir, reference, done, finished):
     """Run ``args`` again: it computes what is missing, and the store equals ``reference``."""
     rerun = _cli(args, cache_dir)
