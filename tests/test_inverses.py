@@ -8,7 +8,7 @@ import math
 import jax
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -42,8 +42,7 @@ def test_identity_and_annihilation(make_problem, paper_map, lam, q0):
     DH = np.asarray(jax.jacfwd(paper_map)(lam))
     for inverse in (ek.ExtendedInverse(paper_map), ek.ClosedFormExtendedInverse(paper_map)):
         res = inverse(problem, lam, J)
-        if res.rcond < 1e-10:  # an algorithmic singularity: the inverse does not exist
-            continue
+        assume(res.rcond >= 1e-10)  # else an algorithmic singularity: no inverse exists
         X = np.asarray(res.matrix)
         cond = 1.0 / float(res.rcond)
         np.testing.assert_allclose(J @ X, np.eye(4), atol=1e-12 * cond)  # eq. (14)
@@ -57,8 +56,7 @@ def test_closed_form_equals_generic(make_problem, paper_map, lam, q0):
     J = jac(problem, lam)
     generic = ek.ExtendedInverse(paper_map)(problem, lam, J)
     closed = ek.ClosedFormExtendedInverse(paper_map)(problem, lam, J)
-    if closed.rcond < 1e-8:
-        return
+    assume(closed.rcond >= 1e-8)  # away from the algorithmic singularities
     scale = np.abs(np.asarray(closed.matrix)).max()
     np.testing.assert_allclose(
         np.asarray(closed.matrix),
@@ -90,6 +88,10 @@ def test_eq_30_det_E(make_problem, paper_map, lam, q0):
 
 @settings(max_examples=30, deadline=None)
 @given(lam=lam_strategy, q0=q0_strategy, z=arrays(np.float64, 8, elements=st.floats(-1, 1)))
+# z almost in the range of Mᐨ¹Jᵀ: its kernel part is round-off (found by make fuzz).
+@example(lam=np.ones(8), q0=[0.0, 0.0, 0.0, 0.0], z=np.eye(8)[0])
+# z of 1e-260: z·M·z underflows to 0 (found by make fuzz).
+@example(lam=np.ones(8), q0=[0.0, 0.0, 0.0, 0.0], z=np.full(8, 2.45740542e-260))
 def test_pseudoinverse_step_is_l2_minimal(make_problem, basis, lam, q0, z):
     """Among all steps s with J s = η, the pseudoinverse's has the least L² norm (metric M)."""
     problem = make_problem(q0)
@@ -100,14 +102,15 @@ def test_pseudoinverse_step_is_l2_minimal(make_problem, basis, lam, q0, z):
     eta = np.array([1.0, -2.0, 0.5, 3.0])
     s = X @ eta
     M = basis.gram()
+    # The property is homogeneous in z: scale it to max |z| = 1, so that no square underflows.
+    z = z / np.abs(z).max() if np.any(z) else z
     # Project z onto ker J: any s + z_ker has the same J·step.
     Minv = np.linalg.inv(M)
     z_ker = z - Minv @ J.T @ np.linalg.solve(J @ Minv @ J.T, J @ z)
     np.testing.assert_allclose(J @ z_ker, 0, atol=1e-8 * (1 + np.abs(z).max()) / float(res.rcond))
-    assert (
-        abs(s @ M @ z_ker)
-        <= 1e-8 * np.sqrt(s @ M @ s) * np.sqrt(z_ker @ M @ z_ker) / float(res.rcond) + 1e-14
-    )
+    # z_ker is z minus its projection: it carries a round-off of order ‖z‖/rcond.
+    z_size = np.sqrt(z_ker @ M @ z_ker) + 1e-7 * np.sqrt(z @ M @ z)
+    assert abs(s @ M @ z_ker) <= 1e-8 * np.sqrt(s @ M @ s) * z_size / float(res.rcond)
     assert (s + z_ker) @ M @ (s + z_ker) >= s @ M @ s * (1 - 1e-12)
 
 
@@ -154,8 +157,7 @@ def test_extended_inverse_for_an_arbitrary_map(make_problem, lam, q0):
     problem = make_problem(q0)
     J = jac(problem, lam)
     res = ek.ExtendedInverse(nonlinear_map)(problem, lam, J)
-    if res.rcond < 1e-10:
-        return
+    assume(res.rcond >= 1e-10)  # where J and DH together have full rank
     X = np.asarray(res.matrix)
     DH = np.asarray(jax.jacfwd(nonlinear_map)(lam))
     cond = 1.0 / float(res.rcond)
