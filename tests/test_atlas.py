@@ -314,6 +314,7 @@ def test_ctrl_c_keeps_the_finished_tiles_and_exits_130(tmp_path, cache_dir, slow
     out, err = proc.communicate(timeout=SAFETY_NET)
     assert proc.returncode == 130, err
     assert "Traceback" not in err, err  # neither the command's nor a worker's
+    assert "endoik: interrupted" in err, err
     assert out == ""
     assert _completed(path) == 1
     finished = _finished_tile_files(path)

@@ -293,13 +293,14 @@ def test_refined_is_itself():
 # --- The paper's experiment ------------------------------------------------------------------
 
 
-def paper_runs(tol: float = 1e-6):
+def paper_runs(tol: float = 1e-6, refinements: int = 4):
     """The paper's eight points with RK4(100) and with the exact map (same solver settings)."""
     rk4 = paper_problem()
     exact = rk4.replace(integrator=ek.Exact())
     solver = paper_solver()
-    if tol != solver.tol:
-        solver = ek.JacobianIK(solver.inverse, gamma=solver.gamma, tol=tol, max_iter=1000)
+    solver = ek.JacobianIK(
+        solver.inverse, gamma=solver.gamma, tol=tol, max_iter=1000, refinements=refinements
+    )
     return ek.solve(rk4, solver, PAPER_LAM0), ek.solve(exact, solver, PAPER_LAM0)
 
 
@@ -321,9 +322,14 @@ def test_paper_experiment_with_the_exact_map():
 
 
 def test_paper_experiment_to_round_off():
-    """At tol 1e-12 the exact map converges with verified error below 1e-12; RK4(100) cannot."""
-    rk4, exact = paper_runs(tol=1e-12)
+    """At tol 1e-12 the exact map converges with verified error below 1e-12; RK4(100) cannot.
+
+    RK4(100) without refinement ends ``inaccurate`` there (its integration error
+    dominates); refined, RK4 needs more steps for the same answer.
+    """
+    rigid, exact = paper_runs(tol=1e-12, refinements=0)
     ok = exact.success
     assert ok.sum() >= 6
     assert np.all(exact.verified_error[ok] < 1e-12)
-    assert np.all(rk4.verified_error[ok] > 1e-12)  # RK4(100) integration error dominates
+    assert np.all(rigid.verified_error[ok] > 1e-12)  # RK4(100) integration error dominates
+    assert np.all(rigid.status[ok] == ek.Status.INACCURATE)
