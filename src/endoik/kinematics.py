@@ -8,7 +8,6 @@ compose with them.
 from __future__ import annotations
 
 import jax
-import jax.numpy as jnp
 
 
 def endpoint(problem, lam):
@@ -41,16 +40,11 @@ def trajectory(problem, lam):
     return problem.integrator.trajectory(problem.system, problem.basis, problem.q0, lam)
 
 
-def task_error(problem, lam):
-    """The task-space error ``e = K(λ) − y_d`` of eq. (8)."""
-    return endpoint(problem, lam) - problem.target
-
-
 def verified_endpoint(problem, lam):
-    """``K(λ)`` recomputed with the integrator's refined version (twice the steps)."""
+    """``K(λ)`` recomputed with the integrator's :meth:`refined` version.
+
+    Twice the steps for RK4, tolerances 100 times tighter for the adaptive
+    integrator, the same map for the exact one.
+    """
     refined = problem.replace(integrator=problem.integrator.refined())
     return endpoint(refined, lam)
-
-
-def norm(x):
-    return jnp.sqrt(jnp.sum(x * x, axis=-1))

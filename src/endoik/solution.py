@@ -25,7 +25,9 @@ class Solution:  # a PyTree: registered below
     status_code : int
         A :class:`~endoik.status.Status` value; see :attr:`status`.
     iterations : int
-        Accepted Euler steps of eq. (10).
+        Accepted steps of the iteration: Euler steps of eq. (10) for the
+        fixed step rule, line-searched steps for the adaptive one; all stages
+        of a refinement together.
     error : float
         Final ``‖K(λ) − y_d‖₂`` with the solve's integrator.
     endpoint : (r,)

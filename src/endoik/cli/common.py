@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import json
+import contextlib
 import os
 import sys
 from pathlib import Path
@@ -45,15 +45,35 @@ def parse_vector(text: str | None, name: str, length: int | None = None):
 
 
 def print_json(obj) -> None:
-    json.dump(obj, sys.stdout, indent=2, allow_nan=False, default=_default)
-    sys.stdout.write("\n")
+    """One JSON document on stdout (NumPy values plain, NaN and inf as ``null``)."""
+    from ..jsonio import dumps
+
+    sys.stdout.write(dumps(obj) + "\n")
 
 
-def _default(obj):
-    import numpy as np
+@contextlib.contextmanager
+def progress_bar(show: bool, total: int | None, description: str, *, transient: bool = True):
+    """A progress bar on stderr for a long command; yields ``advance``.
 
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+    ``advance(text=None, steps=1, total=None)`` moves the bar by ``steps``,
+    optionally renaming it and changing its total.  With ``show`` false (or
+    stderr not a terminal, when ``show`` is ``"tty"``), ``advance`` does nothing.
+    """
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    console = Console(stderr=True)
+    if not show or (show == "tty" and not console.is_terminal):
+        yield lambda *args, **kwargs: None
+        return
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
+    with Progress(*columns, TimeElapsedColumn(), console=console, transient=transient) as bar:
+        task = bar.add_task(description, total=total)
+
+        def advance(text: str | None = None, steps: int = 1, total: int | None = None):
+            changes = {} if text is None else {"description": text}
+            if total is not None:
+                changes["total"] = total
+            bar.update(task, advance=steps, **changes)
+
+        yield advance

@@ -73,7 +73,7 @@ def register(app) -> None:
         if plots:
             _draw(plots, problems, steps, tol, max_iter)
         if json_out:
-            print_json(_json_safe(rows))
+            print_json(rows)
             return
         print_table(rows, steps, tol)
         if plots:
@@ -123,37 +123,10 @@ def _points(text: str) -> str:
 
 
 def _with_progress(show: bool, total: int, fn):
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from .common import progress_bar
 
-    console = Console(stderr=True)
-    if not show:
-        return fn(None)
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-    )
-    with Progress(*columns, console=console, transient=True) as bar:
-        task = bar.add_task("compare", total=total)
-
-        def tick(text):
-            bar.update(task, advance=1, description=text)
-
-        return fn(tick)
-
-
-def _json_safe(obj):
-    import math
-
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
+    with progress_bar(show, total, "compare") as advance:
+        return fn(advance)
 
 
 def print_table(rows, steps: int, tol: float) -> None:

@@ -23,33 +23,22 @@ def register(app) -> None:
         """Reproduce the paper: Figs. 1–9, the results table, the singularity analysis and
         every claim checked, into OUT (report.md, results.json, claims.json)."""
         from rich.console import Console
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
         from ..reproduce import STAGES
         from ..reproduce import reproduce as run
         from ..validate import integer_at_least
+        from .common import progress_bar
 
         integer_at_least(steps, "--steps", 4)
         console = Console(stderr=True)
         stages = [s for s in STAGES if study or s != "iteration-count study"]
-        with Progress(
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            TextColumn("{task.completed}/{task.total}"),
-            TimeElapsedColumn(),
-            console=console,
-            transient=False,
-        ) as bar:
-            task = bar.add_task("starting", total=len(stages))
+        with progress_bar(True, len(stages), "starting", transient=False) as advance:
 
             def progress(stage: str, start: bool) -> None:
-                if start:
-                    bar.update(task, description=stage)
-                else:
-                    bar.advance(task)
+                advance(stage, steps=0) if start else advance()
 
             data = run(out, steps=steps, run_study=study, progress=progress)
-            bar.update(task, description="done")
+            advance("done", steps=0)
         _summary(console, data, out)
 
 

@@ -277,7 +277,7 @@ def register(app) -> None:
                 _animate(run.motion, gif_path, animate_motion, quiet=json_out)
                 run.report["animation"] = str(gif_path)
         if json_out:
-            print_json(_json_safe(run.report))
+            print_json(run.report)
         else:
             print_report(run.report)
         raise typer.Exit(0 if run.report["status"] == "converged" else 1)
@@ -339,17 +339,6 @@ def register(app) -> None:
         Console().print(table)
 
 
-def _json_safe(obj):
-    """NaN and inf (a run that ended ``non_finite``) become ``null``: valid JSON."""
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
-
-
 def _with_status(show: bool, text: str, fn):
     """Run ``fn`` with a spinner on an interactive stderr."""
     from rich.console import Console
@@ -362,20 +351,10 @@ def _with_status(show: bool, text: str, fn):
 
 
 def _animate(motion, path, animate_motion, quiet: bool):
-    from rich.console import Console
-    from rich.progress import Progress
+    from .common import progress_bar
 
-    console = Console(stderr=True)
-    if quiet or not console.is_terminal:
-        animate_motion(motion, path)
-        return
-    with Progress(console=console, transient=True) as progress:
-        task = progress.add_task("rendering animation", total=None)
-
-        def tick(i, n):
-            progress.update(task, completed=i + 1, total=n)
-
-        animate_motion(motion, path, progress=tick)
+    with progress_bar(not quiet and "tty", None, "rendering animation") as advance:
+        animate_motion(motion, path, progress=lambda i, n: advance(total=n))
 
 
 def _verified_by(report: dict) -> str:

@@ -145,18 +145,10 @@ def _run(settings, half_step: bool, show: bool) -> dict:
             if tick:
                 tick(f"{name}, {n} steps per lap")
 
-    if not show:
-        work(None)
-        return runs
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from .common import progress_bar
 
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
-    with Progress(
-        *columns, TimeElapsedColumn(), console=Console(stderr=True), transient=True
-    ) as bar:
-        task = bar.add_task("tracking", total=len(jobs))
-        work(lambda text: bar.update(task, advance=1, description=text))
+    with progress_bar(show, len(jobs), "tracking") as advance:
+        work(advance)
     return runs
 
 
@@ -179,19 +171,7 @@ def _report(name, pair, settings) -> dict:
         row["augmenting_drift"] = [float(v) for v in np.linalg.norm(ends[1:] - ends[0], axis=1)]
     if len(pair) > 1:
         row["drift_half_step"] = [float(v) for v in pair[1].drift]
-    return _finite(row)
-
-
-def _finite(obj):
-    import math
-
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
+    return row
 
 
 def print_table(report, settings, out) -> None:

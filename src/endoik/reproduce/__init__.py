@@ -10,11 +10,11 @@ iteration-count investigation is in :mod:`.study` (readings of the text) and
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
 from .._x64 import enable_x64
+from ..jsonio import dumps
 
 FILES = (
     "fig1.png",
@@ -77,11 +77,8 @@ def reproduce(out, *, steps: int = 100, run_study: bool = True, progress=None) -
     files = stage("drawing figures", lambda: draw_all(r, out))
     files = [*files, "results.json", "claims.json", "report.md"]
     data = results_json(r, claims, files)
-    data = _finite(data)
-    (out / "results.json").write_text(json.dumps(data, indent=2, allow_nan=False, default=_plain))
-    (out / "claims.json").write_text(
-        json.dumps(_finite(to_json(claims)), indent=2, allow_nan=False, default=_plain)
-    )
+    (out / "results.json").write_text(dumps(data))
+    (out / "claims.json").write_text(dumps(to_json(claims)))
     elapsed = time.perf_counter() - t0
     (out / "report.md").write_text(report_markdown(r, claims, files, elapsed))
     data["elapsed_s"] = elapsed
@@ -96,28 +93,3 @@ def _stages() -> tuple[str, ...]:
 
 STAGES = _stages()
 """The stages :func:`reproduce` reports to its ``progress`` callback, in order."""
-
-
-def _finite(obj):
-    """JSON has no NaN: non-finite numbers become null."""
-    import math
-
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
-def _plain(obj):
-    import numpy as np
-
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, float | int | str | bool) or obj is None:
-        return obj
-    return str(obj)
