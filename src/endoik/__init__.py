@@ -10,6 +10,7 @@ Importing endoik has no side effects; float64 is switched on in JAX by the
 first call that needs it.
 """
 
+from ._version import __version__ as __version__
 from .affinity import pin_to_one_core
 from .augmenting import AugmentingMap, CoefficientScaling, FunctionMap
 from .bases import Basis, FourierBasis, LegendreBasis
@@ -33,8 +34,6 @@ from .solver import JacobianIK, solve
 from .status import Status
 from .stepping import AdaptiveStep, FixedStep, StepResult, StepRule
 from .systems import ControlSystem, chained_form, power_form
-
-__version__ = "0.1.0"
 
 __all__ = [
     "RK4",

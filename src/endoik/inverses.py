@@ -36,6 +36,9 @@ from .augmenting import AugmentingMap, as_augmenting_map
 from .errors import InputError
 from .validate import number_leaf, positive
 
+INVERSE_NAMES = ("extended", "pseudo", "damped")
+"""Names of the built-in right inverses: ``extended`` (eq. 26), ``pseudo`` (L²), ``damped``."""
+
 
 class InverseResult(NamedTuple):
     matrix: jax.Array  # J#, (p, r)

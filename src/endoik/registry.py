@@ -27,12 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, SystemDefinitionError
+from .inverses import INVERSE_NAMES
 from .resources import MAX_STATES
 from .robots.trailers import MAX_TRAILERS
 from .systems import ControlSystem, chained_form
 
-INVERSES = ("extended", "pseudo", "damped")
+INVERSES = INVERSE_NAMES
 """Names of the right inverses: ``extended`` (eq. 26), ``pseudo`` (L²), ``damped``."""
 
 
@@ -256,7 +257,11 @@ def default_inverse(system: ControlSystem) -> str:
     ``extended`` (the paper's algorithm) unless the system says otherwise.
     """
     name = system.extras.get("default_inverse", "extended")
-    return name if name in INVERSES else "extended"
+    if name not in INVERSES:
+        raise SystemDefinitionError(
+            f"system {system.name!r}: default inverse {name!r} is not one of {', '.join(INVERSES)}"
+        )
+    return name
 
 
 def default_harmonics(system: ControlSystem) -> tuple[int, ...]:

@@ -283,7 +283,7 @@ def system_from_dict(data: dict, where: str = "system", default_name: str = "sys
         lam0 = tuple(as_vector(lam0, f"{where}: defaults.lam0", p).tolist())
     extras = {}
     if "inverse" in defaults:
-        from .registry import INVERSES
+        from .inverses import INVERSE_NAMES as INVERSES
 
         if defaults["inverse"] not in INVERSES:
             raise InputError(

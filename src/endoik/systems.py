@@ -213,7 +213,7 @@ def chained_form(n_states: int = 4) -> ControlSystem:
     lam0 = None
     harmonics = None
     if n == 4:
-        from .paper import PAPER_HARMONICS, PAPER_LAM0
+        from .paper_constants import PAPER_HARMONICS, PAPER_LAM0
 
         lam0, harmonics = PAPER_LAM0, PAPER_HARMONICS
     else:

@@ -14,7 +14,7 @@ import threading
 
 import typer
 
-from .. import __version__
+from .._version import __version__
 
 COMMAND_MODULES = ("paper", "solve", "reproduce", "compare", "track", "atlas")
 

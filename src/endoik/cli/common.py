@@ -3,31 +3,10 @@
 from __future__ import annotations
 
 import contextlib
-import os
 import sys
-from pathlib import Path
 
+from .._compile import setup_compilation_cache  # noqa: F401 (the CLI's entry point)
 from ..errors import InputError
-
-
-def setup_compilation_cache() -> None:
-    """Let repeated command-line runs reuse compiled XLA programs.
-
-    The cache lives in ``$ENDOIK_CACHE_DIR`` (default ``~/.cache/endoik/jax``);
-    ``ENDOIK_CACHE_DIR=off`` disables it.
-    """
-    where = os.environ.get("ENDOIK_CACHE_DIR", str(Path.home() / ".cache" / "endoik" / "jax"))
-    if where.lower() == "off":
-        return
-    import jax
-
-    try:
-        Path(where).mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return
-    jax.config.update("jax_compilation_cache_dir", where)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
 def parse_vector(text: str | None, name: str, length: int | None = None):

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..paper import PAPER_EPS, PAPER_GAMMA, PAPER_LAM0, PAPER_TOL
 from . import study
 from .claims import FAILS, HOLDS, UNCHECKABLE
