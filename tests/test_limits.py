@@ -42,25 +42,42 @@ def _cli_command(args):
     return [sys.executable, "-c", "from endoik.cli import main; main()", *args]
 
 
+# The child writes its own peak memory at exit: VmHWM of /proc/self/status belongs
+# to the program after exec.  (ru_maxrss does not: it keeps the peak of the forked
+# copy of this test process, gigabytes late in a full run.)
+_PEAK_CHILD = """
+import atexit, os
+
+def _peak():
+    with open("/proc/self/status") as f:
+        kib = next(line.split()[1] for line in f if line.startswith("VmHWM"))
+    with open(os.environ["ENDOIK_TEST_PEAK_FILE"], "w") as out:
+        out.write(kib)
+
+atexit.register(_peak)
+from endoik.cli import main
+main()
+"""
+
+
 def _run_child(args, timeout=120):
     """Run the CLI in a child: its exit code, stderr and its own peak resident memory in bytes."""
     import tempfile
 
-    with tempfile.TemporaryFile() as err:
-        proc = subprocess.Popen(
-            _cli_command(args), env=_child_env(), stdout=subprocess.DEVNULL, stderr=err
+    with tempfile.TemporaryDirectory() as tmp:
+        peak_file = Path(tmp) / "peak"
+        env = _child_env(ENDOIK_TEST_PEAK_FILE=str(peak_file))
+        proc = subprocess.run(
+            [sys.executable, "-c", _PEAK_CHILD, *args],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=timeout,
         )
-        killer = threading.Timer(timeout, proc.kill)
-        killer.start()
-        try:
-            _, status, usage = os.wait4(proc.pid, 0)
-        finally:
-            killer.cancel()
-        proc.returncode = os.waitstatus_to_exitcode(status)
-        err.seek(0)
-        text = err.read().decode()
-    assert proc.returncode != -signal.SIGKILL, f"{args} still running after {timeout} s"
-    return proc.returncode, text, usage.ru_maxrss * 1024  # ru_maxrss is in KiB on Linux
+        peak = int(peak_file.read_text()) * 1024 if peak_file.exists() else None
+    assert peak is not None, proc.stderr
+    return proc.returncode, proc.stderr, peak
 
 
 def _one_error_line(err: str, *words: str) -> str:
