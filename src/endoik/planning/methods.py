@@ -1,0 +1,127 @@
+"""Iterations that drive the extended end-point error to zero.
+
+All three are Jacobian methods on the endogenous configuration ``λ`` in the
+L² metric ``M`` of the basis (eq. 2).  ``J`` is the Jacobian of the residual
+by forward-mode autodiff through the integrator (one pass per coefficient).
+
+* ``"penalty"`` — Janiak & Tchoń's: the extended error
+  ``K̃(λ) − (y_d, 0)`` (:meth:`Constraints.extended_error`) with the damped
+  right inverse ``M⁻¹J̃ᵀ(J̃M⁻¹J̃ᵀ + μI)⁻¹`` of the extended Jacobian (their
+  regularisation), ``μ`` adapted as in Levenberg–Marquardt.
+* ``"stacked"`` — the same penalty with one residual row per violation
+  (:meth:`Constraints.stacked_error`), Levenberg–Marquardt steps
+  ``−(JᵀJ + μM)⁻¹Jᵀe``.
+* ``"priority"`` — the goal first, with the L² right inverse of the goal
+  Jacobian ``J_g``; the violations are reduced inside the kernel of ``J_g``:
+  ``Δ = −J_g# e_g − N (J_c N)# r_c``, ``N = I − J_g# J_g`` (damped).
+
+A step is taken only if it lowers ``‖e‖²``; otherwise ``μ`` grows and the
+step is tried again.  The loop is one ``lax.while_loop`` under ``jit``.  It
+stops when the goal error is below ``tol`` and every violation (with the
+margins of :class:`Constraints`) is exactly zero (``reached``), at the
+iteration limit, or when ``μ`` exceeds ``1e12`` (``stalled``).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+METHODS = ("stacked", "penalty", "priority")
+
+REACHED, RUNNING, MAX_ITERATIONS, STALLED, NON_FINITE = 0, 1, 2, 3, 4
+LABELS = {
+    REACHED: "reached",
+    MAX_ITERATIONS: "max_iterations",
+    STALLED: "stalled",
+    NON_FINITE: "non_finite",
+}
+
+
+def iterate(problem, constraints, lam0, method: str, tol: float, max_iter: int):
+    """Run one method from ``lam0``: ``(λ, code, iterations, goal error, violation sum)``."""
+    out = _iterate(problem, constraints, jnp.asarray(lam0, dtype=jnp.float64), method, tol, max_iter)
+    return jax.tree_util.tree_map(np.asarray, out)
+
+
+@functools.partial(jax.jit, static_argnums=(1, 3, 5))
+def _iterate(problem, constraints, lam0, method, tol, max_iter):
+    r = problem.system.n_outputs
+    M = jnp.asarray(problem.basis.gram())
+    p = M.shape[0]
+    residual = (
+        (lambda lam: constraints.extended_error(problem, lam))
+        if method == "penalty"
+        else (lambda lam: constraints.stacked_error(problem, lam))
+    )
+
+    def lin(lam):
+        e, J = jax.linearize(residual, lam)
+        return e, jax.vmap(J, out_axes=1)(jnp.eye(p))
+
+    def state(lam):
+        e = residual(lam)
+        return e, jnp.sum(e * e), jnp.linalg.norm(e[:r]), jnp.sum(jnp.abs(e[r:]))
+
+    def step(e, J, mu):
+        if method == "stacked":
+            return -jnp.linalg.solve(J.T @ J + mu * M, J.T @ e)
+        Minv = jnp.linalg.inv(M)
+        if method == "penalty":
+            W = J @ Minv @ J.T
+            return -Minv @ J.T @ jnp.linalg.solve(W + mu * jnp.eye(W.shape[0]), e)
+        Jg, Jc, eg, ec = J[:r], J[r:], e[:r], e[r:]
+        W = Jg @ Minv @ Jg.T
+        Jg_inv = Minv @ Jg.T @ jnp.linalg.inv(W + 1e-12 * jnp.eye(r))
+        N = jnp.eye(p) - Jg_inv @ Jg
+        JcN = Jc @ N
+        dc = -jnp.linalg.solve(JcN.T @ JcN + mu * M, JcN.T @ ec)
+        dg = -Jg_inv @ eg
+        return dg + N @ dc
+
+    def done(goal, viol):
+        return (goal < tol) & (viol == 0.0)
+
+    e0, c0, g0, v0 = state(lam0)
+    carry = dict(
+        lam=lam0,
+        cost=c0,
+        goal=g0,
+        viol=v0,
+        mu=jnp.asarray(1e-3),
+        k=jnp.asarray(0),
+        code=jnp.where(done(g0, v0), REACHED, RUNNING),
+    )
+
+    def body(c):
+        c = dict(c)
+        e, J = lin(c["lam"])
+        d = step(e, J, c["mu"])
+        lam_new = c["lam"] + d
+        _, cost, goal, viol = state(lam_new)
+        better = jnp.isfinite(cost) & (cost < c["cost"]) & jnp.all(jnp.isfinite(lam_new))
+        if method == "priority":  # the goal may rise a little while the violations fall
+            better = jnp.isfinite(cost) & (cost < c["cost"] + 1e-12)
+        c["lam"] = jnp.where(better, lam_new, c["lam"])
+        c["cost"] = jnp.where(better, cost, c["cost"])
+        c["goal"] = jnp.where(better, goal, c["goal"])
+        c["viol"] = jnp.where(better, viol, c["viol"])
+        c["mu"] = jnp.where(better, jnp.maximum(c["mu"] / 3.0, 1e-12), c["mu"] * 4.0)
+        c["k"] = c["k"] + 1
+        c["code"] = jnp.select(
+            [
+                done(c["goal"], c["viol"]),
+                ~jnp.isfinite(c["cost"]),
+                c["mu"] > 1e12,
+                c["k"] >= max_iter,
+            ],
+            [REACHED, NON_FINITE, STALLED, MAX_ITERATIONS],
+            RUNNING,
+        )
+        return c
+
+    c = jax.lax.while_loop(lambda c: c["code"] == RUNNING, body, carry)
+    return c["lam"], c["code"], c["k"], c["goal"], c["viol"]
