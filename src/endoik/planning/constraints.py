@@ -41,7 +41,7 @@ import numpy as np
 from .geometry import clearance
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True)
 class Constraints:
     """The constraints of a scene on a given problem grid.
 
@@ -49,8 +49,9 @@ class Constraints:
     ----------
     vehicle : Vehicle
     obstacles : tuple
-    bounds : dict
-        ``name -> (low, high)`` over the vehicle's bound names.
+    bounds : tuple
+        ``(name, (low, high))`` pairs over the vehicle's bound names (hashable,
+        so that one scene's constraints compile once).
     margin : float
         Clearance kept from every obstacle in the plan (metres).
     bound_margin : float
@@ -59,20 +60,25 @@ class Constraints:
         Penalty weight ``w``.
     input_refine : int
         Inputs are checked on a grid this many times finer than the integrator's.
+    relax_length : float
+        A relaxation ``ρ ≥ 0`` (the ``relax`` argument) widens every bound by
+        ``ρ`` times its half-width and lets the footprint reach
+        ``ρ · relax_length`` metres into the obstacles: ``ρ = 0`` is the scene.
     """
 
     vehicle: object
     obstacles: tuple
-    bounds: dict
+    bounds: tuple
     margin: float = 0.02
     bound_margin: float = 0.005
     weight: float = 10.0
     input_refine: int = 4
+    relax_length: float = 1.0
 
     def _split(self):
         s = self.vehicle.system
         inputs, states, derived = [], [], []
-        for name, (lo, hi) in self.bounds.items():
+        for name, (lo, hi) in self.bounds:
             mu = self.bound_margin * (hi - lo)
             if name in s.input_names:
                 inputs.append((s.input_names.index(name), lo + mu, hi - mu))
@@ -83,16 +89,17 @@ class Constraints:
         return inputs, states, derived
 
     @staticmethod
-    def _bound_violation(values, rows):
+    def _bound_violation(values, rows, relax):
         if not rows:
             return jnp.zeros(values.shape[:1] + (0,))
         idx = np.array([r[0] for r in rows])
-        lo = jnp.asarray([r[1] for r in rows])
-        hi = jnp.asarray([r[2] for r in rows])
+        slack = relax * 0.5 * jnp.asarray([r[2] - r[1] for r in rows])
+        lo = jnp.asarray([r[1] for r in rows]) - slack
+        hi = jnp.asarray([r[2] for r in rows]) + slack
         x = values[:, idx]
         return jnp.concatenate([jnp.maximum(lo - x, 0.0), jnp.maximum(x - hi, 0.0)], axis=1)
 
-    def violations(self, problem, lam):
+    def violations(self, problem, lam, relax=0.0):
         """Violations on the grid: ``(inputs, states, collision)``, each ``(points, k)``, ≥ 0.
 
         Also returns the grid ``t`` and the states ``q`` on it.
@@ -102,21 +109,22 @@ class Constraints:
         fine = np.linspace(0.0, problem.basis.T, self.input_refine * (t.shape[0] - 1) + 1)
         u = problem.basis.matrix(fine) @ lam
         inputs, states, derived = self._split()
-        v_in = self._bound_violation(u, inputs)
+        v_in = self._bound_violation(u, inputs, relax)
         v_st = jnp.concatenate(
             [
-                self._bound_violation(q, states),
-                self._bound_violation(self.vehicle.derived(q), derived),
+                self._bound_violation(q, states, relax),
+                self._bound_violation(self.vehicle.derived(q), derived, relax),
             ],
             axis=1,
         )
-        v_col = jax.vmap(self._collision)(q)
+        margin = self.margin - relax * self.relax_length
+        v_col = jax.vmap(lambda x: self._collision(x, margin))(q)
         return t, q, (v_in, v_st, v_col)
 
-    def _collision(self, q):
+    def _collision(self, q, margin):
         poses = self.vehicle.poses(q)
         parts = [
-            self.margin - clearance(body, poses[b], obs)
+            margin - clearance(body, poses[b], obs)
             for b, body in enumerate(self.vehicle.bodies)
             for obs in self.obstacles
         ]
@@ -127,12 +135,13 @@ class Constraints:
     def goal_error(self, problem, q_final):
         return problem.system.output(q_final) - problem.target
 
-    def stacked_error(self, problem, lam):
+    def stacked_error(self, problem, lam, weight=None, relax=0.0):
         """The goal error stacked with ``√(w h)``-weighted violations on the grid."""
-        t, q, (v_in, v_st, v_col) = self.violations(problem, lam)
+        weight = self.weight if weight is None else weight
+        t, q, (v_in, v_st, v_col) = self.violations(problem, lam, relax)
         h = problem.basis.T / (t.shape[0] - 1)
-        w = jnp.sqrt(self.weight * h)
-        win = jnp.sqrt(self.weight * h / self.input_refine)
+        w = jnp.sqrt(weight * h)
+        win = jnp.sqrt(weight * h / self.input_refine)
         return jnp.concatenate(
             [
                 self.goal_error(problem, q[-1]),
@@ -142,14 +151,15 @@ class Constraints:
             ]
         )
 
-    def extended_error(self, problem, lam):
+    def extended_error(self, problem, lam, weight=None, relax=0.0):
         """``K̃(λ) − (y_d, 0)`` with ``z_c(T) = w ∫ Σ max(0, g_c)² dt`` (Janiak & Tchoń)."""
-        t, q, parts = self.violations(problem, lam)
+        weight = self.weight if weight is None else weight
+        t, q, parts = self.violations(problem, lam, relax)
         z = []
         for part in parts:
             pen = jnp.sum(part**2, axis=1)
             dt = problem.basis.T / (pen.shape[0] - 1)
-            z.append(self.weight * dt * (jnp.sum(pen) - 0.5 * (pen[0] + pen[-1])))
+            z.append(weight * dt * (jnp.sum(pen) - 0.5 * (pen[0] + pen[-1])))
         return jnp.concatenate([self.goal_error(problem, q[-1]), jnp.stack(z)])
 
     def goal_size(self, problem) -> int:

@@ -41,21 +41,41 @@ LABELS = {
 }
 
 
-def iterate(problem, constraints, lam0, method: str, tol: float, max_iter: int):
-    """Run one method from ``lam0``: ``(λ, code, iterations, goal error, violation sum)``."""
-    out = _iterate(problem, constraints, jnp.asarray(lam0, dtype=jnp.float64), method, tol, max_iter)
+def iterate(problem, constraints, lam0, method: str, tol: float, max_iter: int, weight=None, relax=0.0):
+    """Run one method from ``lam0``: ``(λ, code, iterations, goal error, violation sum)``.
+
+    ``lam0`` may carry a leading batch axis (several starts at once, ``vmap``).
+    """
+    weight = jnp.asarray(constraints.weight if weight is None else weight, dtype=jnp.float64)
+    relax = jnp.asarray(relax, dtype=jnp.float64)
+    lam0 = jnp.asarray(lam0, dtype=jnp.float64)
+    if lam0.ndim == 2:
+        out = _iterate_batch(problem, constraints, lam0, method, tol, max_iter, weight, relax)
+    else:
+        out = _iterate(problem, constraints, lam0, method, tol, max_iter, weight, relax)
     return jax.tree_util.tree_map(np.asarray, out)
 
 
 @functools.partial(jax.jit, static_argnums=(1, 3, 5))
-def _iterate(problem, constraints, lam0, method, tol, max_iter):
+def _iterate_batch(problem, constraints, lam0, method, tol, max_iter, weight, relax):
+    return jax.vmap(
+        lambda lam: _run(problem, constraints, lam, method, tol, max_iter, weight, relax)
+    )(lam0)
+
+
+@functools.partial(jax.jit, static_argnums=(1, 3, 5))
+def _iterate(problem, constraints, lam0, method, tol, max_iter, weight, relax):
+    return _run(problem, constraints, lam0, method, tol, max_iter, weight, relax)
+
+
+def _run(problem, constraints, lam0, method, tol, max_iter, weight, relax):
     r = problem.system.n_outputs
     M = jnp.asarray(problem.basis.gram())
     p = M.shape[0]
     residual = (
-        (lambda lam: constraints.extended_error(problem, lam))
+        (lambda lam: constraints.extended_error(problem, lam, weight, relax))
         if method == "penalty"
-        else (lambda lam: constraints.stacked_error(problem, lam))
+        else (lambda lam: constraints.stacked_error(problem, lam, weight, relax))
     )
 
     def lin(lam):
@@ -83,7 +103,7 @@ def _iterate(problem, constraints, lam0, method, tol, max_iter):
         return dg + N @ dc
 
     def done(goal, viol):
-        return (goal < tol) & (viol == 0.0)
+        return (goal < tol) & (viol < 1e-9)
 
     e0, c0, g0, v0 = state(lam0)
     carry = dict(

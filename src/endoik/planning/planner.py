@@ -114,11 +114,26 @@ def initial_guess(scene, basis) -> np.ndarray:
 
 
 def constraints_of(scene, weight: float = 10.0) -> Constraints:
-    return Constraints(scene.vehicle, scene.obstacles, scene.bounds, margin=scene.margin, weight=weight)
+    bounds = tuple((k, tuple(v)) for k, v in scene.bounds.items())
+    return Constraints(scene.vehicle, scene.obstacles, bounds, margin=scene.margin, weight=weight)
 
 
-def plan(scene, method: str | None = None, max_iter: int = 300) -> Plan:
-    """Plan ``scene`` with ``method`` (one of :data:`~endoik.planning.methods.METHODS`)."""
+RELAXATION = (2.0, 1.0, 0.5, 0.3, 0.2, 0.12, 0.06, 0.03, 0.0)
+"""The continuation schedule of the relaxation ``ρ`` (:class:`Constraints`): each stage
+starts from the last one's plan; ``ρ = 0`` is the scene itself."""
+
+
+def plan(
+    scene, method: str | None = None, max_iter: int = 300, continuation: bool = True
+) -> Plan:
+    """Plan ``scene`` with ``method`` (one of :data:`~endoik.planning.methods.METHODS`).
+
+    A first run works on the scene itself.  If it does not reach the goal, and
+    ``continuation`` is on, the constraints are relaxed (bounds widened,
+    obstacles shrunk) and tightened stage by stage along :data:`RELAXATION`,
+    each stage at most ``max_iter`` iterations; without it one run on the
+    scene itself.  ``iterations`` counts every stage.
+    """
     from ..errors import InputError
     from ..validate import integer_at_least
 
@@ -131,7 +146,14 @@ def plan(scene, method: str | None = None, max_iter: int = 300) -> Plan:
     cons = constraints_of(scene)
     lam0 = initial_guess(scene, basis)
     start = time.perf_counter()
-    lam, code, k, goal, viol = iterate(problem, cons, lam0, method, 0.1 * scene.tol, max_iter)
+    tol = 0.1 * scene.tol
+    lam, code, k, goal, viol = iterate(problem, cons, lam0, method, tol, max_iter)
+    total = int(k)
+    if continuation and int(code) != REACHED:
+        lam = lam0
+        for relax in RELAXATION:
+            lam, code, k, goal, viol = iterate(problem, cons, lam, method, tol, max_iter, relax=relax)
+            total += int(k)
     wall = time.perf_counter() - start
     result = check(scene, basis, lam, scene.steps)
     code = int(code)
@@ -141,4 +163,4 @@ def plan(scene, method: str | None = None, max_iter: int = 300) -> Plan:
         status = LABELS[code]
         if result.verdict == "converged":  # the checker found it feasible after all
             status = "converged"
-    return Plan(status, scene, method, np.asarray(lam), int(k), wall, result, basis, float(goal), float(viol))
+    return Plan(status, scene, method, np.asarray(lam), total, wall, result, basis, float(goal), float(viol))
