@@ -13,7 +13,7 @@ import typer
 
 from .. import __version__
 
-COMMAND_MODULES = ("paper", "solve", "reproduce", "compare", "track", "atlas")
+COMMAND_MODULES = ("paper", "solve", "reproduce", "compare", "track", "atlas", "plan")
 
 
 def _version(value: bool):

@@ -1,0 +1,112 @@
+"""``endoik plan`` (a constrained motion plan for a scene) and ``endoik scenes`` (the built-ins).
+
+Exit code 0 when the plan is ``converged`` (goal reached, every bound held,
+no collision, all checked independently), 1 otherwise (``infeasible`` names
+the worst constraint), 2 for bad input (one line on stderr).
+"""
+
+from __future__ import annotations
+
+import typer
+
+_INVERSE_HELP = (
+    "How the extended end-point error is driven to zero: stacked (Levenberg–Marquardt on one "
+    "residual per violation, the default), penalty (Janiak & Tchoń's extended end point with "
+    "its damped right inverse) or priority (the goal first, the constraints in the kernel of J)."
+)
+
+
+def register(app) -> None:
+    """Add ``plan`` and ``scenes`` to the app."""
+
+    @app.command("plan")
+    def plan_command(
+        scene: str = typer.Argument(..., help="A scene file (.toml) or a built-in scene name."),
+        json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
+        plot: str | None = typer.Option(None, "--plot", help="Write a picture to FILE."),
+        animate: str | None = typer.Option(None, "--animate", help="Write a GIF to FILE.gif."),
+        inverse: str | None = typer.Option(None, "--inverse", help=_INVERSE_HELP),
+        max_iter: int = typer.Option(300, "--max-iter", help="Iteration limit per stage."),
+    ):
+        """Plan a motion that reaches the scene's goal within its bounds and clear of obstacles."""
+        from ..drawing import check_output_path
+        from ..errors import InputError
+        from ..planning import load_scene, plan
+        from ..planning.methods import METHODS
+        from .common import print_json
+
+        plot_path = None if plot is None else check_output_path(plot, "--plot")
+        gif_path = None if animate is None else check_output_path(animate, "--animate", (".gif",))
+        method = None if inverse is None else inverse.strip().lower()
+        if method is not None and method not in METHODS:
+            raise InputError("--inverse", f"one of {', '.join(METHODS)}", repr(inverse))
+        if max_iter < 1:
+            raise InputError("--max-iter", "an integer >= 1", max_iter)
+        result = plan(load_scene(scene), method, max_iter)
+        report = result.to_dict()
+        if plot_path is not None:
+            from ..planning.plot import plot_plan
+
+            plot_plan(result, plot_path)
+            report["plot"] = str(plot_path)
+        if gif_path is not None:
+            from ..planning.plot import animate_plan
+
+            animate_plan(result, gif_path)
+            report["animation"] = str(gif_path)
+        if json_out:
+            print_json(_finite(report))
+        else:
+            _print(report)
+        raise typer.Exit(result.exit_code)
+
+    @app.command("scenes")
+    def scenes_command(
+        json_out: bool = typer.Option(False, "--json", help="Print a JSON array."),
+    ):
+        """List the built-in scenes."""
+        from ..planning import builtin_names, load_scene
+        from .common import print_json
+
+        rows = []
+        for name in builtin_names():
+            s = load_scene(name)
+            rows.append(
+                dict(name=name, system=s.vehicle.name, T=s.T, description=s.description)
+            )
+        if json_out:
+            print_json(rows)
+            return
+        for r in rows:
+            typer.echo(f"{r['name']:<18} {r['system']:<12} T={r['T']:<5g} {r['description']}")
+
+
+def _finite(obj):
+    import math
+
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _print(report: dict) -> None:
+    lines = [
+        f"scene        {report['scene']} ({report['system']})",
+        f"status       {report['status']}"
+        + (f" (worst: {report['worst_constraint']})" if report["worst_constraint"] else ""),
+        f"iterations   {report['iterations']} ({report['method']})",
+        f"goal error   {report['error']:.3e} (tol {report['tol']:g}, re-integrated)",
+        f"clearance    {report['min_clearance']:.4f} m",
+        f"path         {report['path_length']:.2f} m, {report['reversals']} reversals",
+        "violations   "
+        + ", ".join(f"{k} {v:.2e}" for k, v in report["max_violation"].items()),
+        f"wall time    {report['wall_seconds']:.2f} s (compilation included)",
+    ]
+    for key in ("plot", "animation"):
+        if key in report:
+            lines.append(f"{key:<12} {report[key]}")
+    typer.echo("\n".join(lines))
