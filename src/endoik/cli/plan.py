@@ -71,9 +71,7 @@ def register(app) -> None:
         rows = []
         for name in builtin_names():
             s = load_scene(name)
-            rows.append(
-                dict(name=name, system=s.vehicle.name, T=s.T, description=s.description)
-            )
+            rows.append(dict(name=name, system=s.vehicle.name, T=s.T, description=s.description))
         if json_out:
             print_json(rows)
             return
@@ -102,8 +100,7 @@ def _print(report: dict) -> None:
         f"goal error   {report['error']:.3e} (tol {report['tol']:g}, re-integrated)",
         f"clearance    {report['min_clearance']:.4f} m",
         f"path         {report['path_length']:.2f} m, {report['reversals']} reversals",
-        "violations   "
-        + ", ".join(f"{k} {v:.2e}" for k, v in report["max_violation"].items()),
+        "violations   " + ", ".join(f"{k} {v:.2e}" for k, v in report["max_violation"].items()),
         f"wall time    {report['wall_seconds']:.2f} s (compilation included)",
     ]
     for key in ("plot", "animation"):

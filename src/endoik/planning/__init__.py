@@ -11,4 +11,13 @@ from .checker import Check, check
 from .planner import DEFAULT_METHOD, Plan, plan
 from .scene import Scene, builtin_names, load_scene
 
-__all__ = ["Check", "DEFAULT_METHOD", "Plan", "Scene", "builtin_names", "check", "load_scene", "plan"]
+__all__ = [
+    "Check",
+    "DEFAULT_METHOD",
+    "Plan",
+    "Scene",
+    "builtin_names",
+    "check",
+    "load_scene",
+    "plan",
+]

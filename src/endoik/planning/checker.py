@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from .geometry import Circle, Discs, HalfPlane, Polygon, Rectangle
+from .geometry import Circle, HalfPlane, Rectangle
 
 BOUND_TOL = 1e-6
 """A bound holds when it is broken by at most this much, in its own units."""

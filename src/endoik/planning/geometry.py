@@ -84,9 +84,10 @@ def check_convex_ccw(points, where: str) -> np.ndarray:
     if not np.all(np.isfinite(pts)):
         raise InputError(where, "finite coordinates", pts.tolist())
     edges = np.roll(pts, -1, axis=0) - pts
-    cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(
-        edges, -1, axis=0
-    )[:, 0]
+    cross = (
+        edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1]
+        - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+    )
     if np.all(cross < 0):
         raise InputError(where, "counter-clockwise points (they are clockwise)")
     if not np.all(cross > 0):

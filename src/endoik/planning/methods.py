@@ -41,7 +41,9 @@ LABELS = {
 }
 
 
-def iterate(problem, constraints, lam0, method: str, tol: float, max_iter: int, weight=None, relax=0.0):
+def iterate(
+    problem, constraints, lam0, method: str, tol: float, max_iter: int, weight=None, relax=0.0
+):
     """Run one method from ``lam0``: ``(λ, code, iterations, goal error, violation sum)``.
 
     ``lam0`` may carry a leading batch axis (several starts at once, ``vmap``).

@@ -21,7 +21,14 @@ from .methods import LABELS, METHODS, REACHED, iterate
 DEFAULT_METHOD = "stacked"
 """The default iteration (chosen by measurement, see docs/planning.md)."""
 
-PLAN_STATUSES = ("converged", "infeasible", "not_reached", "max_iterations", "stalled", "non_finite")
+PLAN_STATUSES = (
+    "converged",
+    "infeasible",
+    "not_reached",
+    "max_iterations",
+    "stalled",
+    "non_finite",
+)
 """Every status a plan can end with."""
 
 
@@ -123,9 +130,7 @@ RELAXATION = (2.0, 1.0, 0.5, 0.3, 0.2, 0.12, 0.06, 0.03, 0.0)
 starts from the last one's plan; ``ρ = 0`` is the scene itself."""
 
 
-def plan(
-    scene, method: str | None = None, max_iter: int = 300, continuation: bool = True
-) -> Plan:
+def plan(scene, method: str | None = None, max_iter: int = 300, continuation: bool = True) -> Plan:
     """Plan ``scene`` with ``method`` (one of :data:`~endoik.planning.methods.METHODS`).
 
     A first run works on the scene itself.  If it does not reach the goal, and
@@ -152,7 +157,9 @@ def plan(
     if continuation and int(code) != REACHED:
         lam = lam0
         for relax in RELAXATION:
-            lam, code, k, goal, viol = iterate(problem, cons, lam, method, tol, max_iter, relax=relax)
+            lam, code, k, goal, viol = iterate(
+                problem, cons, lam, method, tol, max_iter, relax=relax
+            )
             total += int(k)
     wall = time.perf_counter() - start
     result = check(scene, basis, lam, scene.steps)
@@ -163,4 +170,6 @@ def plan(
         status = LABELS[code]
         if result.verdict == "converged":  # the checker found it feasible after all
             status = "converged"
-    return Plan(status, scene, method, np.asarray(lam), total, wall, result, basis, float(goal), float(viol))
+    return Plan(
+        status, scene, method, np.asarray(lam), total, wall, result, basis, float(goal), float(viol)
+    )

@@ -101,7 +101,13 @@ def _plane(ax, plan, instants: int):
     draw_obstacles(ax, scene, lo, hi)
     ax.plot(q[:, 0], q[:, 1], "-", color="C1", lw=1.2, label="path (reference point)")
     for i, k in enumerate(np.linspace(0, len(q) - 1, instants).astype(int)):
-        draw_vehicle(ax, scene, q[k], color="C2" if i == instants - 1 else "C0", alpha=0.35 + 0.65 * i / max(instants - 1, 1))
+        draw_vehicle(
+            ax,
+            scene,
+            q[k],
+            color="C2" if i == instants - 1 else "C0",
+            alpha=0.35 + 0.65 * i / max(instants - 1, 1),
+        )
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")

@@ -27,7 +27,7 @@ class RestBasis(Basis):
     def __init__(self, base: Basis):
         blocks = []
         sizes = []
-        for i, s in enumerate(base.sizes):
+        for s in base.sizes:
             ends = base.functions(np.array([0.0, base.T]), s)  # (2, s)
             _, sv, vt = np.linalg.svd(ends)
             rank = int(np.sum(sv > 1e-10 * max(sv.max(), 1.0)))

@@ -72,10 +72,10 @@ class Vehicle:
         if not self.derived_names:
             return q[..., :0]
         headings = [q[..., 2]] + [q[..., 4 + i] for i in range(len(self.derived_names))]
-        return jnp.stack([a - b for a, b in zip(headings[:-1], headings[1:])], axis=-1)
+        return jnp.stack([a - b for a, b in zip(headings[:-1], headings[1:], strict=True)], axis=-1)
 
     def poses(self, q):
-        """The pose ``(x, y, θ)`` of each body, shape ``(bodies, 3)`` (JAX or NumPy in, same out)."""
+        """The pose ``(x, y, θ)`` of each body, ``(bodies, 3)``; NumPy in, NumPy out."""
         xp = jnp if not isinstance(q, np.ndarray) else np
         poses = [xp.stack([q[0], q[1], q[2]])]
         if self.name == "car-trailer":

@@ -1,0 +1,276 @@
+"""Constrained planning: scene validation and bad input, geometry, rest to rest, the checker."""
+
+from __future__ import annotations
+
+import json
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import shapely
+
+from endoik.bases import FourierBasis, LegendreBasis
+from endoik.cli import main
+from endoik.errors import InputError
+from endoik.planning import geometry as geo
+from endoik.planning.checker import check, obstacle_clearance
+from endoik.planning.rest import RestBasis
+from endoik.planning.scene import load_scene
+
+SCENE = """
+system = "car"
+T = 8.0
+start = [0.0, 1.2, 0.0, 0.0]
+goal = [3.2, 0.0, 0.0, 0.0]
+
+[parameters]
+wheelbase = 2.7
+
+[footprint]
+length = 4.5
+width = 1.8
+rear_overhang = 1.0
+
+[bounds]
+v = [-2.0, 2.0]
+w = [-0.8, 0.8]
+phi = [-0.6, 0.6]
+
+[[obstacles]]
+type = "box"
+center = [-3.0, 0.0]
+size = [4.5, 1.8]
+
+[[obstacles]]
+type = "circle"
+center = [8.0, 2.0]
+radius = 0.5
+
+[[obstacles]]
+type = "polygon"
+points = [[-10.0, -1.0], [15.0, -1.0], [15.0, -3.0], [-10.0, -3.0]]
+
+[[obstacles]]
+type = "halfplane"
+normal = [0.0, 1.0]
+offset = -1.0
+"""
+
+
+def run(argv, capsys):
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _write(tmp_path, text, name="scene.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+# -- the issue's example scene and bad input ------------------------------------------------
+
+
+def test_the_example_scene_parses_with_the_issue_keys(tmp_path):
+    # The issue's polygon is clockwise as printed: reversed here to be counter-clockwise.
+    text = SCENE.replace(
+        "[[-10.0, -1.0], [15.0, -1.0], [15.0, -3.0], [-10.0, -3.0]]",
+        "[[-10.0, -3.0], [15.0, -3.0], [15.0, -1.0], [-10.0, -1.0]]",
+    ).replace("center = [-3.0, 0.0]", "center = [-4.0, 0.0]")
+    scene = load_scene(_write(tmp_path, text))
+    assert scene.vehicle.parameters["wheelbase"] == 2.7
+    assert scene.bounds == {"phi": (-0.6, 0.6), "v": (-2.0, 2.0), "w": (-0.8, 0.8)}
+    assert [type(o).__name__ for o in scene.obstacles] == [
+        "Polygon",
+        "Circle",
+        "Polygon",
+        "HalfPlane",
+    ]
+
+
+def _valid(text):
+    return text.replace(
+        "[[-10.0, -1.0], [15.0, -1.0], [15.0, -3.0], [-10.0, -3.0]]",
+        "[[-10.0, -3.0], [15.0, -3.0], [15.0, -1.0], [-10.0, -1.0]]",
+    ).replace("center = [-3.0, 0.0]", "center = [-4.0, 0.0]")
+
+
+BAD = {
+    "start in collision": (
+        lambda s: s.replace("start = [0.0, 1.2, 0.0, 0.0]", "start = [7.0, 2.0, 0.0, 0.0]"),
+        "circle 2",
+    ),
+    "goal in collision": (
+        lambda s: s.replace("goal = [3.2, 0.0, 0.0, 0.0]", "goal = [-3.0, 0.0, 0.0, 0.0]"),
+        "box 1",
+    ),
+    "start outside a state bound": (
+        lambda s: s.replace("start = [0.0, 1.2, 0.0, 0.0]", "start = [0.0, 1.2, 0.0, 0.9]"),
+        "phi",
+    ),
+    "low > high": (lambda s: s.replace("v = [-2.0, 2.0]", "v = [2.0, -2.0]"), "bounds.v"),
+    "unknown name": (lambda s: s.replace("v = [-2.0, 2.0]", "speed = [-2.0, 2.0]"), "speed"),
+    "clockwise polygon": (
+        lambda s: s.replace(
+            "[[-10.0, -3.0], [15.0, -3.0], [15.0, -1.0], [-10.0, -1.0]]",
+            "[[-10.0, -1.0], [15.0, -1.0], [15.0, -3.0], [-10.0, -3.0]]",
+        ),
+        "clockwise",
+    ),
+    "non-convex polygon": (
+        lambda s: s.replace(
+            "[[-10.0, -3.0], [15.0, -3.0], [15.0, -1.0], [-10.0, -1.0]]",
+            "[[-10.0, -3.0], [15.0, -3.0], [0.0, -2.5], [15.0, -1.0], [-10.0, -1.0]]",
+        ),
+        "convex",
+    ),
+    "missing key": (lambda s: s.replace("T = 8.0\n", ""), "'T'"),
+    "not TOML": (lambda s: s + "\n[[obstacles\n", "TOML"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_scene_is_one_line_on_stderr_and_exit_2(case, tmp_path, capsys):
+    edit, word = BAD[case]
+    text = edit(_valid(SCENE))
+    assert text != _valid(SCENE)
+    code, out, err = run(["plan", _write(tmp_path, text), "--json"], capsys)
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1 and err.startswith("endoik: error:")
+    assert word in err
+
+
+def test_unknown_scene_name_and_bad_options(tmp_path, capsys):
+    code, _, err = run(["plan", "no-such-scene"], capsys)
+    assert code == 2 and "built-in scenes" in err
+    code, _, err = run(["plan", "slalom", "--inverse", "magic"], capsys)
+    assert code == 2 and "--inverse" in err
+    code, _, err = run(["plan", "slalom", "--max-iter", "0"], capsys)
+    assert code == 2 and "--max-iter" in err
+
+
+def test_a_plan_stopped_early_exits_1_with_its_status(capsys):
+    code, out, _ = run(["plan", "slalom", "--json", "--max-iter", "1"], capsys)
+    report = json.loads(out)
+    assert code == 1
+    assert report["status"] != "converged"
+    assert {"status", "iterations", "error", "wall_seconds", "max_violation", "min_clearance"} <= (
+        set(report)
+    )
+    assert {"path_length", "reversals", "lam", "trajectory"} <= set(report)
+    assert "collision" in report["max_violation"]
+
+
+# -- geometry ----------------------------------------------------------------------------------
+
+
+def _shapely_rect(rect, pose):
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    return shapely.Polygon(
+        np.asarray(pose[:2]) + rect.corners_local() @ np.array([[c, s], [-s, c]])
+    )
+
+
+def test_rectangle_clearances_agree_with_shapely():
+    rng = np.random.default_rng(3)
+    rect = geo.Rectangle(4.5, 1.8, 1.0)
+    for _ in range(60):
+        pose = np.array([*rng.uniform(-4, 4, 2), rng.uniform(-np.pi, np.pi)])
+        body = _shapely_rect(rect, pose)
+        box = geo.box(rng.uniform(-4, 4, 2), rng.uniform(0.5, 3, 2), rng.uniform(-1, 1))
+        sat = float(geo.clearance(rect, jnp.asarray(pose), box)[0])
+        gap = body.distance(shapely.Polygon(box.points))
+        overlap = body.intersection(shapely.Polygon(box.points)).area
+        if overlap > 1e-9:
+            assert sat < 0  # penetration: minus the separating translation
+        else:
+            assert 0 <= sat <= gap + 1e-9  # apart: a lower bound of the distance
+        circle = geo.Circle(tuple(rng.uniform(-5, 5, 2)), 0.4)
+        sd = float(geo.clearance(rect, jnp.asarray(pose), circle)[0])
+        center = shapely.Point(circle.center)
+        exact = (
+            -(body.exterior.distance(center) + 0.4)
+            if body.contains(center)
+            else body.distance(center) - 0.4
+        )
+        assert sd == pytest.approx(exact, abs=1e-8)
+        half = geo.HalfPlane((0.0, 1.0), rng.uniform(-3, 3))
+        hp = float(geo.clearance(rect, jnp.asarray(pose), half)[0])
+        assert hp == pytest.approx(min(y for _, y in body.exterior.coords) - half.offset)
+
+
+def test_separating_axis_depth_is_the_translation_that_separates():
+    rect = geo.Rectangle(2.0, 1.0, 0.0)  # spans [0, 2] x [-0.5, 0.5]
+    box = geo.box((2.5, 0.0), (2.0, 4.0))  # spans [1.5, 3.5] x [-2, 2]
+    depth = -float(geo.clearance(rect, jnp.zeros(3), box)[0])
+    assert depth == pytest.approx(0.5)
+    body = _shapely_rect(rect, np.array([-depth, 0.0, 0.0]))
+    assert body.intersection(shapely.Polygon(box.points)).area == pytest.approx(0.0, abs=1e-12)
+    assert obstacle_clearance(_shapely_rect(rect, np.zeros(3)), box) == pytest.approx(-0.5)
+
+
+def test_polygon_checks():
+    with pytest.raises(InputError, match="clockwise"):
+        geo.check_convex_ccw([[0, 0], [0, 1], [1, 0]], "p")
+    with pytest.raises(InputError, match="convex"):
+        geo.check_convex_ccw([[0, 0], [2, 0], [1, 0.2], [2, 2], [0, 2]], "p")
+    geo.check_convex_ccw([[0, 0], [1, 0], [0, 1]], "p")
+
+
+# -- rest to rest --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("base", [FourierBasis((2, 3), 5.0), LegendreBasis((3, 4), 2.0)])
+def test_rest_basis_vanishes_at_both_ends_and_spans_the_null_space(base):
+    rest = RestBasis(base)
+    assert rest.sizes == tuple(s - (1 if isinstance(base, FourierBasis) else 2) for s in base.sizes)
+    lam = np.random.default_rng(0).standard_normal(rest.size)
+    ends = rest.matrix(np.array([0.0, base.T])) @ lam
+    assert np.allclose(ends, 0.0, atol=1e-12)
+    # Every control of the base basis that vanishes at both ends is one of the rest basis.
+    t = np.linspace(0.0, base.T, 40)
+    P = base.matrix(t).reshape(-1, base.size)
+    E = base.matrix(np.array([0.0, base.T])).reshape(-1, base.size)
+    null = np.linalg.svd(E)[2][np.linalg.matrix_rank(E) :].T
+    Q = rest.matrix(t).reshape(-1, rest.size)
+    coef, *_ = np.linalg.lstsq(Q, P @ null, rcond=None)
+    assert np.allclose(Q @ coef, P @ null, atol=1e-10)
+    g = rest.gram()
+    assert np.allclose(g, g.T) and np.all(np.linalg.eigvalsh(g) > 0)
+
+
+# -- the independent checker -----------------------------------------------------------------
+
+
+def test_an_unconstrained_plan_is_flagged_infeasible_naming_the_steering(tmp_path):
+    import endoik as ek
+    from endoik.robots.car import CAR_LAM0
+
+    text = """
+system = "car"
+T = 1.0
+start = [0.0, 0.0, 0.0, 0.0]
+goal = [0.0, -0.5, 0.0, 0.0]
+harmonics = [1, 2]
+[parameters]
+wheelbase = 1.0
+"""
+    scene = load_scene(_write(tmp_path, text))
+    basis = FourierBasis((1, 2), 1.0)
+    problem = ek.Problem.create(
+        scene.vehicle.system, scene.start, scene.goal, basis=basis, integrator=ek.RK4(400)
+    )
+    inverse = ek.DampedPseudoinverse(1e-3)
+    sol = ek.solve(problem, ek.JacobianIK(inverse, gamma=0.5, tol=1e-9, max_iter=500), CAR_LAM0)
+    assert sol.status.label == "converged"
+    result = check(scene, basis, sol.lam, 400)
+    assert result.goal_error < scene.tol
+    assert result.verdict == "infeasible"
+    assert result.worst == "phi"
+    phi = result.q[:, 3]
+    assert result.max_violation["phi"] == pytest.approx(np.abs(phi).max() - 0.6)
