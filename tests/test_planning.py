@@ -274,3 +274,30 @@ wheelbase = 1.0
     assert result.worst == "phi"
     phi = result.q[:, 3]
     assert result.max_violation["phi"] == pytest.approx(np.abs(phi).max() - 0.6)
+
+
+# -- endoik solve: the motion at a glance ---------------------------------------------------
+
+
+def test_solve_json_reports_the_motion_and_writes_csv(tmp_path, capsys):
+    csv_path = tmp_path / "motion.csv"
+    argv = ["solve", "--system", "car", "--q0", "0,0,0,0", "--target", "0,-0.5,0,0"]
+    code, out, err = run([*argv, "--json", "--csv", str(csv_path)], capsys)
+    assert code == 0, err
+    report = json.loads(out)
+    traj = report["trajectory"]
+    t, q, u = (np.asarray(traj[k]) for k in ("t", "q", "u"))
+    assert t.size >= 1000 and q.shape == (t.size, 4) and u.shape == (t.size, 2)
+    assert np.linalg.norm(q[-1] - np.array([0.0, -0.5, 0.0, 0.0])) < 1e-4
+    names = report["state_names"] + report["input_names"]
+    for i, name in enumerate(names):
+        column = q[:, i] if i < 4 else u[:, i - 4]
+        assert report["max_abs"][name] == pytest.approx(np.abs(column).max())
+    assert report["path_length"] == pytest.approx(
+        np.sum(np.linalg.norm(np.diff(q[:, :2], axis=0), axis=1))
+    )
+    s = np.sign(u[:, 0][np.abs(u[:, 0]) > 1e-9])
+    assert report["reversals"] == int(np.sum(s[1:] != s[:-1]))
+    rows = np.loadtxt(csv_path, delimiter=",", skiprows=1)
+    assert csv_path.read_text().splitlines()[0] == "t,x,y,theta,phi,v,w"
+    assert np.allclose(rows, np.column_stack([t, q, u]))

@@ -212,6 +212,9 @@ def register(app) -> None:
             None, "--animate", help="Write an animation of the motion to FILE.gif."
         ),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
+        csv_out: str | None = typer.Option(
+            None, "--csv", help="Write t, q and u at >= 1000 instants to FILE (.csv)."
+        ),
     ):
         """Solve one inverse kinematics problem: reach the target at time T from q0."""
         from ..drawing import animate_motion, check_output_path, plot_motion
@@ -226,6 +229,7 @@ def register(app) -> None:
                 system, q0, target, T, basis, lam0, inverse, gamma, eps, tol, max_iter, steps
             ),
         )
+        _add_motion(run, csv_out, system)
         drawable = bool(np.all(np.isfinite(run.motion.states)))
         if (plot_path or gif_path) and not drawable:
             print("endoik: warning: nothing drawn: the trajectory is not finite", file=sys.stderr)
@@ -297,6 +301,31 @@ def register(app) -> None:
                 r["summary"],
             )
         Console().print(table)
+
+
+def _add_motion(run, csv_out, system) -> None:
+    """Add ``trajectory``, ``max_abs``, ``path_length`` and ``reversals``; write ``--csv``."""
+    from .. import registry
+    from ..planning.metrics import motion_report, write_csv
+
+    entry = registry.resolve(system, "--system")
+    p = run.problem
+    input_names = run.report.get("car_input_names", run.report["input_names"])
+    run.report.update(
+        motion_report(
+            p.system,
+            p.basis,
+            p.q0,
+            run.solution.lam,
+            p.integrator.steps,
+            run.report["state_names"],
+            input_names,
+            entry.transform,
+        )
+    )
+    if csv_out is not None:
+        write_csv(csv_out, run.report, run.report["state_names"], input_names)
+        run.report["csv"] = str(csv_out)
 
 
 def _json_safe(obj):

@@ -20,6 +20,7 @@ and every sample is checked against
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,15 +88,19 @@ def integrate(system, basis, q0, lam, samples: int):
         return np.asarray(G(q)) @ u
 
     t = np.linspace(0.0, basis.T, samples)
-    sol = solve_ivp(
-        rhs,
-        (0.0, basis.T),
-        np.asarray(q0, dtype=float),
-        method="DOP853",
-        t_eval=t,
-        rtol=1e-10,
-        atol=1e-10,
-    )
+    if not np.all(np.isfinite(lam)):
+        return t, np.full((samples, len(q0)), np.nan), np.full((samples, basis.n_inputs), np.nan)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a blow-up ends as NaN samples
+        sol = solve_ivp(
+            rhs,
+            (0.0, basis.T),
+            np.asarray(q0, dtype=float),
+            method="DOP853",
+            t_eval=t,
+            rtol=1e-10,
+            atol=1e-10,
+        )
     if not sol.success or sol.y.shape[1] != samples:
         q = np.full((samples, len(q0)), np.nan)
     else:
