@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test lint format bench bench-peers bench-atlas clean
+.PHONY: setup demo test lint format bench bench-peers bench-atlas bench-plan clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -40,6 +40,10 @@ bench-peers: $(STAMP)
 ## Atlas throughput against plain batched solves; the 4096 x 4096 estimate.
 bench-atlas: $(STAMP)
 	$(PY) benchmarks/bench_atlas.py
+
+## Constrained planning: the six scenes, perturbed starts, the parking-slot study.
+bench-plan: $(STAMP)
+	$(PY) benchmarks/bench_plan.py
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .ruff_cache

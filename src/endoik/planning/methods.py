@@ -58,14 +58,14 @@ def iterate(
     return jax.tree_util.tree_map(np.asarray, out)
 
 
-@functools.partial(jax.jit, static_argnums=(1, 3, 5))
+@functools.partial(jax.jit, static_argnums=(1, 3))
 def _iterate_batch(problem, constraints, lam0, method, tol, max_iter, weight, relax):
     return jax.vmap(
         lambda lam: _run(problem, constraints, lam, method, tol, max_iter, weight, relax)
     )(lam0)
 
 
-@functools.partial(jax.jit, static_argnums=(1, 3, 5))
+@functools.partial(jax.jit, static_argnums=(1, 3))
 def _iterate(problem, constraints, lam0, method, tol, max_iter, weight, relax):
     return _run(problem, constraints, lam0, method, tol, max_iter, weight, relax)
 

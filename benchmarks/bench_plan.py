@@ -1,0 +1,193 @@
+"""Planning benchmark (``make bench-plan``): the six built-in scenes, perturbed starts, tight slots.
+
+    python benchmarks/bench_plan.py [--starts 20] [--out benchmarks]
+        [--methods stacked,penalty,priority] [--peers casadi] [--slots 1.6,1.5,...]
+
+For every built-in scene:
+
+* every iteration method (``--methods``) from the nominal start: status,
+  iterations and time (the first run compiles; the time is of a second run);
+* the default method from ``--starts`` perturbed starts (position ±0.25 m,
+  heading ±0.05 rad, uniformly, seeded; a start whose footprint would touch an
+  obstacle is drawn again): success rate, median time, median path length
+  and reversals;
+
+then the parallel-parking slot study: the slot between the two parked cars is
+shortened (the goal stays in its middle) until the planner no longer parks;
+the shortest slot parked in is reported as a multiple of the car length.
+
+Success is always the independent checker's verdict (``converged``:
+re-integrated with DOP853, every bound within 1e-6, no penetration, goal
+within the scene's tolerance).  ``--peers casadi`` adds CasADi + IPOPT
+(``benchmarks/plan_peers.py``), judged by the same checker.
+
+Writes ``plan_results.json`` and ``plan.png`` into ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / "src"))
+
+from bench_core import machine  # noqa: E402
+
+
+def perturbed_starts(scene, count: int, seed: int = 0):
+    from endoik.errors import InputError
+
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        q = np.array(scene.start, dtype=float)
+        q[:2] += rng.uniform(-0.25, 0.25, 2)
+        q[2] += rng.uniform(-0.05, 0.05)
+        if scene.vehicle.name == "car-trailer":
+            q[4] = q[2]
+        try:
+            out.append(scene.with_start(q))
+        except InputError:
+            continue
+    return out
+
+
+def run_plan(scene, method):
+    from endoik.planning import plan
+
+    p = plan(scene, method)
+    c = p.check
+    return dict(
+        status=p.status,
+        worst=c.worst,
+        iterations=p.iterations,
+        seconds=p.wall_seconds,
+        path_length=c.path_length,
+        reversals=c.reversals,
+        min_clearance=c.min_clearance,
+        error=c.goal_error,
+    )
+
+
+def slot_scene(base, ratio):
+    """Parallel parking with a slot of ``ratio`` car lengths (the goal in its middle)."""
+    from endoik.planning.geometry import box
+
+    car = base.vehicle.bodies[0]
+    L = car.length
+    slot = ratio * L
+    behind, ahead, *rest = base.obstacles
+    front_car = box((slot + 0.5 * L, 1.1), (L, car.width), 0.0, ahead.name)
+    goal = np.array(base.goal, dtype=float)
+    goal[0] = 0.5 * slot - (0.5 * L - car.rear_overhang)
+    start = np.array(base.start, dtype=float)
+    start[0] = slot + 0.8
+    return replace(base, obstacles=(behind, front_car, *rest), goal=goal, start=start)
+
+
+def slot_study(ratios, method):
+    from endoik.planning import load_scene
+
+    base = load_scene("parallel-parking")
+    rows = []
+    for r in ratios:
+        scene = slot_scene(base, r)
+        row = dict(ratio=r, **run_plan(scene, method))
+        rows.append(row)
+        print(f"slot {r:.3f} L: {row['status']} ({row['seconds']:.2f} s)", flush=True)
+    parked = [r["ratio"] for r in rows if r["status"] == "converged"]
+    return dict(rows=rows, shortest=min(parked) if parked else None)
+
+
+def picture(results, path):
+    from matplotlib.figure import Figure
+
+    from endoik.planning import load_scene, plan
+    from endoik.planning.plot import _plane
+
+    names = list(results["scenes"])
+    fig = Figure(figsize=(15, 9), constrained_layout=True)
+    for i, name in enumerate(names):
+        ax = fig.add_subplot(2, 3, i + 1)
+        p = plan(load_scene(name))
+        _plane(ax, p, 5)
+        r = results["scenes"][name]["perturbed"]
+        ax.set_title(
+            f"{name}: {p.status}, {p.wall_seconds:.2f} s; perturbed {r['successes']}/{r['starts']}",
+            fontsize=9,
+        )
+    fig.savefig(path, dpi=90)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--starts", type=int, default=20)
+    ap.add_argument("--out", default=str(HERE))
+    ap.add_argument("--methods", default="stacked,penalty,priority")
+    ap.add_argument("--scenes", default="")
+    ap.add_argument("--slots", default="1.6,1.5,1.4,1.35,1.3,1.25,1.2,1.15,1.1")
+    ap.add_argument("--peers", default="")
+    args = ap.parse_args(argv)
+
+    from endoik._x64 import enable_x64
+    from endoik.planning import DEFAULT_METHOD, builtin_names, load_scene, plan
+
+    enable_x64()
+    names = args.scenes.split(",") if args.scenes else list(builtin_names())
+    methods = args.methods.split(",")
+    results = dict(machine=machine(), default_method=DEFAULT_METHOD, scenes={})
+    peers = []
+    if "casadi" in args.peers:
+        from plan_peers import casadi_plan
+
+        peers.append(("casadi-ipopt", casadi_plan))
+    for name in names:
+        scene = load_scene(name)
+        entry = dict(methods={}, perturbed={}, peers={})
+        for m in methods:
+            plan(scene, m, max_iter=1, continuation=False)  # compile (the same program)
+            entry["methods"][m] = run_plan(scene, m)
+            print(name, m, entry["methods"][m], flush=True)
+        runs = [run_plan(s, DEFAULT_METHOD) for s in perturbed_starts(scene, args.starts)]
+        ok = [r for r in runs if r["status"] == "converged"]
+        entry["perturbed"] = dict(
+            starts=len(runs),
+            successes=len(ok),
+            success_rate=len(ok) / max(len(runs), 1),
+            median_seconds=statistics.median(r["seconds"] for r in runs) if runs else None,
+            median_path_length=statistics.median(r["path_length"] for r in ok) if ok else None,
+            median_reversals=statistics.median(r["reversals"] for r in ok) if ok else None,
+            failures=[
+                r["status"] + (f" ({r['worst']})" if r["worst"] else "")
+                for r in runs
+                if r not in ok
+            ],
+        )
+        print(name, "perturbed", {k: v for k, v in entry["perturbed"].items()}, flush=True)
+        for label, fn in peers:
+            entry["peers"][label] = fn(scene)
+            print(name, label, entry["peers"][label], flush=True)
+        results["scenes"][name] = entry
+    if "parallel-parking" in names and args.slots:
+        ratios = [float(r) for r in args.slots.split(",")]
+        results["slot_study"] = slot_study(ratios, DEFAULT_METHOD)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "plan_results.json").write_text(json.dumps(results, indent=2))
+    picture(results, out / "plan.png")
+    print(f"wrote {out / 'plan_results.json'} and {out / 'plan.png'}")
+
+
+if __name__ == "__main__":
+    t0 = time.perf_counter()
+    main()
+    print(f"{time.perf_counter() - t0:.0f} s")
