@@ -301,3 +301,12 @@ def test_solve_json_reports_the_motion_and_writes_csv(tmp_path, capsys):
     rows = np.loadtxt(csv_path, delimiter=",", skiprows=1)
     assert csv_path.read_text().splitlines()[0] == "t,x,y,theta,phi,v,w"
     assert np.allclose(rows, np.column_stack([t, q, u]))
+
+
+def test_plan_writes_its_picture_and_animation(tmp_path, capsys):
+    png, gif = tmp_path / "plan.png", tmp_path / "plan.gif"
+    code, out, err = run(["plan", "corridor", "--plot", str(png), "--animate", str(gif)], capsys)
+    assert code == 0, err
+    assert png.read_bytes()[:4] == b"\x89PNG" and gif.read_bytes()[:3] == b"GIF"
+    code, _, err = run(["plan", "corridor", "--plot", str(tmp_path / "plan.txt")], capsys)
+    assert code == 2 and "--plot" in err
