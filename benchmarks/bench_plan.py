@@ -18,8 +18,8 @@ the shortest slot parked in is reported as a multiple of the car length.
 
 Success is always the independent checker's verdict (``converged``:
 re-integrated with DOP853, every bound within 1e-6, no penetration, goal
-within the scene's tolerance).  ``--peers casadi`` adds CasADi + IPOPT
-(``benchmarks/plan_peers.py``), judged by the same checker.
+within the scene's tolerance).  ``--peers casadi`` (the default) adds CasADi + IPOPT
+(``benchmarks/plan_peers.py``) from the nominal start, judged by the same checker.
 
 Writes ``plan_results.json`` and ``plan.png`` into ``--out``.
 """
@@ -135,7 +135,7 @@ def main(argv=None):
     ap.add_argument("--methods", default="stacked,penalty,priority")
     ap.add_argument("--scenes", default="")
     ap.add_argument("--slots", default="1.6,1.5,1.4,1.35,1.3,1.25,1.2,1.15,1.1")
-    ap.add_argument("--peers", default="")
+    ap.add_argument("--peers", default="casadi", help="casadi, or empty for none")
     args = ap.parse_args(argv)
 
     from endoik._x64 import enable_x64
