@@ -35,7 +35,7 @@ from pathlib import Path
 
 def _timed_tile(spec_json, setting, tile_row, tile_col):
     """A task, and the CPU seconds it took in its worker."""
-    from endoik.atlas.compute import solve_tile
+    from endoik.apps.atlas.compute import solve_tile
 
     start = time.process_time()
     solve_tile(spec_json, setting, tile_row, tile_col)
@@ -48,7 +48,7 @@ def _task_cpu(spec, workers: int) -> float:
 
     from distributed import Client, LocalCluster
 
-    from endoik.atlas.plugin import CompilationCache
+    from endoik.apps.atlas.plugin import CompilationCache
 
     spec_json = spec.to_json()
     with (
@@ -76,12 +76,12 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
 
-    from endoik.atlas import AtlasStore, make_spec, run_atlas
-    from endoik.atlas.build import solver_parts, to_solver
-    from endoik.atlas.compute import solve_tile
+    from endoik.apps.atlas import AtlasStore, make_spec, run_atlas
+    from endoik.apps.atlas.build import solver_parts, to_solver
+    from endoik.apps.atlas.compute import solve_tile
     from endoik.cli.common import setup_compilation_cache
-    from endoik.problem import Problem
-    from endoik.solver import solve
+    from endoik.solving.problem import Problem
+    from endoik.solving.solver import solve
 
     setup_compilation_cache()
     spec = make_spec(resolution=args.resolution, chunk=args.chunk, gammas=(args.gamma,))

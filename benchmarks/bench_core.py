@@ -78,8 +78,8 @@ def flops_per_solve(problem, solver, iterations: int) -> dict:
     import jax
     import jax.numpy as jnp
 
-    from endoik.kinematics import endpoint_and_jacobian
-    from endoik.paper import PAPER_LAM0
+    from endoik.model.kinematics import endpoint_and_jacobian
+    from endoik.paper.experiment import PAPER_LAM0
 
     lam = jnp.asarray(PAPER_LAM0)
     kj = jax.jit(endpoint_and_jacobian).lower(problem, lam).compile().cost_analysis()
@@ -111,7 +111,7 @@ def peak_flops() -> dict:
 
 def run(repeat: int = 15, states: int = 10_000, exact_states: int = 100_000) -> dict:
     import endoik as ek
-    from endoik.paper import PAPER_LAM0, paper_problem, paper_solver
+    from endoik.paper.experiment import PAPER_LAM0, paper_problem, paper_solver
 
     batch8 = paper_problem()
     single_a = batch8.replace(q0=batch8.q0[0], target=batch8.target[0])

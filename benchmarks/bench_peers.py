@@ -66,7 +66,7 @@ class EndoikSingle:
     kind = "endoik"
 
     def __init__(self, name, solver, integrator=None):
-        from endoik.paper import paper_problem
+        from endoik.paper.experiment import paper_problem
 
         self.name = name
         self.solver = solver
@@ -84,7 +84,7 @@ class EndoikSingle:
 
     def solve(self, q0):
         import endoik as ek
-        from endoik.paper import PAPER_LAM0
+        from endoik.paper.experiment import PAPER_LAM0
 
         sol = ek.solve(self.base.replace(q0=np.asarray(q0, dtype=float)), self.solver, PAPER_LAM0)
         return np.asarray(sol.lam), bool(sol.success), float(sol.error)
@@ -96,7 +96,7 @@ class EndoikBatch:
     kind = "endoik"
 
     def __init__(self, name, solver, integrator=None):
-        from endoik.paper import paper_problem
+        from endoik.paper.experiment import paper_problem
 
         self.name = name
         self.solver = solver
@@ -111,14 +111,14 @@ class EndoikBatch:
 
     def solve_all(self):
         import endoik as ek
-        from endoik.paper import PAPER_LAM0
+        from endoik.paper.experiment import PAPER_LAM0
 
         return ek.solve(self.problem, self.solver, PAPER_LAM0)
 
 
 def endoik_solvers():
     import endoik as ek
-    from endoik.paper import paper_solver
+    from endoik.paper.experiment import paper_solver
 
     out = [
         EndoikSingle("endoik γ = 0.2 (paper)", paper_solver(gamma=0.2)),
@@ -126,7 +126,7 @@ def endoik_solvers():
         EndoikSingle("endoik γ = 1, no histories", paper_solver(gamma=1.0, record=False)),
     ]
     try:
-        from endoik.stepping import AdaptiveStep
+        from endoik.solving.stepping import AdaptiveStep
     except ImportError:  # the adaptive step is optional
         AdaptiveStep = None
     if AdaptiveStep is not None:
@@ -233,7 +233,7 @@ def unpinned_row(repeat: int) -> dict:
 
 
 def unpinned_worker(repeat: int) -> None:
-    from endoik.paper import paper_solver
+    from endoik.paper.experiment import paper_solver
 
     s = EndoikSingle("endoik γ = 1, unpinned", paper_solver(gamma=1.0))
     s.build()
@@ -257,8 +257,8 @@ def throughput_worker(count: int, integrator: str = "rk4") -> None:
     import resource
 
     import endoik as ek
-    from endoik._compile import batch_threads
-    from endoik.paper import PAPER_LAM0, paper_problem, paper_solver
+    from endoik.common.compile import batch_threads
+    from endoik.paper.experiment import PAPER_LAM0, paper_problem, paper_solver
 
     chosen = ek.Exact() if integrator == "exact" else None
     problem = paper_problem("A", integrator=chosen)
@@ -367,7 +367,7 @@ def main() -> None:
     extra = unpinned_row(args.repeat) if args.pin else None
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     # Before JAX starts, so that every thread it creates inherits the affinity.
-    from endoik.affinity import pin_to_one_core
+    from endoik.common.affinity import pin_to_one_core
 
     core = pin_to_one_core() if args.pin and hasattr(os, "sched_setaffinity") else None
     rows = measure(args.repeat)

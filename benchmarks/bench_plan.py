@@ -44,7 +44,7 @@ from bench_core import machine  # noqa: E402
 
 
 def perturbed_starts(scene, count: int, seed: int = 0):
-    from endoik.errors import InputError
+    from endoik.common.errors import InputError
 
     rng = np.random.default_rng(seed)
     out = []
@@ -62,7 +62,7 @@ def perturbed_starts(scene, count: int, seed: int = 0):
 
 
 def run_plan(scene, method):
-    from endoik.planning import plan
+    from endoik.apps.planning import plan
 
     p = plan(scene, method)
     c = p.check
@@ -80,7 +80,7 @@ def run_plan(scene, method):
 
 def slot_scene(base, ratio):
     """Parallel parking with a slot of ``ratio`` car lengths (the goal in its middle)."""
-    from endoik.planning.geometry import box
+    from endoik.apps.planning.geometry import box
 
     car = base.vehicle.bodies[0]
     L = car.length
@@ -95,7 +95,7 @@ def slot_scene(base, ratio):
 
 
 def slot_study(ratios, method):
-    from endoik.planning import load_scene
+    from endoik.apps.planning import load_scene
 
     base = load_scene("parallel-parking")
     rows = []
@@ -111,8 +111,8 @@ def slot_study(ratios, method):
 def picture(results, path):
     from matplotlib.figure import Figure
 
-    from endoik.planning import load_scene, plan
-    from endoik.planning.plot import _plane
+    from endoik.apps.planning import load_scene, plan
+    from endoik.apps.planning.plot import _plane
 
     names = list(results["scenes"])
     fig = Figure(figsize=(15, 9), constrained_layout=True)
@@ -138,8 +138,8 @@ def main(argv=None):
     ap.add_argument("--peers", default="casadi", help="casadi, or empty for none")
     args = ap.parse_args(argv)
 
-    from endoik._x64 import enable_x64
-    from endoik.planning import DEFAULT_METHOD, builtin_names, load_scene, plan
+    from endoik.apps.planning import DEFAULT_METHOD, builtin_names, load_scene, plan
+    from endoik.common.x64 import enable_x64
 
     enable_x64()
     names = args.scenes.split(",") if args.scenes else list(builtin_names())

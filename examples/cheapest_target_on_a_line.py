@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import endoik as ek
-from endoik.paper import PAPER_LAM0, paper_solver
+from endoik.paper.experiment import PAPER_LAM0, paper_solver
 
 
 def main() -> None:

@@ -64,7 +64,7 @@ class Steering:
         import jax
 
         import endoik as ek
-        from endoik.paper import paper_inverse
+        from endoik.paper.experiment import paper_inverse
         from endoik.robots import CarChainedForm
 
         self.ek = ek

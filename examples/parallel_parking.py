@@ -9,7 +9,7 @@ command line::
 
 import numpy as np
 
-from endoik.drawing import Motion, plot_motion
+from endoik.plotting.drawing import Motion, plot_motion
 from endoik.robots import parallel_parking
 
 task = parallel_parking(offset=0.5)  # half a wheelbase to the right

@@ -23,7 +23,7 @@ import pytest  # noqa: E402
 from hypothesis import HealthCheck, is_hypothesis_test, settings  # noqa: E402
 
 import endoik as ek  # noqa: E402
-from endoik.paper import PAPER_EPS  # noqa: E402
+from endoik.paper.experiment import PAPER_EPS  # noqa: E402
 
 settings.register_profile(
     "ci",

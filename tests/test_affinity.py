@@ -10,14 +10,14 @@ import sys
 import pytest
 
 import endoik as ek
-from endoik.affinity import pin_to_one_core
+from endoik.common.affinity import pin_to_one_core
 
 CHILD = r"""
 import json, os
 import numpy as np
 import endoik as ek
-from endoik.affinity import pin_to_one_core
-from endoik.paper import PAPER_LAM0, paper_problem, paper_solver
+from endoik.common.affinity import pin_to_one_core
+from endoik.paper.experiment import PAPER_LAM0, paper_problem, paper_solver
 
 problem = paper_problem("A")
 problem = problem.replace(q0=problem.q0[0], target=problem.target[0])

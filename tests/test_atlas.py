@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 
 import endoik as ek
-from endoik.atlas import (
+from endoik.apps.atlas import (
     AtlasStore,
     draw_pictures,
     make_spec,
@@ -36,10 +36,10 @@ from endoik.atlas import (
     run_atlas,
     summarize,
 )
-from endoik.atlas.build import DEFAULTS, basis_from_spec
-from endoik.atlas.plugin import CompilationCache
-from endoik.atlas.store import DamagedTileWarning
-from endoik.errors import InputError
+from endoik.apps.atlas.build import DEFAULTS, basis_from_spec
+from endoik.apps.atlas.plugin import CompilationCache
+from endoik.apps.atlas.store import DamagedTileWarning
+from endoik.common.errors import InputError
 
 distributed = pytest.importorskip("distributed")
 
@@ -132,7 +132,7 @@ SAFETY_NET = 300
 
 _GATED_CLI = """
 import os, sys, threading
-from endoik.atlas.store import AtlasStore
+from endoik.apps.atlas.store import AtlasStore
 from endoik.cli import main
 
 fd, after = int(sys.argv[1]), int(sys.argv[2])
@@ -178,7 +178,7 @@ def _gated_cli(args, cache_dir, after: int):
 
 
 def test_min_measure_is_the_minimum_of_the_recorded_measure():
-    from endoik.paper import paper_problem, paper_solver
+    from endoik.paper.experiment import paper_problem, paper_solver
 
     problem = paper_problem("AC")
     lam0 = problem.system.default_lam0
@@ -322,7 +322,7 @@ def test_ctrl_c_keeps_the_finished_tiles_and_exits_130(tmp_path, cache_dir, slow
 
 
 def test_the_workers_of_the_embedded_cluster_leave_ctrl_c_to_the_client(cache_dir):
-    from endoik.atlas.driver import _connect
+    from endoik.apps.atlas.driver import _connect
 
     with _connect(None, None, 1) as client:
         handlers = client.run(signal.getsignal, signal.SIGINT)
@@ -368,7 +368,7 @@ def _finished_tile_files(path) -> dict:
 _HOLD_ONE_TASK = """
 import os
 import distributed
-import endoik.atlas.compute as compute
+import endoik.apps.atlas.compute as compute
 
 solve_tile = compute.solve_tile
 

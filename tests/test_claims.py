@@ -11,8 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from endoik.reproduce import predicates as pred
-from endoik.reproduce.predicates import FAILS, HOLDS, OPS, UNCHECKABLE, VERDICTS
+from endoik.paper.reproduce import predicates as pred
+from endoik.paper.reproduce.predicates import FAILS, HOLDS, OPS, UNCHECKABLE, VERDICTS
 
 U = pred.UNIT_ROUNDOFF
 
@@ -46,7 +46,7 @@ def test_compare_refuses_an_unknown_operator():
 
 
 def test_printed_entries_flip_on_the_3_1_entry():
-    from endoik.symbolic import printed_entries_check
+    from endoik.paper.symbolic import printed_entries_check
 
     equal = {k: ok for k, ok in printed_entries_check().items() if "(corrected)" not in k}
     # E as printed after (28): its (3,1) entry is not the derived one.
@@ -66,7 +66,7 @@ def test_exact_identity_fails_on_any_residual():
 def test_symbolic_residual_is_exactly_zero_only_for_zero():
     import sympy as sp
 
-    from endoik.reproduce.compute import _exact_value
+    from endoik.paper.reproduce.compute import _exact_value
 
     x, y = sp.symbols("x y", real=True)
     assert _exact_value((x + y) ** 2 - x**2 - 2 * x * y - y**2) == 0.0
@@ -78,14 +78,14 @@ def test_symbolic_residual_is_exactly_zero_only_for_zero():
 
 @pytest.fixture(scope="module")
 def formula_roots():
-    from endoik.singularities import default_grid, det_e_formula, find_roots
+    from endoik.paper.singularities import default_grid, det_e_formula, find_roots
 
     return find_roots(det_e_formula, default_grid())
 
 
 def _count(formula_roots, algorithmic, numerical_shift=0.0):
-    from endoik.reproduce.compute import sign_changes
-    from endoik.singularities import det_e_formula
+    from endoik.paper.reproduce.compute import sign_changes
+    from endoik.paper.singularities import det_e_formula
 
     numerical = formula_roots + numerical_shift
     error = np.full(formula_roots.shape, 1e-12)
@@ -160,7 +160,7 @@ def test_no_convergence_and_all_converge_flip():
 
 
 def test_start_coordinate_zero_flips():
-    from endoik.paper import initial_state
+    from endoik.paper.experiment import initial_state
 
     bound = 10.0 * U * (2 + 6 * math.pi)
     for p in "CG":
@@ -232,7 +232,7 @@ def test_repeatable_flips():
 
 
 def test_report_prints_the_comparison():
-    from endoik.reproduce.report import predicate_text
+    from endoik.paper.reproduce.report import predicate_text
 
     text = predicate_text(pred.compare(2.0, "<=", 0.0, "counts"))
     assert text.startswith("2 ≤ 0:") and "counts" in text
@@ -244,9 +244,9 @@ def test_report_prints_the_comparison():
 
 @pytest.fixture(scope="module")
 def claims():
-    from endoik._x64 import enable_x64
-    from endoik.reproduce.claims import check_all, to_json
-    from endoik.reproduce.compute import compute
+    from endoik.common.x64 import enable_x64
+    from endoik.paper.reproduce.claims import check_all, to_json
+    from endoik.paper.reproduce.compute import compute
 
     enable_x64()
     r = compute(50, run_study=False)

@@ -13,10 +13,9 @@ import numpy as np
 import pytest
 
 import endoik as ek
-from endoik import registry
 from endoik.cli import main
-from endoik.errors import InputError
-from endoik.robots import CarChainedForm
+from endoik.common.errors import InputError
+from endoik.robots import CarChainedForm, registry
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -52,7 +51,7 @@ def test_solve_json_is_the_python_api_result(capsys):
     assert {"status", "iterations", "error", "lam", "q_final", "wall_seconds"} <= set(report)
 
     # The same problem through the Python API, at the paper's settings.
-    from endoik.paper import PAPER_EPS, PAPER_GAMMA, PAPER_LAM0, PAPER_TOL
+    from endoik.paper.experiment import PAPER_EPS, PAPER_GAMMA, PAPER_LAM0, PAPER_TOL
 
     basis = ek.FourierBasis((1, 2), T=1.0)
     problem = ek.Problem.create(ek.chained_form(), [10, 0, 0, 0], basis=basis)

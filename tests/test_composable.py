@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 import endoik as ek
-from endoik.implicit import NoDerivativeError
-from endoik.paper import PAPER_LAM0, initial_state, paper_solver
+from endoik.paper.experiment import PAPER_LAM0, initial_state, paper_solver
+from endoik.solving.implicit import NoDerivativeError
 
 
 @pytest.fixture(scope="module")

@@ -17,10 +17,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import endoik as ek
-from endoik import registry
 from endoik.cli import main
-from endoik.paper import PAPER_LAM0, paper_problem, paper_solver
-from endoik.solver import continuous_error_bound
+from endoik.paper.experiment import PAPER_LAM0, paper_problem, paper_solver
+from endoik.robots import registry
+from endoik.solving.solver import continuous_error_bound
 
 
 def continuous_endpoint(system, basis, q0, lam):

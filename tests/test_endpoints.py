@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import endoik as ek
-from endoik.kinematics import endpoint
+from endoik.model.kinematics import endpoint
 
 _end = jax.jit(endpoint)
 small = st.floats(-3.0, 3.0)

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 import endoik as ek
+from endoik.apps.conditioning import conditioning_along
 from endoik.cli import main
-from endoik.conditioning import conditioning_along
-from endoik.kinematics import endpoint, endpoint_and_jacobian
-from endoik.maps import AmplitudeExchange, escape_map
-from endoik.paper import PAPER_LAM0, POINTS, paper_inverse, paper_problem, paper_solver
-from endoik.stepping import AdaptiveStep
+from endoik.inverses.maps import AmplitudeExchange, escape_map
+from endoik.model.kinematics import endpoint, endpoint_and_jacobian
+from endoik.paper.experiment import PAPER_LAM0, POINTS, paper_inverse, paper_problem, paper_solver
+from endoik.solving.stepping import AdaptiveStep
 
 STEPS = 200  # RK4 steps: the integration error of every solution below stays under 1e-7
 

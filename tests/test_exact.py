@@ -1,4 +1,4 @@
-"""The exact end-point map of the chained form (``endoik.exact``).
+"""The exact end-point map of the chained form (``endoik.model.exact``).
 
 Checked against an independent symbolic integration of the chained form with
 SymPy, against RK4 (fourth-order convergence to it), against the closed form
@@ -14,9 +14,9 @@ import pytest
 import sympy as sp
 
 import endoik as ek
-from endoik.errors import InputError, SystemDefinitionError
-from endoik.exact import quadrature_rule
-from endoik.paper import PAPER_LAM0, paper_problem, paper_solver
+from endoik.common.errors import InputError, SystemDefinitionError
+from endoik.model.exact import quadrature_rule
+from endoik.paper.experiment import PAPER_LAM0, paper_problem, paper_solver
 
 BASES = [
     ek.FourierBasis((1, 2), T=1.0),
@@ -269,7 +269,7 @@ def test_non_chained_system_is_refused():
 
 
 def test_declared_structure_is_checked():
-    from endoik.systems import chained_vector_fields
+    from endoik.model.systems import chained_vector_fields
 
     user = ek.ControlSystem.from_functions(chained_vector_fields, n_states=5, structure="chained")
     ek.Problem.create(user, np.zeros(5), integrator=ek.Exact())  # accepted
@@ -313,7 +313,7 @@ def test_paper_experiment_with_the_exact_map():
     np.testing.assert_array_equal(exact.verified_error, exact.error)
     # Independent verification: the end points of the final λ with dopri8 at tight tolerances.
     check = paper_problem().replace(integrator=ek.Adaptive(1e-14, 1e-15, "dopri8"))
-    from endoik.kinematics import endpoint
+    from endoik.model.kinematics import endpoint
 
     for i in np.flatnonzero(ok):
         one = check.replace(q0=jnp.asarray(check.q0[i]), target=jnp.asarray(check.target[i]))

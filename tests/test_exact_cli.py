@@ -9,7 +9,7 @@ import pytest
 
 import endoik as ek
 from endoik.cli import main
-from endoik.paper import PAPER_LAM0, initial_state, paper_solver
+from endoik.paper.experiment import PAPER_LAM0, initial_state, paper_solver
 
 
 def run(argv, capsys):
@@ -84,9 +84,9 @@ def test_compare_and_track_accept_exact(capsys):
 
 
 def test_atlas_spec_carries_the_integrator():
-    from endoik.atlas import make_spec
-    from endoik.atlas.build import solver_parts
-    from endoik.atlas.spec import AtlasSpec
+    from endoik.apps.atlas import make_spec
+    from endoik.apps.atlas.build import solver_parts
+    from endoik.apps.atlas.spec import AtlasSpec
 
     spec = make_spec(resolution=3, integrator="exact")
     again = AtlasSpec.from_json(spec.to_json())

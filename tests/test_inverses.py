@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import endoik as ek
-from endoik.kinematics import endpoint_and_jacobian
+from endoik.model.kinematics import endpoint_and_jacobian
 
 _sens = jax.jit(endpoint_and_jacobian)
 lam_strategy = arrays(np.float64, 8, elements=st.floats(-3.0, 3.0)).filter(

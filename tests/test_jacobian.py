@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import endoik as ek
-from endoik.kinematics import endpoint, endpoint_and_jacobian
-from endoik.linearisation import jacobian_by_transition_matrix, linearise
+from endoik.model.kinematics import endpoint, endpoint_and_jacobian
+from endoik.model.linearisation import jacobian_by_transition_matrix, linearise
 
 
 def unicycle_with_position_output():

@@ -21,10 +21,10 @@ import numpy as np
 import pytest
 
 import endoik as ek
-from endoik import registry, resources, sysfile
 from endoik.cli import main
-from endoik.errors import InputError
-from endoik.robots import car_trailers
+from endoik.common import resources
+from endoik.common.errors import InputError
+from endoik.robots import car_trailers, registry, sysfile
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 A = ["solve", "--q0", "10,0,0,0"]

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from endoik.cli import main
-from endoik.paper import POINTS
+from endoik.paper.experiment import POINTS
 
 
 def test_paper_json(capsys):

@@ -29,8 +29,8 @@ def test_common_problem_is_endoiks_discrete_map(common):
     """The peers' RK4 map, written independently, is endoik's RK4(100) map."""
     import jax.numpy as jnp
 
-    from endoik.kinematics import endpoint
-    from endoik.paper import paper_problem
+    from endoik.model.kinematics import endpoint
+    from endoik.paper.experiment import paper_problem
 
     problem = paper_problem("B")
     problem = problem.replace(q0=jnp.asarray(problem.q0[0]), target=jnp.asarray(problem.target[0]))

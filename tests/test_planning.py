@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 import shapely
 
-from endoik.bases import FourierBasis, LegendreBasis
+from endoik.apps.planning import geometry as geo
+from endoik.apps.planning.checker import check, obstacle_clearance
+from endoik.apps.planning.rest import RestBasis
+from endoik.apps.planning.scene import load_scene
 from endoik.cli import main
-from endoik.errors import InputError
-from endoik.planning import geometry as geo
-from endoik.planning.checker import check, obstacle_clearance
-from endoik.planning.rest import RestBasis
-from endoik.planning.scene import load_scene
+from endoik.common.errors import InputError
+from endoik.model.bases import FourierBasis, LegendreBasis
 
 SCENE = """
 system = "car"

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from endoik.cli import main
-from endoik.paper import POINTS, paper_reported
-from endoik.reproduce import FILES
-from endoik.reproduce.claims import FAILS, HOLDS, UNCHECKABLE
-from endoik.reproduce.predicates import OPS
-from endoik.singularities import det_e_formula
+from endoik.paper.experiment import POINTS, paper_reported
+from endoik.paper.reproduce import FILES
+from endoik.paper.reproduce.claims import FAILS, HOLDS, UNCHECKABLE
+from endoik.paper.reproduce.predicates import OPS
+from endoik.paper.singularities import det_e_formula
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 import endoik as ek
-from endoik.errors import InputError
+from endoik.common.errors import InputError
 from endoik.robots import CarChainedForm, car, car_trailers, parallel_parking, unicycle
 from endoik.robots.car import car_vector_fields
 from endoik.robots.chained_car import feedback_matrix
@@ -192,7 +192,7 @@ def test_transformation_refuses_states_outside_its_domain(q, symbol):
 @pytest.fixture(scope="module")
 def chained_car_solution():
     """A car task solved in chained coordinates with the paper's algorithm."""
-    from endoik.paper import PAPER_LAM0, paper_solver
+    from endoik.paper.experiment import PAPER_LAM0, paper_solver
 
     q0_car = np.array([-4.0, 1.5, 0.3, -0.2])
     target_car = np.zeros(4)
@@ -282,7 +282,7 @@ def test_trailer_axles_do_not_slip_sideways(angles_, v, w):
 
 
 def test_car_with_a_trailer_solves_point_to_point():
-    from endoik.registry import initial_configuration, make_inverse
+    from endoik.robots.registry import initial_configuration, make_inverse
 
     system = car_trailers(1)
     basis = ek.FourierBasis(system.default_harmonics, 1.0)

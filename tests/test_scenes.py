@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 import shapely
 
+from endoik.apps.planning import builtin_names
 from endoik.cli import main
-from endoik.planning import builtin_names
 
 SCENES = (
     "parallel-parking",
@@ -106,7 +106,7 @@ def test_scene_is_planned_and_passes_an_independent_check(name, capsys):
     assert report["status"] == "converged"
     assert report["max_violation"]["collision"] == 0.0
     data = tomllib.loads(
-        (resources.files("endoik.planning") / "scenes" / f"{name}.toml").read_text()
+        (resources.files("endoik.apps.planning") / "scenes" / f"{name}.toml").read_text()
     )
 
     traj = report["trajectory"]

@@ -8,9 +8,9 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import endoik as ek
-from endoik import singularities as sing
-from endoik.errors import InputError
-from endoik.paper import PAPER_EPS, PAPER_LAM0
+from endoik.common.errors import InputError
+from endoik.paper import singularities as sing
+from endoik.paper.experiment import PAPER_EPS, PAPER_LAM0
 
 
 def _changes_sign(f, root) -> bool:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import endoik as ek
-from endoik.paper import (
+from endoik.paper.experiment import (
     PAPER_LAM0,
     POINTS,
     paper_problem,

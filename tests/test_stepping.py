@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import endoik as ek
-from endoik.kinematics import endpoint, endpoint_and_jacobian
-from endoik.paper import PAPER_LAM0, paper_inverse, paper_problem, paper_solver
-from endoik.stepping import AdaptiveStep, FixedStep
+from endoik.model.kinematics import endpoint, endpoint_and_jacobian
+from endoik.paper.experiment import PAPER_LAM0, paper_inverse, paper_problem, paper_solver
+from endoik.solving.stepping import AdaptiveStep, FixedStep
 
 REGULAR = "ABDEFH"
 

@@ -7,8 +7,8 @@ import pytest
 import sympy as sp
 
 import endoik as ek
-from endoik import symbolic
-from endoik.singularities import e_matrix_numerical
+from endoik.paper import symbolic
+from endoik.paper.singularities import e_matrix_numerical
 
 
 @pytest.fixture(scope="module")

@@ -12,9 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import endoik as ek
-from endoik import registry, sysfile
-from endoik.errors import InputError, SystemDefinitionError
-from endoik.paper import PAPER_LAM0, paper_solver
+from endoik.common.errors import InputError, SystemDefinitionError
+from endoik.paper.experiment import PAPER_LAM0, paper_solver
+from endoik.robots import registry, sysfile
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 import endoik as ek
-from endoik import registry
+from endoik.apps.tracking import CirclePath, PathTracker, l2_distance, start_on_path, track
 from endoik.cli import main
-from endoik.kinematics import endpoint
-from endoik.paper import PAPER_LAM0, initial_state, paper_inverse
-from endoik.tracking import CirclePath, PathTracker, l2_distance, start_on_path, track
+from endoik.model.kinematics import endpoint
+from endoik.paper.experiment import PAPER_LAM0, initial_state, paper_inverse
+from endoik.robots import registry
 
 
 @pytest.fixture(scope="module")

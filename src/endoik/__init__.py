@@ -10,15 +10,11 @@ Importing endoik has no side effects; float64 is switched on in JAX by the
 first call that needs it.
 """
 
-from ._version import __version__ as __version__
-from .affinity import pin_to_one_core
-from .augmenting import AugmentingMap, CoefficientScaling, FunctionMap
-from .bases import Basis, FourierBasis, LegendreBasis
-from .errors import EndoikError, InputError, SolveError, SystemDefinitionError
-from .exact import Exact
-from .implicit import NoDerivativeError
-from .integrators import RK4, Adaptive, Integrator
-from .inverses import (
+from .common.affinity import pin_to_one_core
+from .common.errors import EndoikError, InputError, SolveError, SystemDefinitionError
+from .common.version import __version__ as __version__
+from .inverses.augmenting import AugmentingMap, CoefficientScaling, FunctionMap
+from .inverses.right import (
     ClosedFormExtendedInverse,
     DampedPseudoinverse,
     ExtendedInverse,
@@ -27,13 +23,17 @@ from .inverses import (
     Pseudoinverse,
     RightInverse,
 )
-from .kinematics import endpoint, endpoint_and_jacobian, jacobian, trajectory
-from .problem import Problem
-from .solution import Solution
-from .solver import JacobianIK, solve
-from .status import Status
-from .stepping import AdaptiveStep, FixedStep, StepResult, StepRule
-from .systems import ControlSystem, chained_form, power_form
+from .model.bases import Basis, FourierBasis, LegendreBasis
+from .model.exact import Exact
+from .model.integrators import RK4, Adaptive, Integrator
+from .model.kinematics import endpoint, endpoint_and_jacobian, jacobian, trajectory
+from .model.systems import ControlSystem, chained_form, power_form
+from .solving.implicit import NoDerivativeError
+from .solving.problem import Problem
+from .solving.solution import Solution
+from .solving.solver import JacobianIK, solve
+from .solving.status import Status
+from .solving.stepping import AdaptiveStep, FixedStep, StepResult, StepRule
 
 __all__ = [
     "RK4",

@@ -1,7 +1,7 @@
 """The ``endoik`` command line.
 
 Each sub-command lives in its own module with a ``register(app)`` function.
-:func:`main` turns every :class:`~endoik.errors.InputError` and usage error
+:func:`main` turns every :class:`~endoik.common.errors.InputError` and usage error
 into one line on stderr and exit code 2, never a traceback; Ctrl-C into
 ``endoik: interrupted`` and exit code 130 within a fraction of a second.
 """
@@ -14,7 +14,7 @@ import threading
 
 import typer
 
-from .._version import __version__
+from ..common.version import __version__
 
 COMMAND_MODULES = ("paper", "solve", "reproduce", "compare", "track", "atlas", "plan")
 
@@ -121,7 +121,7 @@ def _interrupted() -> None:
 
 
 def _main(argv: list[str] | None) -> int:
-    from ..errors import EndoikError
+    from ..common.errors import EndoikError
     from .common import setup_compilation_cache
 
     setup_compilation_cache()

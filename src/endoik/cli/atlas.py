@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from ..atlas.build import DEFAULTS
+from ..apps.atlas.build import DEFAULTS
 from .integration import integrator_option
 
 _SWEPT = "Repeat the option, or give a comma list, to sweep it."
@@ -111,7 +111,7 @@ def register(app) -> None:
         on the same store computes only what is missing.
         """
         start = time.perf_counter()
-        from ..atlas import draw_pictures, make_spec, summarize
+        from ..apps.atlas import draw_pictures, make_spec, summarize
         from .common import parse_vector, print_json
 
         settings = dict(
@@ -124,7 +124,7 @@ def register(app) -> None:
         )
         axis_names = _words([axes], "--axes") if axes else None
         if axis_names is not None and len(axis_names) != 2:
-            from ..errors import InputError
+            from ..common.errors import InputError
 
             raise InputError("--axes", "two state names, x,y", axes)
         spec = make_spec(
@@ -177,8 +177,8 @@ def register(app) -> None:
 def _run(spec, out, scheduler, workers, progress):
     import warnings
 
-    from ..atlas import run_atlas
-    from ..atlas.store import DamagedTileWarning
+    from ..apps.atlas import run_atlas
+    from ..apps.atlas.store import DamagedTileWarning
     from . import fail
 
     try:
@@ -212,7 +212,7 @@ def _words(values, name: str) -> tuple[str, ...]:
 
 
 def _numbers(values, name: str) -> tuple[float, ...]:
-    from ..errors import InputError
+    from ..common.errors import InputError
 
     try:
         return tuple(float(w) for w in _words(values, name))

@@ -5,15 +5,15 @@ from __future__ import annotations
 import contextlib
 import sys
 
-from .._compile import setup_compilation_cache  # noqa: F401 (the CLI's entry point)
-from ..errors import InputError
+from ..common.compile import setup_compilation_cache  # noqa: F401 (the CLI's entry point)
+from ..common.errors import InputError
 
 
 def parse_vector(text: str | None, name: str, length: int | None = None):
     """Parse ``"a,b,c"`` into a finite float vector, or raise InputError naming ``name``."""
     if text is None:
         return None
-    from ..validate import as_vector
+    from ..common.validate import as_vector
 
     parts = [p.strip() for p in str(text).split(",")]
     try:
@@ -25,7 +25,7 @@ def parse_vector(text: str | None, name: str, length: int | None = None):
 
 def print_json(obj) -> None:
     """One JSON document on stdout (NumPy values plain, NaN and inf as ``null``)."""
-    from ..jsonio import dumps
+    from ..common.jsonio import dumps
 
     sys.stdout.write(dumps(obj) + "\n")
 

@@ -44,9 +44,9 @@ def register(app) -> None:
     ):
         """Run every inverse (and the adaptive step) on points A–H; print status, iterations,
         final error and time."""
-        from ..comparison import compare, paper_methods, paper_point_problems, select_methods
-        from ..paper import PAPER_LAM0
-        from ..validate import integer_at_least, positive
+        from ..apps.comparison import compare, paper_methods, paper_point_problems, select_methods
+        from ..common.validate import integer_at_least, positive
+        from ..paper.experiment import PAPER_LAM0
         from .common import print_json
 
         labels = _points(points)
@@ -85,7 +85,7 @@ def register(app) -> None:
 def _draw(folder, problems, steps, tol, max_iter) -> None:
     from pathlib import Path
 
-    from ..comparison import (
+    from ..apps.comparison import (
         CONVERGENCE_METHODS,
         ESCAPE_METHODS,
         error_histories,
@@ -94,8 +94,8 @@ def _draw(folder, problems, steps, tol, max_iter) -> None:
         paper_point_problems,
         select_methods,
     )
-    from ..figures import plot_convergence, plot_escape
-    from ..paper import PAPER_LAM0
+    from ..paper.experiment import PAPER_LAM0
+    from ..plotting.figures import plot_convergence, plot_escape
 
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
@@ -113,8 +113,8 @@ def _draw(folder, problems, steps, tol, max_iter) -> None:
 
 
 def _points(text: str) -> str:
-    from ..errors import InputError
-    from ..paper import POINTS
+    from ..common.errors import InputError
+    from ..paper.experiment import POINTS
 
     labels = "".join(ch for ch in str(text).upper() if not ch.isspace() and ch != ",")
     if not labels or any(ch not in POINTS for ch in labels) or len(set(labels)) != len(labels):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from ..errors import InputError
+from ..common.errors import InputError
 
 INTEGRATORS = ("rk4", "exact")
 HELP = (
@@ -20,8 +20,8 @@ def integrator_option():
 
 def make_integrator(name: str, steps: int, system=None, argument: str = "--integrator"):
     """``RK4(steps)`` or ``Exact()``; ``exact`` refuses a ``system`` not in chained form."""
-    from ..exact import Exact, check_system
-    from ..integrators import RK4
+    from ..model.exact import Exact, check_system
+    from ..model.integrators import RK4
 
     key = str(name).strip().lower()
     if key == "rk4":

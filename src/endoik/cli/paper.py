@@ -18,8 +18,8 @@ def register(app) -> None:
         integrator: str = integrator_option(),
     ):
         """Run points A–H at the paper's settings; print ours beside the paper's."""
-        from ..paper import paper_solver, run_experiment
-        from ..validate import integer_at_least, positive
+        from ..common.validate import integer_at_least, positive
+        from ..paper.experiment import paper_solver, run_experiment
         from .common import print_json
 
         integer_at_least(steps, "--steps", 1)

@@ -29,10 +29,10 @@ def register(app) -> None:
         max_iter: int = typer.Option(300, "--max-iter", help="Iteration limit per stage."),
     ):
         """Plan a motion that reaches the scene's goal within its bounds and clear of obstacles."""
-        from ..drawing import check_output_path
-        from ..errors import InputError
-        from ..planning import load_scene, plan
-        from ..planning.methods import METHODS
+        from ..apps.planning import load_scene, plan
+        from ..apps.planning.methods import METHODS
+        from ..common.errors import InputError
+        from ..plotting.drawing import check_output_path
         from .common import print_json
 
         plot_path = None if plot is None else check_output_path(plot, "--plot")
@@ -45,12 +45,12 @@ def register(app) -> None:
         result = plan(load_scene(scene), method, max_iter)
         report = result.to_dict()
         if plot_path is not None:
-            from ..planning.plot import plot_plan
+            from ..apps.planning.plot import plot_plan
 
             plot_plan(result, plot_path)
             report["plot"] = str(plot_path)
         if gif_path is not None:
-            from ..planning.plot import animate_plan
+            from ..apps.planning.plot import animate_plan
 
             animate_plan(result, gif_path)
             report["animation"] = str(gif_path)
@@ -65,7 +65,7 @@ def register(app) -> None:
         json_out: bool = typer.Option(False, "--json", help="Print a JSON array."),
     ):
         """List the built-in scenes."""
-        from ..planning import builtin_names, load_scene
+        from ..apps.planning import builtin_names, load_scene
         from .common import print_json
 
         rows = []

@@ -24,9 +24,9 @@ def register(app) -> None:
         every claim checked, into OUT (report.md, results.json, claims.json)."""
         from rich.console import Console
 
-        from ..reproduce import STAGES
-        from ..reproduce import reproduce as run
-        from ..validate import integer_at_least
+        from ..common.validate import integer_at_least
+        from ..paper.reproduce import STAGES
+        from ..paper.reproduce import reproduce as run
         from .common import progress_bar
 
         integer_at_least(steps, "--steps", 4)

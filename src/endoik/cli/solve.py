@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import typer
 
-from ..errors import InputError
-from ..paper import PAPER_EPS, PAPER_GAMMA, PAPER_STEPS, PAPER_T, PAPER_TOL
+from ..common.errors import InputError
+from ..paper.experiment import PAPER_EPS, PAPER_GAMMA, PAPER_STEPS, PAPER_T, PAPER_TOL
 from .integration import integrator_option
 
 _INVERSE_HELP = (
@@ -51,14 +51,8 @@ def run_solve(
     integrator: str = "rk4",
 ) -> SolveRun:
     """Check the options (as the command line spells them), solve, and build the report."""
-    from .. import registry
-    from .._x64 import enable_x64
-    from ..bases import FourierBasis
-    from ..drawing import Motion
-    from ..problem import Problem
-    from ..resources import check_problem
-    from ..solver import JacobianIK, solve
-    from ..validate import (
+    from ..common.resources import check_problem
+    from ..common.validate import (
         coordinates,
         integer_at_least,
         iteration_limit,
@@ -67,6 +61,12 @@ def run_solve(
         step_length,
         tolerance,
     )
+    from ..common.x64 import enable_x64
+    from ..model.bases import FourierBasis
+    from ..plotting.drawing import Motion
+    from ..robots import registry
+    from ..solving.problem import Problem
+    from ..solving.solver import JacobianIK, solve
     from .common import parse_vector
     from .integration import make_integrator
 
@@ -245,7 +245,7 @@ def register(app) -> None:
         ),
     ):
         """Solve one inverse kinematics problem: reach the target at time T from q0."""
-        from ..drawing import animate_motion, check_output_path, plot_motion
+        from ..plotting.drawing import animate_motion, check_output_path, plot_motion
         from .common import print_json
 
         plot_path = None if plot is None else check_output_path(plot, "--plot")
@@ -291,7 +291,7 @@ def register(app) -> None:
         json_out: bool = typer.Option(False, "--json", help="Print a JSON array."),
     ):
         """List the built-in systems with their state, input and output dimensions."""
-        from .. import registry
+        from ..robots import registry
         from .common import print_json
 
         rows = []
@@ -345,8 +345,8 @@ def register(app) -> None:
 
 def _add_motion(run, csv_out, system) -> None:
     """Add ``trajectory``, ``max_abs``, ``path_length`` and ``reversals``; write ``--csv``."""
-    from .. import registry
-    from ..planning.metrics import motion_report, write_csv
+    from ..apps.planning.metrics import motion_report, write_csv
+    from ..robots import registry
 
     entry = registry.resolve(system, "--system")
     p = run.problem

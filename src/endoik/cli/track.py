@@ -56,7 +56,7 @@ def register(app) -> None:
         runs = _run(settings, half_step, progress and not json_out)
         report = [_report(name, pair, settings) for name, pair in runs.items()]
         if plots:
-            from ..figures import plot_configuration_paths, plot_drift
+            from ..plotting.figures import plot_configuration_paths, plot_drift
 
             folder = Path(out)
             folder.mkdir(parents=True, exist_ok=True)
@@ -70,11 +70,11 @@ def register(app) -> None:
 
 
 def _settings(point, q0, centre, radius, laps, steps, scheme, gamma, inverses) -> dict:
-    from ..errors import InputError
-    from ..paper import POINTS, initial_state
-    from ..resources import check_tracking_steps
-    from ..tracking import SCHEMES, CirclePath
-    from ..validate import integer_at_least, non_negative
+    from ..apps.tracking import SCHEMES, CirclePath
+    from ..common.errors import InputError
+    from ..common.resources import check_tracking_steps
+    from ..common.validate import integer_at_least, non_negative
+    from ..paper.experiment import POINTS, initial_state
     from .common import parse_vector
 
     if q0 is not None:
@@ -107,19 +107,19 @@ def _settings(point, q0, centre, radius, laps, steps, scheme, gamma, inverses) -
 
 
 def runs_basis(settings):
-    from ..bases import FourierBasis
-    from ..paper import PAPER_HARMONICS, PAPER_T
+    from ..model.bases import FourierBasis
+    from ..paper.experiment import PAPER_HARMONICS, PAPER_T
 
     return FourierBasis(PAPER_HARMONICS, PAPER_T)
 
 
 def _run(settings, half_step: bool, show: bool) -> dict:
-    from .. import registry
-    from ..comparison import paper_methods
-    from ..paper import PAPER_LAM0
-    from ..problem import Problem
-    from ..tracking import PathTracker, start_on_path, track
-    from ..validate import integer_at_least
+    from ..apps.comparison import paper_methods
+    from ..apps.tracking import PathTracker, start_on_path, track
+    from ..common.validate import integer_at_least
+    from ..paper.experiment import PAPER_LAM0
+    from ..robots import registry
+    from ..solving.problem import Problem
 
     basis = runs_basis(settings)
     steps_rk4 = integer_at_least(settings["rk4_steps"], "--rk4-steps", 1)

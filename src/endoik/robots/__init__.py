@@ -1,6 +1,6 @@
 """Wheeled robots: the unicycle, the kinematic car, and the car with trailers.
 
-Each is a :class:`~endoik.systems.ControlSystem` in physical coordinates with a
+Each is a :class:`~endoik.model.systems.ControlSystem` in physical coordinates with a
 default basis and initial configuration ``λ0``.  The car's feedback
 transformation to the chained form (16) is :class:`CarChainedForm`;
 :func:`parallel_parking` sets up the classic manoeuvre.

@@ -22,8 +22,8 @@ import functools
 
 import jax.numpy as jnp
 
-from ..systems import ControlSystem
-from ..validate import positive
+from ..common.validate import positive
+from ..model.systems import ControlSystem
 
 CAR_HARMONICS = (1, 2)
 """Default basis: the paper's band-limited controls (27) for ``(v, w)``."""

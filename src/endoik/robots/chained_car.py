@@ -21,7 +21,7 @@ turn the car ``(x, y, θ, φ)`` with inputs ``(v, w)`` into the chained form
 x-component; headings are not wrapped).  ``T⁻¹`` maps all of R⁴ into that
 region, so every chained-form motion is a car motion, but a car state outside
 it has no chained coordinates: :meth:`CarChainedForm.to_chained` raises
-:class:`~endoik.errors.InputError` there.
+:class:`~endoik.common.errors.InputError` there.
 """
 
 from __future__ import annotations
@@ -33,9 +33,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..errors import InputError
-from ..systems import ControlSystem
-from ..validate import as_vector, positive
+from ..common.errors import InputError
+from ..common.validate import as_vector, positive
+from ..model.systems import ControlSystem
 from .car import car, car_vector_fields
 
 
@@ -91,7 +91,7 @@ def car_inputs_unchecked(q, u, wheelbase: float = 1.0):
 
 
 def check_chained_domain(q, name: str = "q0") -> None:
-    """Raise :class:`~endoik.errors.InputError` unless ``|θ| < π/2`` and ``|φ| < π/2``."""
+    """Raise :class:`~endoik.common.errors.InputError` unless ``|θ| < π/2`` and ``|φ| < π/2``."""
     q = np.asarray(q, dtype=float)
     for index, symbol in ((2, "θ"), (3, "φ")):
         value = q[..., index]

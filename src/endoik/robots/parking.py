@@ -24,12 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..bases import FourierBasis
-from ..integrators import RK4
-from ..inverses import Pseudoinverse
-from ..problem import Problem
-from ..solver import JacobianIK, solve
-from ..validate import positive
+from ..common.validate import positive
+from ..inverses.right import Pseudoinverse
+from ..model.bases import FourierBasis
+from ..model.integrators import RK4
+from ..solving.problem import Problem
+from ..solving.solver import JacobianIK, solve
 from .car import CAR_HARMONICS, CAR_LAM0, car
 
 
@@ -42,7 +42,7 @@ class ParkingTask:
     lam0: tuple[float, ...]
 
     def solve(self):
-        """Solve it; returns a :class:`~endoik.solution.Solution`."""
+        """Solve it; returns a :class:`~endoik.solving.solution.Solution`."""
         return solve(self.problem, self.solver, self.lam0)
 
 

@@ -19,9 +19,9 @@ from collections.abc import Sequence
 
 import jax.numpy as jnp
 
-from ..errors import InputError
-from ..systems import ControlSystem
-from ..validate import integer_at_least, positive
+from ..common.errors import InputError
+from ..common.validate import integer_at_least, positive
+from ..model.systems import ControlSystem
 
 MAX_TRAILERS = 20
 """Most trailers :func:`car_trailers` builds.

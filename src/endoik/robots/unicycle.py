@@ -11,7 +11,7 @@ import functools
 
 import jax.numpy as jnp
 
-from ..systems import ControlSystem
+from ..model.systems import ControlSystem
 
 UNICYCLE_HARMONICS = (1, 1)
 """Default Fourier basis: ``v`` and ``ω`` each ``λ_i0 + λ_i1 sin ωt + λ_i2 cos ωt``."""

@@ -1,0 +1,1 @@
+"""Applications: path tracking, comparison of inverses, the atlas, constrained planning."""

@@ -1,0 +1,234 @@
+"""An independent check of a plan on the continuous trajectory.
+
+Nothing here shares code with the planner's integration or geometry: the
+state equations are integrated again from ``λ`` with SciPy's DOP853
+(``rtol = atol = 1e-10``), sampled at ``max(1000, 10 × steps + 1)`` instants,
+and every sample is checked against
+
+* every bound, in the bound's units (inputs from ``u(t) = P(t) λ`` directly);
+* the exact footprint–obstacle geometry with shapely: the clearance is the
+  Euclidean distance when apart; the penetration depth when overlapping is the
+  length of the shortest translation that separates the two convex shapes
+  (separating axes for two polygons, exact formulas with discs and
+  half-planes).
+
+:func:`check` returns a :class:`Check` whose ``verdict`` is ``converged``
+(goal within ``tol``, every bound within ``BOUND_TOL``, no penetration),
+``infeasible`` (goal reached, a constraint broken: ``worst`` names it) or
+``not_reached``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from .geometry import Circle, HalfPlane, Rectangle
+
+BOUND_TOL = 1e-6
+"""A bound holds when it is broken by at most this much, in its own units."""
+
+PENETRATION_TOL = 1e-9
+"""A footprint penetrates an obstacle when it reaches deeper than this (metres; round-off)."""
+
+
+@dataclass(frozen=True)
+class Check:
+    """What the independent check measured.
+
+    Attributes
+    ----------
+    verdict : str
+        ``converged``, ``infeasible`` or ``not_reached``.
+    goal_error : float
+        ``‖k(q(T)) − y_d‖`` of the re-integrated trajectory.
+    max_violation : dict
+        The largest violation of each bound by name, and ``collision``, the
+        largest penetration depth; 0 when the constraint holds.
+    min_clearance : float
+        The smallest footprint–obstacle distance (negative: penetration).
+    worst : str or None
+        The constraint broken most (relative to its tolerance), if any.
+    t, q, u : arrays
+        The samples.
+    path_length : float
+        Length of the path of the reference point ``(x, y)``.
+    reversals : int
+        Sign changes of the speed ``v``.
+    """
+
+    verdict: str
+    goal_error: float
+    max_violation: dict
+    min_clearance: float
+    worst: str | None
+    t: np.ndarray
+    q: np.ndarray
+    u: np.ndarray
+    path_length: float
+    reversals: int
+
+
+def integrate(system, basis, q0, lam, samples: int):
+    """``(t, q, u)`` at ``samples`` instants on ``[0, T]`` by DOP853 from ``λ``."""
+    import jax
+    from scipy.integrate import solve_ivp
+
+    from ...common.x64 import enable_x64
+
+    enable_x64()
+    lam = np.asarray(lam, dtype=float)
+    G = jax.jit(system.vector_fields)
+
+    def rhs(t, q):
+        u = basis.matrix(np.array(t, dtype=float)) @ lam
+        return np.asarray(G(q)) @ u
+
+    t = np.linspace(0.0, basis.T, samples)
+    if not np.all(np.isfinite(lam)):
+        return t, np.full((samples, len(q0)), np.nan), np.full((samples, basis.n_inputs), np.nan)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a blow-up ends as NaN samples
+        sol = solve_ivp(
+            rhs,
+            (0.0, basis.T),
+            np.asarray(q0, dtype=float),
+            method="DOP853",
+            t_eval=t,
+            rtol=1e-10,
+            atol=1e-10,
+        )
+    if not sol.success or sol.y.shape[1] != samples:
+        q = np.full((samples, len(q0)), np.nan)
+    else:
+        q = sol.y.T
+    return t, q, basis.matrix(t) @ lam
+
+
+def path_length(q) -> float:
+    """Length of the polyline of the reference point ``(x, y)``."""
+    return float(np.sum(np.linalg.norm(np.diff(q[:, :2], axis=0), axis=1)))
+
+
+def reversals(v, eps: float = 1e-9) -> int:
+    """How often the speed ``v`` changes sign (values within ``eps`` of 0 are skipped)."""
+    s = np.sign(v[np.abs(v) > eps])
+    return int(np.sum(s[1:] != s[:-1]))
+
+
+def body_polygons(vehicle, q):
+    """The bodies at one state: shapely polygons for rectangles, ``(centre, r)`` for discs."""
+    poses = np.asarray(vehicle.poses(np.asarray(q, dtype=float)))
+    out = []
+    for body, pose in zip(vehicle.bodies, poses, strict=True):
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        R = np.array([[c, -s], [s, c]])
+        if isinstance(body, Rectangle):
+            out.append(shapely.Polygon(pose[:2] + body.corners_local() @ R.T))
+        else:
+            for center in np.asarray(body.centers, dtype=float):
+                out.append((pose[:2] + R @ center, body.radius))
+    return out
+
+
+def _sat_depth(A, B):
+    """Shortest separating translation of two overlapping convex polygons (vertex arrays)."""
+
+    def normals(P):
+        E = np.roll(P, -1, axis=0) - P
+        N = np.stack([E[:, 1], -E[:, 0]], axis=1)
+        return N / np.linalg.norm(N, axis=1, keepdims=True)
+
+    axes = np.concatenate([normals(A), normals(B)])
+    pa, pb = A @ axes.T, B @ axes.T
+    return float(np.min(np.minimum(pa.max(0) - pb.min(0), pb.max(0) - pa.min(0))))
+
+
+def obstacle_clearance(body, obstacle) -> float:
+    """Signed clearance: the distance when apart, minus the penetration depth when overlapping."""
+    if isinstance(obstacle, HalfPlane):
+        n = np.asarray(obstacle.normal)
+        if isinstance(body, tuple):
+            return float(body[0] @ n - obstacle.offset - body[1])
+        pts = np.asarray(body.exterior.coords)[:-1]
+        return float(np.min(pts @ n - obstacle.offset))
+    if isinstance(obstacle, Circle):
+        center, r = shapely.Point(obstacle.center), obstacle.radius
+        if isinstance(body, tuple):
+            return float(np.linalg.norm(body[0] - np.asarray(obstacle.center)) - r - body[1])
+        if body.contains(center):
+            return -(r + body.exterior.distance(center))
+        return float(body.distance(center) - r)
+    poly = shapely.Polygon(obstacle.points)
+    if isinstance(body, tuple):
+        point, r = shapely.Point(body[0]), body[1]
+        if poly.contains(point):
+            return -(r + poly.exterior.distance(point))
+        return float(poly.distance(point) - r)
+    gap = body.distance(poly)
+    if gap > 0:
+        return float(gap)
+    return -_sat_depth(np.asarray(body.exterior.coords)[:-1], obstacle.array)
+
+
+def check(scene, basis, lam, steps: int, tol: float | None = None) -> Check:
+    """Check the plan ``λ`` of ``scene`` (on ``basis``) independently of the planner."""
+    vehicle = scene.vehicle
+    s = vehicle.system
+    tol = scene.tol if tol is None else tol
+    samples = max(1000, 10 * steps + 1)
+    t, q, u = integrate(s, basis, scene.start, lam, samples)
+    if not np.all(np.isfinite(q)):
+        return Check("not_reached", float("inf"), {}, float("nan"), "integration", t, q, u, 0.0, 0)
+    goal_error = float(np.linalg.norm(np.asarray(s.output(q[-1])) - scene.goal))
+    derived = np.asarray(vehicle.derived(q)) if vehicle.derived_names else np.zeros((samples, 0))
+    viol = {}
+    for name, (lo, hi) in scene.bounds.items():
+        if name in s.input_names:
+            x = u[:, s.input_names.index(name)]
+        elif name in s.state_names:
+            x = q[:, s.state_names.index(name)]
+        else:
+            x = derived[:, vehicle.derived_names.index(name)]
+        viol[name] = float(max(0.0, np.max(lo - x), np.max(x - hi)))
+    clearance, worst_obstacle = np.inf, None
+    for k in range(samples):
+        for body in body_polygons(vehicle, q[k]):
+            for obs in scene.obstacles:
+                c = obstacle_clearance(body, obs)
+                if c < clearance:
+                    clearance, worst_obstacle = c, obs.name
+    if not scene.obstacles:
+        clearance = float("inf")
+    viol["collision"] = float(max(0.0, -clearance))
+    broken = {
+        name: v / (PENETRATION_TOL if name == "collision" else BOUND_TOL)
+        for name, v in viol.items()
+        if v > (PENETRATION_TOL if name == "collision" else BOUND_TOL)
+    }
+    worst = None
+    if broken:
+        worst = max(broken, key=broken.get)
+        if worst == "collision":
+            worst = f"collision with {worst_obstacle}"
+    if goal_error >= tol:
+        verdict = "not_reached"
+    elif broken:
+        verdict = "infeasible"
+    else:
+        verdict = "converged"
+    return Check(
+        verdict,
+        goal_error,
+        viol,
+        float(clearance),
+        worst,
+        t,
+        q,
+        u,
+        path_length(q),
+        reversals(u[:, 0]),
+    )

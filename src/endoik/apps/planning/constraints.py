@@ -1,0 +1,166 @@
+"""Constraints as an extension of the end-point map (Janiak & Tchoń, 2011).
+
+Janiak and Tchoń add to the control system one state per kind of constraint,
+driven by the constraint violations (an exterior penalty)::
+
+    z_c' = Σ max(0, g_c(q(t), u(t)))²,   z_c(0) = 0,
+
+and ask the extended end point ``K̃(λ) = (k(q(T)), z(T))`` to equal
+``(y_d, 0)``.  A feasible plan has ``z(T) = 0``.  Here ``g_c ≤ 0`` are
+
+* input bounds ``low + μ ≤ u_i(t) ≤ high − μ``,
+* state bounds (and derived quantities such as hitch angles), alike,
+* footprint–obstacle clearances ``clearance(body, obstacle) ≥ margin``
+  (:func:`~endoik.apps.planning.geometry.clearance`),
+
+with small margins ``μ`` that keep the exterior penalty's solution (which sits
+on the constraint boundary) strictly inside the true bounds.
+
+:class:`Constraints` evaluates the violations on the integration grid (inputs
+on a grid ``input_refine`` times finer).  Two residual vectors are built from
+them:
+
+* :meth:`Constraints.extended_error` — Janiak & Tchoń's ``K̃(λ) − (y_d, 0)``
+  with the three ``z_c(T)`` (inputs, states, collision), the integral by the
+  trapezoidal rule on the grid;
+* :meth:`Constraints.stacked_error` — the goal error stacked with the
+  violations themselves, ``√(w h) max(0, g_c(t_j))``.  Its squared norm is the
+  same penalty ``w ∫ Σ max(0, g)²``, but each violation keeps a row of its
+  own, so a Gauss–Newton step sees where and how much each bound is broken,
+  and the residual is linear (not quadratic) in the violation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .geometry import clearance
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """The constraints of a scene on a given problem grid.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    obstacles : tuple
+    bounds : tuple
+        ``(name, (low, high))`` pairs over the vehicle's bound names (hashable,
+        so that one scene's constraints compile once).
+    margin : float
+        Clearance kept from every obstacle in the plan (metres).
+    bound_margin : float
+        Fraction of each bound's width kept inside it.
+    weight : float
+        Penalty weight ``w``.
+    input_refine : int
+        Inputs are checked on a grid this many times finer than the integrator's.
+    relax_length : float
+        A relaxation ``ρ ≥ 0`` (the ``relax`` argument) widens every bound by
+        ``ρ`` times its half-width and lets the footprint reach
+        ``ρ · relax_length`` metres into the obstacles: ``ρ = 0`` is the scene.
+    """
+
+    vehicle: object
+    obstacles: tuple
+    bounds: tuple
+    margin: float = 0.02
+    bound_margin: float = 0.005
+    weight: float = 10.0
+    input_refine: int = 4
+    relax_length: float = 1.0
+
+    def _split(self):
+        s = self.vehicle.system
+        inputs, states, derived = [], [], []
+        for name, (lo, hi) in self.bounds:
+            mu = self.bound_margin * (hi - lo)
+            if name in s.input_names:
+                inputs.append((s.input_names.index(name), lo + mu, hi - mu))
+            elif name in s.state_names:
+                states.append((s.state_names.index(name), lo + mu, hi - mu))
+            else:
+                derived.append((self.vehicle.derived_names.index(name), lo + mu, hi - mu))
+        return inputs, states, derived
+
+    @staticmethod
+    def _bound_violation(values, rows, relax):
+        if not rows:
+            return jnp.zeros(values.shape[:1] + (0,))
+        idx = np.array([r[0] for r in rows])
+        slack = relax * 0.5 * jnp.asarray([r[2] - r[1] for r in rows])
+        lo = jnp.asarray([r[1] for r in rows]) - slack
+        hi = jnp.asarray([r[2] for r in rows]) + slack
+        x = values[:, idx]
+        return jnp.concatenate([jnp.maximum(lo - x, 0.0), jnp.maximum(x - hi, 0.0)], axis=1)
+
+    def violations(self, problem, lam, relax=0.0):
+        """Violations on the grid: ``(inputs, states, collision)``, each ``(points, k)``, ≥ 0.
+
+        Also returns the grid ``t`` and the states ``q`` on it.
+        """
+        integ = problem.integrator
+        t, q, _ = integ.trajectory(problem.system, problem.basis, problem.q0, lam)
+        fine = np.linspace(0.0, problem.basis.T, self.input_refine * (t.shape[0] - 1) + 1)
+        u = problem.basis.matrix(fine) @ lam
+        inputs, states, derived = self._split()
+        v_in = self._bound_violation(u, inputs, relax)
+        v_st = jnp.concatenate(
+            [
+                self._bound_violation(q, states, relax),
+                self._bound_violation(self.vehicle.derived(q), derived, relax),
+            ],
+            axis=1,
+        )
+        margin = self.margin - relax * self.relax_length
+        v_col = jax.vmap(lambda x: self._collision(x, margin))(q)
+        return t, q, (v_in, v_st, v_col)
+
+    def _collision(self, q, margin):
+        poses = self.vehicle.poses(q)
+        parts = [
+            margin - clearance(body, poses[b], obs)
+            for b, body in enumerate(self.vehicle.bodies)
+            for obs in self.obstacles
+        ]
+        if not parts:
+            return jnp.zeros(0)
+        return jnp.maximum(jnp.concatenate(parts), 0.0)
+
+    def goal_error(self, problem, q_final):
+        return problem.system.output(q_final) - problem.target
+
+    def stacked_error(self, problem, lam, weight=None, relax=0.0):
+        """The goal error stacked with ``√(w h)``-weighted violations on the grid."""
+        weight = self.weight if weight is None else weight
+        t, q, (v_in, v_st, v_col) = self.violations(problem, lam, relax)
+        h = problem.basis.T / (t.shape[0] - 1)
+        w = jnp.sqrt(weight * h)
+        win = jnp.sqrt(weight * h / self.input_refine)
+        return jnp.concatenate(
+            [
+                self.goal_error(problem, q[-1]),
+                win * v_in.ravel(),
+                w * v_st.ravel(),
+                w * v_col.ravel(),
+            ]
+        )
+
+    def extended_error(self, problem, lam, weight=None, relax=0.0):
+        """``K̃(λ) − (y_d, 0)`` with ``z_c(T) = w ∫ Σ max(0, g_c)² dt`` (Janiak & Tchoń)."""
+        weight = self.weight if weight is None else weight
+        t, q, parts = self.violations(problem, lam, relax)
+        z = []
+        for part in parts:
+            pen = jnp.sum(part**2, axis=1)
+            dt = problem.basis.T / (pen.shape[0] - 1)
+            z.append(weight * dt * (jnp.sum(pen) - 0.5 * (pen[0] + pen[-1])))
+        return jnp.concatenate([self.goal_error(problem, q[-1]), jnp.stack(z)])
+
+    def goal_size(self, problem) -> int:
+        return problem.system.n_outputs

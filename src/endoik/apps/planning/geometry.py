@@ -1,0 +1,198 @@
+"""Footprints and obstacles in the plane, and their clearances in JAX.
+
+Obstacles are convex: discs (:class:`Circle`), convex counter-clockwise
+polygons (:class:`Polygon`; a box is a polygon with four corners) and
+half-planes (:class:`HalfPlane`, the free side ``n·p ≥ offset``).  A body of
+the robot is a rectangle about a reference point (a car's rear-axle midpoint)
+or a set of discs.
+
+:func:`clearance` returns, for one body at one pose and one obstacle, a
+number that is positive when they are apart and negative when they overlap:
+
+* rectangle–polygon: the separating-axis value ``−min_axes overlap``.  When the
+  two overlap it is minus the penetration depth (the shortest translation that
+  separates them); when they are apart it is the widest gap along an edge
+  normal, a lower bound of the distance, so ``clearance ≥ margin`` is
+  conservative;
+* rectangle–disc: the exact signed distance of the disc's centre to the
+  rectangle, minus the radius;
+* rectangle–half-plane: the signed distance of the deepest corner (exact);
+* disc–polygon: the largest signed distance to an edge line, minus the
+  radius (exact inside and along edges, a lower bound near corners);
+* disc–disc and disc–half-plane: exact.
+
+The functions are piecewise smooth (``min``/``max`` of smooth functions); the
+planner takes their derivatives with ``jax.jacfwd``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax.numpy as jnp
+import numpy as np
+
+from ...common.errors import InputError
+
+# ---------------------------------------------------------------- obstacles
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A disc obstacle."""
+
+    center: tuple[float, float]
+    radius: float
+    name: str = "circle"
+
+
+@dataclass(frozen=True)
+class Polygon:
+    """A convex polygon with counter-clockwise vertices ``points`` (k, 2)."""
+
+    points: tuple[tuple[float, float], ...]
+    name: str = "polygon"
+
+    @property
+    def array(self) -> np.ndarray:
+        return np.asarray(self.points, dtype=float)
+
+
+@dataclass(frozen=True)
+class HalfPlane:
+    """The obstacle ``n·p < offset``; the free side is ``n·p ≥ offset`` (``n`` unit)."""
+
+    normal: tuple[float, float]
+    offset: float
+    name: str = "halfplane"
+
+
+def box(center, size, angle: float = 0.0, name: str = "box") -> Polygon:
+    """The rectangle of ``size = (length, width)`` about ``center``, turned by ``angle``."""
+    c, s = np.cos(angle), np.sin(angle)
+    hl, hw = 0.5 * size[0], 0.5 * size[1]
+    local = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]])
+    pts = np.asarray(center, dtype=float) + local @ np.array([[c, s], [-s, c]])
+    return Polygon(tuple(map(tuple, pts.tolist())), name)
+
+
+def check_convex_ccw(points, where: str) -> np.ndarray:
+    """The vertices as an array, or :class:`InputError` if not convex and counter-clockwise."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 3:
+        raise InputError(where, "at least 3 points [x, y]", np.shape(pts))
+    if not np.all(np.isfinite(pts)):
+        raise InputError(where, "finite coordinates", pts.tolist())
+    edges = np.roll(pts, -1, axis=0) - pts
+    cross = (
+        edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1]
+        - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+    )
+    if np.all(cross < 0):
+        raise InputError(where, "counter-clockwise points (they are clockwise)")
+    if not np.all(cross > 0):
+        raise InputError(where, "a convex polygon (strictly convex corners)")
+    return pts
+
+
+def polygon_halfplanes(points: np.ndarray):
+    """Outward unit normals ``N`` (k, 2) and offsets ``b`` (k,): inside is ``N p < b``."""
+    edges = np.roll(points, -1, axis=0) - points
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)  # right of a CCW edge: outward
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    return normals, np.sum(normals * points, axis=1)
+
+
+# ---------------------------------------------------------------- footprints
+
+
+@dataclass(frozen=True)
+class Rectangle:
+    """A rectangle about the body's reference point, along its heading.
+
+    ``length`` and ``width``; ``rear_overhang`` is how far it reaches behind
+    the reference point (a car's rear axle), so it spans
+    ``[−rear_overhang, length − rear_overhang] × [−width/2, width/2]``.
+    """
+
+    length: float
+    width: float
+    rear_overhang: float
+
+    def corners_local(self) -> np.ndarray:
+        b, f, w = -self.rear_overhang, self.length - self.rear_overhang, 0.5 * self.width
+        return np.array([[b, -w], [f, -w], [f, w], [b, w]])
+
+
+@dataclass(frozen=True)
+class Discs:
+    """Discs of one ``radius`` at ``centers`` (local coordinates, default the reference point)."""
+
+    radius: float
+    centers: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
+
+
+def rotation(theta):
+    c, s = jnp.cos(theta), jnp.sin(theta)
+    return jnp.array([[c, -s], [s, c]])
+
+
+def _rect_corners(rect: Rectangle, pose):
+    R = rotation(pose[2])
+    return jnp.asarray(pose[:2]) + jnp.asarray(rect.corners_local()) @ R.T
+
+
+def _disc_centers(discs: Discs, pose):
+    R = rotation(pose[2])
+    return jnp.asarray(pose[:2]) + jnp.asarray(np.asarray(discs.centers, dtype=float)) @ R.T
+
+
+def _sat_clearance(A, B):
+    """``−min overlap`` over the edge normals of the convex polygons ``A`` and ``B``."""
+
+    def normals(P):
+        E = jnp.roll(P, -1, axis=0) - P
+        N = jnp.stack([E[:, 1], -E[:, 0]], axis=1)
+        return N / jnp.linalg.norm(N, axis=1, keepdims=True)
+
+    axes = jnp.concatenate([normals(A), normals(B)], axis=0)
+    pa, pb = A @ axes.T, B @ axes.T  # (ka, axes), (kb, axes)
+    overlap = jnp.minimum(pa.max(0) - pb.min(0), pb.max(0) - pa.min(0))
+    return -jnp.min(overlap)
+
+
+def _point_rect_sdf(p_local, rect: Rectangle):
+    """Signed distance of a point (body frame) to the rectangle."""
+    center = jnp.array([0.5 * rect.length - rect.rear_overhang, 0.0])
+    half = jnp.array([0.5 * rect.length, 0.5 * rect.width])
+    d = jnp.abs(p_local - center) - half
+    outside = jnp.sqrt(jnp.sum(jnp.maximum(d, 0.0) ** 2) + 1e-18)
+    return outside + jnp.minimum(jnp.max(d), 0.0)
+
+
+def clearance(body, pose, obstacle):
+    """Signed clearance of ``body`` (Rectangle or Discs) at ``pose = (x, y, θ)`` from ``obstacle``.
+
+    Returns an array: one value for a rectangle, one per disc for discs.
+    """
+    if isinstance(body, Rectangle):
+        if isinstance(obstacle, Polygon):
+            return _sat_clearance(_rect_corners(body, pose), jnp.asarray(obstacle.array))[None]
+        if isinstance(obstacle, Circle):
+            R = rotation(pose[2])
+            local = R.T @ (jnp.asarray(obstacle.center) - pose[:2])
+            return (_point_rect_sdf(local, body) - obstacle.radius)[None]
+        if isinstance(obstacle, HalfPlane):
+            corners = _rect_corners(body, pose)
+            return jnp.min(corners @ jnp.asarray(obstacle.normal) - obstacle.offset)[None]
+    if isinstance(body, Discs):
+        c = _disc_centers(body, pose)
+        if isinstance(obstacle, Polygon):
+            N, b = polygon_halfplanes(obstacle.array)
+            return jnp.max(c @ jnp.asarray(N).T - jnp.asarray(b), axis=1) - body.radius
+        if isinstance(obstacle, Circle):
+            gap = jnp.sqrt(jnp.sum((c - jnp.asarray(obstacle.center)) ** 2, axis=1) + 1e-18)
+            return gap - obstacle.radius - body.radius
+        if isinstance(obstacle, HalfPlane):
+            return c @ jnp.asarray(obstacle.normal) - obstacle.offset - body.radius
+    raise TypeError(f"no clearance for {type(body).__name__} and {type(obstacle).__name__}")

@@ -1,0 +1,153 @@
+"""The built-in vehicles a scene can name: their systems, bodies, parameters and default bounds.
+
+A :class:`Vehicle` joins a :class:`~endoik.model.systems.ControlSystem` to what a
+planner needs beyond it: the poses ``(x, y, θ)`` of its rigid bodies along a
+state (the car and each trailer), its footprints, the derived quantities a
+bound may name (the hitch angles ``hitch_i = θ_{i−1} − θ_i``) and the bounds a
+driver accepts by default (steering ``|φ| ≤ 0.6`` rad, hitch ``|hitch_i| ≤ 1``
+rad).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import jax.numpy as jnp
+import numpy as np
+
+from ...common.errors import InputError
+from .geometry import Discs, Rectangle
+
+DEFAULT_STEERING_LIMIT = 0.6
+"""Default steering bound ``|φ| ≤ 0.6`` rad (about 34°, a passenger car's)."""
+
+DEFAULT_HITCH_LIMIT = 1.0
+"""Default hitch bound ``|θ_{i−1} − θ_i| ≤ 1`` rad (about 57°, short of a jackknife)."""
+
+VEHICLES = ("car", "car-trailer", "unicycle")
+"""The system names a scene may give."""
+
+PARAMETERS = {
+    "car": ("wheelbase",),
+    "car-trailer": ("wheelbase", "hitch_length"),
+    "unicycle": (),
+}
+"""The parameters each vehicle accepts in ``[parameters]``."""
+
+
+@dataclass(frozen=True, eq=False)
+class Vehicle:
+    """A system with its bodies.
+
+    Attributes
+    ----------
+    name : str
+    system : ControlSystem
+    bodies : tuple
+        One footprint per rigid body (:class:`Rectangle` or :class:`Discs`).
+    parameters : dict
+    default_bounds : dict
+        ``name -> (low, high)``, applied unless a scene overrides them.
+    """
+
+    name: str
+    system: object
+    bodies: tuple
+    parameters: dict = field(default_factory=dict)
+    default_bounds: dict = field(default_factory=dict)
+
+    @property
+    def derived_names(self) -> tuple[str, ...]:
+        """Names of the derived quantities a bound may name (the hitch angles)."""
+        n = len(self.bodies) - 1 if self.name == "car-trailer" else 0
+        return tuple(f"hitch{i + 1}" for i in range(n))
+
+    @property
+    def bound_names(self) -> tuple[str, ...]:
+        s = self.system
+        return tuple(s.input_names) + tuple(s.state_names) + self.derived_names
+
+    def derived(self, q):
+        """The derived quantities of a state (or of states, ``(..., n)``), last axis."""
+        if not self.derived_names:
+            return q[..., :0]
+        headings = [q[..., 2]] + [q[..., 4 + i] for i in range(len(self.derived_names))]
+        return jnp.stack([a - b for a, b in zip(headings[:-1], headings[1:], strict=True)], axis=-1)
+
+    def poses(self, q):
+        """The pose ``(x, y, θ)`` of each body, ``(bodies, 3)``; NumPy in, NumPy out."""
+        xp = jnp if not isinstance(q, np.ndarray) else np
+        poses = [xp.stack([q[0], q[1], q[2]])]
+        if self.name == "car-trailer":
+            p = xp.stack([q[0], q[1]])
+            for i, d in enumerate(self.parameters["hitch_lengths"]):
+                th = q[4 + i]
+                p = p - d * xp.stack([xp.cos(th), xp.sin(th)])
+                poses.append(xp.stack([p[0], p[1], th]))
+        return xp.stack(poses)
+
+
+def make_vehicle(name: str, parameters: dict, footprint: dict | None) -> Vehicle:
+    """Build a built-in vehicle from a scene's ``system``, ``[parameters]`` and ``[footprint]``."""
+    from ...robots.car import car
+    from ...robots.trailers import car_trailers
+    from ...robots.unicycle import unicycle
+
+    if name not in VEHICLES:
+        raise InputError("system", f"one of {', '.join(VEHICLES)}", repr(name))
+    allowed = PARAMETERS[name]
+    for key in parameters:
+        if key not in allowed:
+            raise InputError(
+                f"parameters.{key}",
+                f"a parameter of {name} ({', '.join(allowed) or 'none'})",
+                repr(key),
+            )
+    footprint = dict(footprint or {})
+    if name == "unicycle":
+        radius = _positive(footprint.pop("radius", 0.3), "footprint.radius")
+        _no_more(footprint, "footprint", ("radius",))
+        return Vehicle(name, unicycle(), (Discs(radius),), {})
+    l = _positive(parameters.get("wheelbase", 2.7), "parameters.wheelbase")
+    trailer_prints = footprint.pop("trailers", None)
+    body = _rectangle(footprint, "footprint", l)
+    bounds = {"phi": (-DEFAULT_STEERING_LIMIT, DEFAULT_STEERING_LIMIT)}
+    if name == "car":
+        return Vehicle(name, car(l), (body,), {"wheelbase": l}, bounds)
+    d = _positive(parameters.get("hitch_length", 3.0), "parameters.hitch_length")
+    trailer_prints = trailer_prints if trailer_prints is not None else [{}]
+    if not isinstance(trailer_prints, list) or len(trailer_prints) != 1:
+        raise InputError("footprint.trailers", "one [[footprint.trailers]] table")
+    trailer = _rectangle(dict(trailer_prints[0]), "footprint.trailers", d, trailer=True)
+    bounds["hitch1"] = (-DEFAULT_HITCH_LIMIT, DEFAULT_HITCH_LIMIT)
+    params = {"wheelbase": l, "hitch_length": d, "hitch_lengths": (d,)}
+    return Vehicle(name, car_trailers(1, l, d), (body, trailer), params, bounds)
+
+
+def _rectangle(table: dict, where: str, scale: float, trailer: bool = False) -> Rectangle:
+    if "radius" in table:
+        raise InputError(f"{where}.radius", "length, width and rear_overhang for a rectangle")
+    defaults = (0.6 * scale, 1.6, 0.5) if trailer else (1.67 * scale, 0.67 * scale, 0.37 * scale)
+    length = _positive(table.pop("length", defaults[0]), f"{where}.length")
+    width = _positive(table.pop("width", defaults[1]), f"{where}.width")
+    rear = _number(table.pop("rear_overhang", defaults[2]), f"{where}.rear_overhang")
+    _no_more(table, where, ("length", "width", "rear_overhang"))
+    return Rectangle(length, width, rear)
+
+
+def _number(value, where):
+    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+        raise InputError(where, "a finite number", repr(value))
+    return float(value)
+
+
+def _positive(value, where):
+    value = _number(value, where)
+    if value <= 0:
+        raise InputError(where, "a number > 0", value)
+    return value
+
+
+def _no_more(table: dict, where: str, allowed):
+    for key in table:
+        raise InputError(f"{where}.{key}", f"one of the keys {', '.join(allowed)}", repr(key))

@@ -1,0 +1,1 @@
+"""Utilities every layer uses: errors, argument checks, resource limits, JSON, compilation."""

@@ -1,0 +1,171 @@
+"""Truncated orthogonal bases of the endogenous configuration space ``L²_m[0, T]``.
+
+A control ``u(t) = P(t) λ`` (eq. 17, truncated) is given by its coefficients
+``λ ∈ R^p``.  Each input ``u_i`` has a block of scalar basis functions, the
+first of which is the constant ``φ0 = 1``.  The coefficients are ordered input
+by input, so for the paper's Fourier basis ``h = (1, 2)``::
+
+    λ = (λ10, λ11, λ12, λ20, λ21, λ22, λ23, λ24)
+
+The bases are orthogonal but not normalised; :meth:`Basis.gram` gives the
+L² metric ``M = ∫ P(t)ᵀ P(t) dt`` of eq. (2) in coefficient coordinates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import jax.numpy as jnp
+import numpy as np
+
+from ..common.errors import InputError
+from ..common.validate import int_tuple, positive
+from ..common.x64 import enable_x64
+
+
+def _array_module(t):
+    """NumPy for NumPy arrays and Python numbers, ``jax.numpy`` otherwise."""
+    return np if isinstance(t, (np.ndarray, np.generic, float, int)) else jnp
+
+
+@dataclass(frozen=True)
+class Basis:
+    """Common layout of block bases: ``sizes[i]`` functions for input ``i``."""
+
+    sizes: tuple[int, ...]
+    T: float
+
+    def __post_init__(self):
+        enable_x64()
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.sizes)
+
+    @property
+    def size(self) -> int:
+        """``p``, the number of coefficients."""
+        return sum(self.sizes)
+
+    def offset(self, i: int) -> int:
+        """Index of input ``i``'s first coefficient (its constant ``λ_i0``)."""
+        return sum(self.sizes[:i])
+
+    def index(self, i: int, k: int) -> int:
+        """Index of ``λ_ik`` (input ``i`` counted from 0, function ``k``)."""
+        if not 0 <= i < self.n_inputs or not 0 <= k < self.sizes[i]:
+            raise InputError("index", f"an input < {self.n_inputs} and a function < sizes[i]")
+        return self.offset(i) + k
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """``('λ10', 'λ11', …)`` with inputs counted from 1 as in the paper."""
+        return tuple(f"λ{i + 1}{k}" for i, s in enumerate(self.sizes) for k in range(s))
+
+    def functions(self, t, count: int):
+        """The first ``count`` scalar functions at time ``t``: shape ``t.shape + (count,)``."""
+        raise NotImplementedError
+
+    def function_norms_squared(self, count: int) -> np.ndarray:
+        """``∫ φ_k² dt`` for ``k < count``."""
+        raise NotImplementedError
+
+    def matrix(self, t):
+        """The basis matrix ``P(t)`` of shape ``t.shape + (m, p)``, block diagonal.
+
+        A NumPy ``t`` gives a NumPy matrix (a constant of a compiled program);
+        a JAX array or tracer gives a JAX array.
+        """
+        xp = _array_module(t)
+        t = xp.asarray(t, dtype=xp.float64)
+        rows = []
+        for i, s in enumerate(self.sizes):
+            phi = self.functions(t, s)
+            left = xp.zeros(t.shape + (self.offset(i),))
+            right = xp.zeros(t.shape + (self.size - self.offset(i) - s,))
+            rows.append(xp.concatenate([left, phi, right], axis=-1))
+        return xp.stack(rows, axis=-2)
+
+    def controls(self, lam, t):
+        """``u(t) = P(t) λ``, shape ``t.shape + (m,)``."""
+        return jnp.einsum("...mp,p->...m", self.matrix(t), jnp.asarray(lam))
+
+    def gram(self) -> np.ndarray:
+        """The Gram matrix ``M = ∫_0^T P(t)ᵀ P(t) dt`` (diagonal), the metric of eq. (2)."""
+        return np.diag(np.concatenate([self.function_norms_squared(s) for s in self.sizes]))
+
+    def check_lam(self, lam, name: str = "lam0"):
+        from ..common.validate import as_vector
+
+        return as_vector(lam, name, self.size, batch=True)
+
+
+@dataclass(frozen=True)
+class FourierBasis(Basis):
+    """Band-limited Fourier basis of eq. (27).
+
+    Input ``i`` gets ``1, sin ωt, cos ωt, …, sin h_i ωt, cos h_i ωt`` with
+    ``ω = 2π/T``: ``1 + 2 h_i`` coefficients.  The paper uses ``h = (1, 2)``.
+    """
+
+    harmonics: tuple[int, ...] = (1, 2)
+
+    def __init__(self, harmonics=(1, 2), T: float = 1.0):
+        harmonics = int_tuple(harmonics, "harmonics", 0)
+        T = positive(T, "T")
+        object.__setattr__(self, "harmonics", harmonics)
+        object.__setattr__(self, "sizes", tuple(1 + 2 * h for h in harmonics))
+        object.__setattr__(self, "T", T)
+        self.__post_init__()
+
+    @property
+    def omega(self) -> float:
+        return 2.0 * math.pi / self.T
+
+    def functions(self, t, count):
+        xp = _array_module(t)
+        t = xp.asarray(t, dtype=xp.float64)
+        cols = [xp.ones_like(t)]
+        for j in range(1, count):
+            harmonic = (j + 1) // 2
+            trig = xp.sin if j % 2 == 1 else xp.cos
+            cols.append(trig(harmonic * self.omega * t))
+        return xp.stack(cols, axis=-1)
+
+    def function_norms_squared(self, count):
+        return np.array([self.T] + [self.T / 2.0] * (count - 1))
+
+    def __repr__(self):
+        return f"FourierBasis(harmonics={self.harmonics}, T={self.T})"
+
+
+@dataclass(frozen=True)
+class LegendreBasis(Basis):
+    """Shifted Legendre polynomials ``P_k(2t/T − 1)``, ``k = 0..d_i`` for input ``i``."""
+
+    degrees: tuple[int, ...] = (2, 4)
+
+    def __init__(self, degrees=(2, 4), T: float = 1.0):
+        degrees = int_tuple(degrees, "degrees", 0)
+        T = positive(T, "T")
+        object.__setattr__(self, "degrees", degrees)
+        object.__setattr__(self, "sizes", tuple(d + 1 for d in degrees))
+        object.__setattr__(self, "T", T)
+        self.__post_init__()
+
+    def functions(self, t, count):
+        xp = _array_module(t)
+        x = 2.0 * xp.asarray(t, dtype=xp.float64) / self.T - 1.0
+        cols = [xp.ones_like(x)]
+        if count > 1:
+            cols.append(x)
+        for k in range(1, count - 1):  # Bonnet's recursion
+            cols.append(((2 * k + 1) * x * cols[k] - k * cols[k - 1]) / (k + 1))
+        return xp.stack(cols[:count], axis=-1)
+
+    def function_norms_squared(self, count):
+        return np.array([self.T / (2 * k + 1) for k in range(count)])
+
+    def __repr__(self):
+        return f"LegendreBasis(degrees={self.degrees}, T={self.T})"

@@ -1,0 +1,1 @@
+"""The paper: its numbers, the experiment, singularities, symbolic derivation, reproduction."""

@@ -1,0 +1,114 @@
+"""The inverse kinematics problem: reach ``y_d`` at time ``T`` from ``q0``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import jax
+import numpy as np
+
+from ..common.resources import check_problem
+from ..common.validate import coordinates
+from ..common.x64 import enable_x64
+from ..model.bases import Basis, FourierBasis
+from ..model.integrators import RK4, Integrator
+from ..model.systems import ControlSystem
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class Problem:
+    """Find ``λ`` with ``K(λ) = k(q(T)) = target``, starting from ``q0``.
+
+    ``q0`` and ``target`` are data (they may carry leading batch axes); the
+    system, the basis and the integrator are static and decide what is
+    compiled.  Build one with :meth:`create`, which checks every argument.
+
+    Attributes
+    ----------
+    q0 : array (..., n)
+        Initial state.
+    target : array (..., r)
+        Desired task-space point ``y_d``.
+    system : ControlSystem
+    basis : Basis
+        Truncated basis of the controls; it carries the horizon ``T``.
+    integrator : Integrator
+        ``RK4`` (default), ``Adaptive``, or any :class:`~endoik.model.integrators.Integrator`.
+    """
+
+    q0: jax.Array
+    target: jax.Array
+    system: ControlSystem = field(metadata=dict(static=True))
+    basis: Basis = field(metadata=dict(static=True))
+    integrator: Integrator = field(metadata=dict(static=True), default=RK4())
+
+    @classmethod
+    def create(
+        cls,
+        system: ControlSystem,
+        q0,
+        target=None,
+        basis: Basis | None = None,
+        integrator: Integrator | None = None,
+    ) -> Problem:
+        """Check the arguments and build a problem.
+
+        ``target`` defaults to the origin of the task space; ``basis`` to the
+        system's default Fourier basis on ``T = 1``; ``integrator`` to ``RK4()``.
+        Leading batch axes of ``q0`` and ``target`` are broadcast together.
+
+        Coordinates beyond ``1e6`` in magnitude, and sizes beyond the caps or
+        the estimated memory of :mod:`endoik.common.resources`, raise
+        :class:`~endoik.common.errors.InputError` before anything is allocated.
+        """
+        enable_x64()
+        from ..common.errors import InputError
+
+        if not isinstance(system, ControlSystem):
+            raise InputError("system", "a ControlSystem", type(system).__name__)
+        if basis is None:
+            basis = FourierBasis(system.default_harmonics or (1,) * system.n_inputs)
+        if not isinstance(basis, Basis):
+            raise InputError("basis", "a Basis", type(basis).__name__)
+        if basis.n_inputs != system.n_inputs:
+            raise InputError("basis", f"{system.n_inputs} input blocks", basis.n_inputs)
+        if basis.size < system.n_outputs:
+            raise InputError(
+                "basis",
+                f"at least {system.n_outputs} coefficients to reach the "
+                f"{system.n_outputs}-dimensional task space",
+                f"{basis.size}",
+            )
+        q0 = coordinates(q0, "q0", system.n_states, batch=True)
+        target = np.zeros(system.n_outputs) if target is None else target
+        target = coordinates(target, "target", system.n_outputs, batch=True)
+        batch = np.broadcast_shapes(q0.shape[:-1], target.shape[:-1])
+        q0 = np.broadcast_to(q0, batch + q0.shape[-1:])
+        target = np.broadcast_to(target, batch + target.shape[-1:])
+        if integrator is None:
+            integrator = RK4()
+        if not isinstance(integrator, Integrator):
+            raise InputError(
+                "integrator", "an Integrator (RK4, Adaptive, ...)", type(integrator).__name__
+            )
+        check_problem(
+            system.n_states,
+            system.n_inputs,
+            basis.size,
+            integrator.steps if isinstance(integrator, RK4) else None,
+            int(np.prod(batch, dtype=np.int64)),
+        )
+        integrator.check(system)
+        return cls(q0=q0, target=target, system=system, basis=basis, integrator=integrator)
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        return tuple(np.shape(self.q0)[:-1])
+
+    @property
+    def n_coefficients(self) -> int:
+        return self.basis.size
+
+    def replace(self, **changes) -> Problem:
+        return replace(self, **changes)

@@ -1,0 +1,549 @@
+"""The Jacobian inverse kinematics algorithm: the continuation method, eq. (10).
+
+The flow ``dλ/dθ = −γ J#(λ) (K(λ) − y_d)`` is discretised by one explicit
+Euler step per iteration::
+
+    λ_{k+1} = λ_k − γ J#(λ_k) e(λ_k),    e = K(λ) − y_d,
+
+until ``‖e‖₂ < tol``.  A run is ``converged`` only when the end point
+re-integrated by the refined integrator is within ``tol`` too (see
+:func:`solve`: the integration refines itself when it is not).  Each iteration
+costs one fused pass of the state and
+sensitivity equations: the end point computed with the Jacobian at ``λ_{k+1}``
+is the error used by the next iteration, so nothing is integrated twice.  The
+whole loop is one ``lax.while_loop`` inside ``jit``; batches run under ``vmap``.
+"""
+
+from __future__ import annotations
+
+import weakref
+from concurrent.futures import ThreadPoolExecutor
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..common.compile import batch_chunk, batch_threads, jit, map_in_chunks
+from ..common.errors import InputError, SolveError
+from ..common.validate import integer_at_least, iteration_limit, number_leaf, positive, tolerance
+from ..common.x64 import enable_x64
+from ..inverses.right import ExtendedRightInverse, RightInverse
+from ..model.kinematics import endpoint_and_jacobian, trajectory, verified_endpoint
+from .implicit import attach_derivative, is_traced, project_to_leaf
+from .problem import Problem
+from .solution import Solution
+from .status import Status
+from .stepping import FixedStep, StepRule
+
+
+class JacobianIK(eqx.Module):
+    """Settings of the continuation method (10).
+
+    An equinox module: ``gamma``, ``tol``, ``singular_rcond``,
+    ``divergence`` and the numbers inside ``inverse`` and ``step`` (``ε``,
+    ``δ``, …) are array leaves, so a sweep over them reuses one compiled
+    program; ``max_iter``, ``record``, ``max_history`` and ``refinements``
+    are static (they shape the program).
+
+    Parameters
+    ----------
+    inverse : RightInverse
+        One of :mod:`endoik.inverses.right`, or your own subclass of
+        :class:`~endoik.inverses.right.RightInverse` (the algorithm is named after it).
+    gamma : float
+        The decay rate ``γ > 0`` of eq. (9); the Euler step length.
+    tol : float
+        Stop when ``‖e‖₂ < tol``.
+    max_iter : int
+        Iteration limit (status ``max_iterations``).
+    singular_rcond : float
+        Status ``singular`` when the inverted matrix's reciprocal condition
+        estimate falls below this.
+    divergence : float
+        Status ``diverged`` when ``‖e‖ > divergence · max(‖e_0‖, 1)``.
+    record : bool
+        Keep per-iteration histories and the final trajectory.
+    step : StepRule or None
+        How far to move along ``−J# e`` each iteration (:mod:`endoik.solving.stepping`):
+        ``None`` (default) is the fixed Euler step ``FixedStep(gamma)``; an
+        ``AdaptiveStep()`` searches the length from 1 (``gamma`` is then unused).
+    max_history : int
+        The histories keep the first ``min(max_iter, max_history) + 1``
+        iterates, so that memory does not grow with ``max_iter``
+        (:attr:`~endoik.solving.solution.Solution.history_truncated` says when entries
+        were dropped).
+    refinements : int
+        How many times the integration may refine itself (:meth:`RK4.refined`
+        doubles the steps) when the discrete problem converged but the end
+        point re-integrated by the refined integrator misses ``tol``; the
+        iteration then goes on from the λ reached, with the same ``max_iter``
+        for each stage.  A run that still misses ends ``inaccurate``.
+    """
+
+    inverse: RightInverse
+    gamma: float = 0.2
+    tol: float = 1e-6
+    max_iter: int = eqx.field(static=True, default=1000)
+    singular_rcond: float = 1e-13
+    divergence: float = 1e6
+    record: bool = eqx.field(static=True, default=True)
+    step: StepRule | None = None
+    max_history: int = eqx.field(static=True, default=4096)
+    refinements: int = eqx.field(static=True, default=4)
+
+    def __post_init__(self):
+        if not isinstance(self.inverse, RightInverse):
+            raise InputError(
+                "inverse", "a RightInverse (Pseudoinverse(), ExtendedInverse(H), ...)", self.inverse
+            )
+        if self.step is not None and not isinstance(self.step, StepRule):
+            raise InputError("step", "a step rule such as AdaptiveStep() or None", self.step)
+        self.gamma = number_leaf(self.gamma, positive, "gamma")
+        self.tol = number_leaf(self.tol, tolerance, "tol")
+        self.singular_rcond = number_leaf(self.singular_rcond, positive, "singular_rcond")
+        self.divergence = number_leaf(self.divergence, positive, "divergence")
+        iteration_limit(self.max_iter, "max_iter")
+        integer_at_least(self.max_history, "max_history", 0)
+        integer_at_least(self.refinements, "refinements", 0)
+
+    @property
+    def history_length(self) -> int:
+        """Rows of each history: ``min(max_iter, max_history) + 1``, or 0 without ``record``."""
+        return min(self.max_iter, self.max_history) + 1 if self.record else 0
+
+    @property
+    def step_rule(self) -> StepRule:
+        """The step rule in use: ``step``, or ``FixedStep(gamma)`` when it is ``None``."""
+        return FixedStep(self.gamma) if self.step is None else self.step
+
+
+def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) -> Solution:
+    """Solve the inverse kinematics problem from the configuration ``lam0``.
+
+    Parameters
+    ----------
+    problem : Problem
+        May be batched: leading axes of ``q0``/``target`` (and of ``lam0``)
+        are broadcast and solved at once with ``vmap``.
+    solver : JacobianIK
+    lam0 : array (..., p)
+        Initial configuration ``λ0``.
+    throw : bool
+        Raise :class:`~endoik.common.errors.SolveError` if any run does not converge.
+        Off by default, so that one failure does not lose a batch.
+
+    Returns
+    -------
+    Solution
+        NumPy arrays; batched fields carry the batch axes first.  Called
+        inside ``jax.jit``, ``vmap`` or ``grad`` (any of ``problem``,
+        ``solver`` or ``lam0`` holds a tracer), it returns JAX arrays and
+        is differentiable for extended inverses: see :func:`traced_solve`.
+    """
+    enable_x64()
+    if is_traced((problem.q0, problem.target, lam0, _parts(solver)[0])):
+        if throw:
+            raise InputError("throw", "False inside jit/vmap/grad (a traced status)", throw)
+        return traced_solve(problem, solver, lam0)
+    lam0 = problem.basis.check_lam(lam0)
+    batch = np.broadcast_shapes(problem.batch_shape, lam0.shape[:-1])
+    if not batch:
+        raw = _solve_refining(problem, solver, lam0[None], single=True)
+        raw = {k: v[0] for k, v in raw.items()}
+    else:
+        p = problem.basis.size
+        flat = int(np.prod(batch))
+        q0 = np.broadcast_to(problem.q0, batch + problem.q0.shape[-1:]).reshape(flat, -1)
+        target = np.broadcast_to(problem.target, batch + problem.target.shape[-1:])
+        lam = np.broadcast_to(lam0, batch + (p,)).reshape(flat, p)
+        flat_problem = problem.replace(q0=q0, target=target.reshape(flat, -1))
+        raw = _solve_refining(flat_problem, solver, lam, single=False)
+        raw = {k: v.reshape(batch + v.shape[1:]) for k, v in raw.items()}
+    sol = Solution.from_raw(raw, solver, problem)
+    if throw and not np.all(sol.success):
+        raise SolveError(sol.summary(), sol)
+    return sol
+
+
+def traced_solve(problem, solver, lam0) -> Solution:
+    """:func:`solve` inside ``jit``/``vmap``/``grad``: JAX arrays, one stage.
+
+    Leading batch axes of ``q0``, ``target`` and ``lam0`` are mapped with
+    ``vmap``.  With an extended inverse the last iterate is moved onto the
+    leaf ``H(λ) = H(λ0)`` and ``sol.lam`` carries the implicit-function
+    derivative (:mod:`endoik.solving.implicit`); the iterations themselves are not
+    differentiated.  The integration is not refined (that needs a new grid,
+    a new program): a run whose refined check fails ends ``inaccurate``.
+    """
+    lam0 = jnp.asarray(lam0)
+    batch = jnp.broadcast_shapes(problem.batch_shape, lam0.shape[:-1])
+    q0 = jnp.broadcast_to(problem.q0, batch + problem.q0.shape[-1:])
+    target = jnp.broadcast_to(problem.target, batch + problem.target.shape[-1:])
+    lam0 = jnp.broadcast_to(lam0, batch + lam0.shape[-1:])
+    stop = jax.lax.stop_gradient
+    dynamic, static = eqx.partition(solver, eqx.is_array)
+    quiet = eqx.combine(stop(dynamic), static)
+    on_leaf = isinstance(solver.inverse, ExtendedRightInverse)
+
+    def one(q, y, lam):
+        p = problem.replace(q0=q, target=y)
+        out = _run(stop(p), quiet, stop(lam), on_leaf=on_leaf)
+        out["lam"] = attach_derivative(out["lam"], p, solver.inverse, lam)
+        return out
+
+    for _ in batch:
+        one = jax.vmap(one)
+    raw = one(q0, target, lam0)
+    raw["refinements"] = jnp.zeros(batch, jnp.int32)
+    return Solution.from_raw(raw, solver, problem)
+
+
+def _solve_refining(problem, solver, lam, *, single: bool) -> dict:
+    """Solve a flat batch; re-solve the ``inaccurate`` runs with a refined integrator.
+
+    ``single``: ``problem`` is unbatched and ``lam`` is one row (shape ``(1, p)``);
+    the results still carry a leading axis of length 1.
+
+    Each stage continues from the λ the last one reached, on the refined
+    integrator (twice the RK4 steps), until every run is decided or
+    ``solver.refinements`` stages are spent.  The runs' histories are joined
+    stage after stage; ``refinements`` counts the stages each run took.  A
+    refined batch trajectory is sampled back onto the first stage's grid (its
+    nodes are nodes of every refined grid); a single run keeps the finest.
+    """
+    raw = _solve_stage(problem, solver, lam, single)
+    raw["refinements"] = np.zeros(lam.shape[0], np.int32)
+    stage = problem
+    for level in range(1, solver.refinements + 1):
+        todo = np.flatnonzero(raw["status"] == Status.INACCURATE)
+        if todo.size == 0:
+            break
+        if level == 1:
+            raw = {k: np.array(v) for k, v in raw.items()}  # writable copies
+        stage = stage.replace(integrator=stage.integrator.refined())
+        part = stage if single else stage.replace(q0=problem.q0[todo], target=problem.target[todo])
+        more = _solve_stage(part, solver, raw["lam"][todo], single)
+        _merge_stage(raw, more, todo, level, single)
+    return raw
+
+
+def _solve_stage(problem, solver, lam, single: bool) -> dict:
+    if single:
+        return {k: v[None] for k, v in _solve_one(problem, solver, lam[0]).items()}
+    return _solve_flat(problem, solver, lam)
+
+
+_JOINED = ("error_history", "measure_history", "rcond_history", "lam_history")
+_LATEST = ("lam", "status", "error", "endpoint", "measure", "verified_error", "integration_error")
+
+
+def _merge_stage(raw: dict, more: dict, todo, level: int, single: bool) -> None:
+    """Fold a refinement stage's results for the runs ``todo`` into ``raw`` (in place)."""
+    k0 = raw["iterations"][todo]
+    for name in _LATEST:
+        raw[name][todo] = more[name]
+    raw["refinements"][todo] = level
+    raw["iterations"][todo] = k0 + more["iterations"]
+    raw["function_evaluations"][todo] += more["function_evaluations"]
+    raw["min_rcond"][todo] = np.minimum(raw["min_rcond"][todo], more["min_rcond"])
+    raw["min_measure"][todo] = np.minimum(raw["min_measure"][todo], more["min_measure"])
+    names = _JOINED + (("augmenting_history",) if raw["augmenting_history"].shape[-1] else ())
+    L = raw["error_history"].shape[1]
+    if L:
+        # Entry 0 of a stage repeats the λ the last stage ended at: drop it.
+        dest = k0[:, None] + np.arange(1, L)[None]
+        rows = np.broadcast_to(todo[:, None], dest.shape)
+        keep = dest < L
+        for name in names:
+            raw[name][rows[keep], dest[keep]] = more[name][:, 1:][keep]
+    if single:
+        for name in ("time", "states", "inputs"):
+            if name in more:
+                raw[name] = more[name]
+    else:
+        stride = 2**level if "time" in raw else None
+        raw["states"][todo] = more["states"][:, ::stride] if stride else more["states"]
+        if "inputs" in raw:
+            raw["inputs"][todo] = more["inputs"][:, ::stride]
+
+
+THREAD_MIN_BATCH = 1024
+"""Batches at least this large are split over threads."""
+
+
+def _solve_flat(problem, solver, lam):
+    """A flat batch (leading axis only): split over threads on a CPU, as NumPy arrays.
+
+    Every thread solves an equal share (the last padded with copies of the
+    last problem), so one compiled program serves them all.
+    """
+    size = lam.shape[0]
+    threads = (
+        min(batch_threads(), size // (THREAD_MIN_BATCH // 2)) if size >= THREAD_MIN_BATCH else 1
+    )
+    if threads <= 1:
+        return _solve_batch(problem, solver, lam)
+    share = -(-size // threads)
+    index = np.minimum(np.arange(threads * share), size - 1).reshape(threads, share)
+    parts = [(problem.replace(q0=problem.q0[i], target=problem.target[i]), lam[i]) for i in index]
+    with ThreadPoolExecutor(threads) as pool:
+        outs = list(pool.map(lambda a: _solve_batch(a[0], solver, a[1]), parts))
+    return jax.tree_util.tree_map(lambda *xs: np.concatenate(xs)[:size], *outs)
+
+
+_SCALARS = (
+    "status",
+    "iterations",
+    "function_evaluations",
+    "error",
+    "measure",
+    "min_rcond",
+    "min_measure",
+    "verified_error",
+    "integration_error",
+)
+"""Per-run numbers returned packed in one array (one transfer instead of nine)."""
+_INTEGERS = ("status", "iterations", "function_evaluations")
+
+
+def _pack(out: dict, record: bool) -> dict:
+    """Inside ``jit``: the scalars stacked in ``"scalars"``; no empty histories."""
+    out = dict(out)
+    out["scalars"] = jnp.stack([out.pop(k).astype(jnp.float64) for k in _SCALARS], axis=-1)
+    if not record:
+        for k in _JOINED + ("augmenting_history",):
+            del out[k]
+    return out
+
+
+def _unpack(packed: dict, solver, lam) -> dict:
+    """NumPy arrays of :func:`_pack`'s output, histories restored (empty without ``record``)."""
+    out = jax.device_get(packed)
+    scalars = out.pop("scalars")
+    for i, k in enumerate(_SCALARS):
+        out[k] = scalars[..., i].astype(np.int64) if k in _INTEGERS else scalars[..., i]
+    if not solver.record:
+        lead = lam.shape[:-1] + (0,)
+        out.update({k: np.empty(lead) for k in _JOINED[:3]})
+        out["lam_history"] = np.empty(lead + lam.shape[-1:])
+        out["augmenting_history"] = np.empty(lead + (0,))
+    return out
+
+
+class _Static:
+    """The static part of a solver as a ``jit`` static argument, its hash computed once.
+
+    ``jit`` hashes (and on a hit compares) its static arguments on every call;
+    an equinox module hashes by flattening itself, a cost per solve.
+    """
+
+    __slots__ = ("tree", "_hash")
+
+    def __init__(self, tree):
+        self.tree = tree
+        self._hash = hash(tree)
+
+    def __hash__(self):
+        return self._hash
+
+    def __eq__(self, other):
+        return self is other or (isinstance(other, _Static) and bool(self.tree == other.tree))
+
+
+def _run_batch(problem, dynamic, static, lam0):
+    solver = eqx.combine(dynamic, static.tree)
+    out = map_in_chunks(lambda p, lam: _run(p, solver, lam), (problem, lam0), batch_chunk())
+    return _pack(out, solver.record)
+
+
+def _run_one(problem, dynamic, static, lam0):
+    solver = eqx.combine(dynamic, static.tree)
+    return _pack(_run(problem, solver, lam0), solver.record)
+
+
+_jit_one = jit(_run_one, static_argnums=(2,))
+_jit_batch = jit(_run_batch, static_argnums=(2,))
+
+_PARTITIONS: dict = {}
+
+
+def _parts(solver):
+    """``(array leaves, static rest)`` of the solver, kept while it lives (it is immutable)."""
+    hit = _PARTITIONS.get(id(solver))
+    if hit is not None and hit[0]() is solver:
+        return hit[1]
+    if len(_PARTITIONS) > 256:
+        _PARTITIONS.clear()
+    dynamic, static = eqx.partition(solver, eqx.is_array)
+    # On the device once: not a transfer of every setting at every call.
+    parts = (jax.device_put(dynamic), _Static(static))
+    _PARTITIONS[id(solver)] = (weakref.ref(solver), parts)
+    return parts
+
+
+def _solve_one(problem, solver, lam0) -> dict:
+    """One compiled run as NumPy arrays; the solver's array leaves are data, the rest static."""
+    return _unpack(_jit_one(problem, *_parts(solver), lam0), solver, lam0)
+
+
+def _solve_batch(problem, solver, lam0) -> dict:
+    return _unpack(_jit_batch(problem, *_parts(solver), lam0), solver, lam0)
+
+
+def _run(problem, solver: JacobianIK, lam0, *, on_leaf: bool = False):
+    """The iteration for one problem (pure JAX; vmapped for batches).
+
+    With ``on_leaf`` (the traced, differentiable solve of an extended
+    inverse) the last iterate is moved onto the leaf ``H(λ) = H(λ0)`` by
+    :func:`~endoik.solving.implicit.project_to_leaf` before it is verified.
+    """
+    inverse = solver.inverse
+    target = problem.target
+    L = solver.history_length
+    aug = inverse.augmenting_map if isinstance(inverse, ExtendedRightInverse) else None
+    h_size = aug(lam0).shape[0] if aug is not None and solver.record else 0
+
+    y0, J0 = endpoint_and_jacobian(problem, lam0)
+    err0 = jnp.linalg.norm(y0 - target)
+    status0 = jnp.where(
+        ~jnp.isfinite(err0),
+        Status.NON_FINITE,
+        jnp.where(err0 < solver.tol, Status.CONVERGED, Status.RUNNING),
+    )
+    status0 = jnp.where(
+        (status0 == Status.RUNNING) & (solver.max_iter == 0), Status.MAX_ITERATIONS, status0
+    )
+    bound = solver.divergence * jnp.maximum(err0, 1.0)
+    nan = jnp.nan
+
+    carry = dict(
+        k=jnp.asarray(0),
+        lam=lam0,
+        y=y0,
+        J=J0,
+        err=err0,
+        status=status0.astype(jnp.int32),
+        min_rcond=jnp.asarray(jnp.inf),
+        min_measure=jnp.asarray(jnp.inf),
+        evals=jnp.asarray(1),
+        err_hist=jnp.full((L,), nan).at[:1].set(err0),
+        meas_hist=jnp.full((L,), nan),
+        rcond_hist=jnp.full((L,), nan),
+        lam_hist=jnp.full((L, lam0.shape[0]), nan).at[:1].set(lam0[None]),
+        h_hist=jnp.full((L, h_size), nan),
+    )
+
+    def record(c, k, name, value):
+        if L:
+            c[name] = c[name].at[k].set(value, mode="drop")
+
+    def body(c):
+        c = dict(c)
+        k = c["k"]
+        e = c["y"] - target
+        res = inverse(problem, c["lam"], c["J"])
+        record(c, k, "meas_hist", res.measure)
+        record(c, k, "rcond_hist", res.rcond)
+        if h_size:
+            record(c, k, "h_hist", aug(c["lam"]))
+        step = res.matrix @ e
+        singular = (res.rcond < solver.singular_rcond) | ~jnp.all(jnp.isfinite(step))
+        move = solver.step_rule(problem, c["lam"], step, e)
+        lam_new = move.lam
+        c["evals"] = c["evals"] + 1 + move.evaluations
+        y_new, J_new = endpoint_and_jacobian(problem, lam_new)
+        err_new = jnp.linalg.norm(y_new - target)
+        finite = jnp.isfinite(err_new) & jnp.all(jnp.isfinite(lam_new))
+        status = jnp.select(
+            [
+                singular,
+                ~finite,
+                err_new > bound,
+                err_new < solver.tol,
+                k + 1 >= solver.max_iter,
+            ],
+            [
+                Status.SINGULAR,
+                Status.NON_FINITE,
+                Status.DIVERGED,
+                Status.CONVERGED,
+                Status.MAX_ITERATIONS,
+            ],
+            Status.RUNNING,
+        ).astype(jnp.int32)
+        accept = ~singular
+        c["min_rcond"] = jnp.minimum(c["min_rcond"], res.rcond)
+        c["min_measure"] = jnp.minimum(c["min_measure"], jnp.abs(res.measure))
+        c["lam"] = jnp.where(accept, lam_new, c["lam"])
+        c["y"] = jnp.where(accept, y_new, c["y"])
+        c["J"] = jnp.where(accept, J_new, c["J"])
+        c["err"] = jnp.where(accept, err_new, c["err"])
+        c["k"] = jnp.where(accept, k + 1, k)
+        c["status"] = status
+        record(c, c["k"], "err_hist", c["err"])
+        record(c, c["k"], "lam_hist", c["lam"])
+        return c
+
+    c = jax.lax.while_loop(lambda c: c["status"] == Status.RUNNING, body, carry)
+
+    if on_leaf:
+        c["lam"], c["y"], c["J"] = project_to_leaf(problem, aug, c["lam"], lam0, c["J"])
+        c["err"] = jnp.linalg.norm(c["y"] - target)
+    lam = c["lam"]
+    final = inverse(problem, lam, c["J"])
+    if L:
+        c["meas_hist"] = c["meas_hist"].at[c["k"]].set(final.measure, mode="drop")
+        c["rcond_hist"] = c["rcond_hist"].at[c["k"]].set(final.rcond, mode="drop")
+        if h_size:
+            c["h_hist"] = c["h_hist"].at[c["k"]].set(aug(lam), mode="drop")
+    y_check = verified_endpoint(problem, lam)
+    verified_error = jnp.linalg.norm(y_check - target)
+    integration_error = jnp.linalg.norm(y_check - c["y"])
+    status = jnp.where(
+        (c["status"] == Status.CONVERGED)
+        & ~(
+            continuous_error_bound(problem.integrator, verified_error, integration_error)
+            < solver.tol
+        ),
+        Status.INACCURATE,
+        c["status"],
+    ).astype(jnp.int32)
+    out = dict(
+        lam=lam,
+        status=status,
+        iterations=c["k"],
+        error=c["err"],
+        endpoint=c["y"],
+        measure=final.measure,
+        min_rcond=jnp.minimum(c["min_rcond"], final.rcond),
+        min_measure=jnp.minimum(c["min_measure"], jnp.abs(final.measure)),
+        function_evaluations=c["evals"],
+        verified_error=verified_error,
+        integration_error=integration_error,
+        error_history=c["err_hist"],
+        measure_history=c["meas_hist"],
+        rcond_history=c["rcond_hist"],
+        lam_history=c["lam_hist"],
+        augmenting_history=c["h_hist"],
+    )
+    if solver.record:
+        t, q, u = trajectory(problem, lam)
+        out.update(time=t, states=q, inputs=u)
+    else:
+        out.update(
+            states=problem.integrator.endpoint(problem.system, problem.basis, problem.q0, lam)[None]
+        )
+    return out
+
+
+def continuous_error_bound(integrator, verified_error, integration_error):
+    """An estimate of ``‖k(q(T)) − y_d‖`` on the exact, continuous trajectory.
+
+    The refined end point ``K_ref`` still carries an integration error, about
+    ``‖K − K_ref‖ / (g − 1)`` where ``g`` is the factor by which refinement
+    cuts the error (``2⁴ = 16`` for RK4 with twice the steps): the bound is
+    ``verified_error + integration_error / (g − 1)``.  A run is ``converged``
+    only when this bound is below ``tol``.
+    """
+    return verified_error + integration_error / (integrator.refinement_gain - 1.0)
