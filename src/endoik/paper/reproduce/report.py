@@ -20,25 +20,31 @@ def _g(x, digits=4) -> str:
     return f"{x:.{digits}g}"
 
 
+POINT_KEYS = (
+    "point",
+    "angle_deg",
+    "q0",
+    "status",
+    "iterations",
+    "error",
+    "verified_error",
+    "integration_error",
+    "integrator",
+    "refinements",
+    "lam",
+    "paper_iterations",
+    "paper_error",
+)
+"""What ``results.json`` keeps of each point's run (and its figure)."""
+
+
 def results_json(r, claims, files: list[str]) -> dict:
     """The machine-readable results: one entry per point, the singularities, the claims."""
     points = []
     for x in r.rows:
         points.append(
             dict(
-                point=x["point"],
-                angle_deg=x["angle_deg"],
-                q0=x["q0"],
-                status=x["status"],
-                iterations=x["iterations"],
-                error=x["error"],
-                verified_error=x["verified_error"],
-                integration_error=x["integration_error"],
-                integrator=x["integrator"],
-                refinements=x["refinements"],
-                lam=x["lam"],
-                paper_iterations=x["paper_iterations"],
-                paper_error=x["paper_error"],
+                {k: x[k] for k in POINT_KEYS},
                 figure=solution_files(r.rows)[x["point"]],
             )
         )
