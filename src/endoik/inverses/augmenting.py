@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Callable, Sequence
+from typing import final
 
 import equinox as eqx
 import jax.numpy as jnp
@@ -54,6 +55,7 @@ class AugmentingMap(eqx.Module):
         return cls.kernel is not AugmentingMap.kernel
 
 
+@final
 class FunctionMap(AugmentingMap):
     """A plain JAX function ``H(λ)`` as an augmenting map (its settings are static)."""
 
@@ -72,6 +74,7 @@ def as_augmenting_map(value) -> AugmentingMap:
     raise InputError("augmenting_map", "an AugmentingMap or a JAX function of λ", value)
 
 
+@final
 class CoefficientScaling(AugmentingMap):
     """The augmenting map (19), generalised to any basis and choice of coordinates.
 
@@ -123,19 +126,11 @@ class CoefficientScaling(AugmentingMap):
         """The paper's choice of coordinating coefficients, for any basis.
 
         The constant ``λ_i0`` of every input, then the lowest coefficients of
-        the last input, ``n_outputs`` in all.  For ``h = (1, 2)`` and
+        the last input, ``n_outputs`` in all (:func:`coordinating_coefficients`,
+        which also covers a last input with too few).  For ``h = (1, 2)`` and
         ``n_outputs = 4``: ``(λ10, λ20, λ21, λ22)``.
         """
-        m = basis.n_inputs
-        constants = [basis.offset(i) for i in range(m)]
-        last = basis.offset(m - 1)
-        extra = [last + k for k in range(1, basis.sizes[-1])]
-        chosen = (constants + extra)[:n_outputs]
-        if len(chosen) < n_outputs or n_outputs < m:
-            raise InputError(
-                "basis", f"room for {n_outputs} coordinating coefficients (r >= m)", basis
-            )
-        return cls.create(basis, chosen, eps)
+        return cls.create(basis, coordinating_coefficients(basis, n_outputs), eps)
 
     @property
     def size(self) -> int:
@@ -166,3 +161,33 @@ class CoefficientScaling(AugmentingMap):
         cols = np.array([col_of[c] for c in self.scale_by], dtype=int)
         c = lam[np.array(self.scale_by, dtype=int)]
         return F.at[rows, cols].set(c * lam[rows] / (c * c + self.eps))
+
+
+def coordinating_coefficients(basis, n_outputs: int) -> tuple[int, ...]:
+    """Coordinating coefficients of the generalised map (19) for ``n_outputs`` task coordinates.
+
+    The paper's choice when it fits (the
+    constant ``λ_i0`` of every input, then the lowest coefficients of the
+    last input); if the last input has too few, the lowest coefficients of the
+    inputs before it, from the last backwards.
+    """
+    m = basis.n_inputs
+    if n_outputs < m:
+        raise InputError(
+            "inverse",
+            f"pseudo or damped: the extended inverse's augmenting map (19) needs each of the "
+            f"{m} inputs' constants among the {n_outputs} coordinating coefficients",
+            "extended",
+        )
+    if n_outputs > basis.size:
+        raise InputError(
+            "basis",
+            f"at least {n_outputs} coefficients to reach the {n_outputs}-dimensional task space",
+            basis.size,
+        )
+    chosen = [basis.offset(i) for i in range(m)]
+    for i in reversed(range(m)):
+        for k in range(1, basis.sizes[i]):
+            if len(chosen) < n_outputs:
+                chosen.append(basis.offset(i) + k)
+    return tuple(sorted(chosen))

@@ -41,6 +41,7 @@ well as with :class:`~endoik.inverses.right.ExtendedInverse` (autodiff).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import final
 
 import equinox as eqx
 import jax.numpy as jnp
@@ -56,6 +57,7 @@ ESCAPE_BETA = 0.2
 ``ũ1`` by ``exp(β λ010²) ≈ 220`` when ``λ10`` reaches 0."""
 
 
+@final
 class AmplitudeExchange(AugmentingMap):
     """``H(λ)``: quotient coefficients, those of input ``i`` scaled by ``exp(β λ_i0²)``.
 

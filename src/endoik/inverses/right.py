@@ -24,7 +24,7 @@ constant (``DH J# = 0``): then its solutions are differentiable
 from __future__ import annotations
 
 import abc
-from typing import ClassVar, NamedTuple
+from typing import ClassVar, NamedTuple, final
 
 import equinox as eqx
 import jax
@@ -87,6 +87,7 @@ class ExtendedRightInverse(RightInverse):
     augmenting_map: eqx.AbstractVar[AugmentingMap]
 
 
+@final
 class Pseudoinverse(RightInverse):
     """The L² pseudoinverse ``M⁻¹Jᵀ(J M⁻¹ Jᵀ)⁻¹`` (minimal-norm right inverse)."""
 
@@ -103,6 +104,7 @@ class Pseudoinverse(RightInverse):
         return InverseResult(JMi.T @ X, jnp.sqrt(jnp.maximum(evals[0], 0.0)), rcond)
 
 
+@final
 class DampedPseudoinverse(RightInverse):
     """The damped (singularity-robust) inverse ``M⁻¹Jᵀ(J M⁻¹ Jᵀ + δ² I)⁻¹``.
 
@@ -131,6 +133,7 @@ class DampedPseudoinverse(RightInverse):
         return InverseResult(JMi.T @ X, jnp.sqrt(jnp.maximum(evals[0], 0.0)), rcond)
 
 
+@final
 class ExtendedInverse(ExtendedRightInverse):
     """The extended Jacobian inverse (13) for any augmenting map ``H``.
 
@@ -162,6 +165,7 @@ class ExtendedInverse(ExtendedRightInverse):
         return InverseResult(X, det, rcond)
 
 
+@final
 class ClosedFormExtendedInverse(ExtendedRightInverse):
     """The closed form ``J# = F E⁻¹`` of eq. (26), ``E = J F`` of eq. (25).
 

@@ -43,7 +43,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, final
 
 import jax.numpy as jnp
 import numpy as np
@@ -297,6 +297,7 @@ def exact_trajectory(system, basis, q0, lam, points: int):
     return jnp.asarray(t), q, jnp.sum(P * lam, axis=-1)
 
 
+@final
 @dataclass(frozen=True)
 class Exact(Integrator):
     """The exact end-point map of the chained form (16) (and the power form), in any dimension.

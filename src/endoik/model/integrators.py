@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
+from typing import final
 
 import jax
 import jax.numpy as jnp
@@ -106,6 +107,7 @@ class Integrator(abc.ABC):
     def trajectory(self, system, basis, q0, lam): ...
 
 
+@final
 @dataclass(frozen=True)
 class RK4(Integrator):
     """Classical fixed-step Runge–Kutta of order 4 with ``steps`` equal steps on [0, T].
@@ -196,6 +198,7 @@ class RK4(Integrator):
         return ZT[0], ZT[1:].T
 
 
+@final
 @dataclass(frozen=True)
 class Adaptive(Integrator):
     """Adaptive embedded Runge–Kutta integration with diffrax.

@@ -296,36 +296,6 @@ def initial_configuration(system: ControlSystem, basis) -> np.ndarray:
     return np.array(lam)
 
 
-def coordinating_coefficients(basis, n_outputs: int) -> tuple[int, ...]:
-    """Coordinating coefficients of the generalised map (19) for ``n_outputs`` task coordinates.
-
-    The paper's choice when it fits (:meth:`CoefficientScaling.paper`: the
-    constant ``λ_i0`` of every input, then the lowest coefficients of the
-    last input); if the last input has too few, the lowest coefficients of the
-    inputs before it, from the last backwards.
-    """
-    m = basis.n_inputs
-    if n_outputs < m:
-        raise InputError(
-            "inverse",
-            f"pseudo or damped: the extended inverse's augmenting map (19) needs each of the "
-            f"{m} inputs' constants among the {n_outputs} coordinating coefficients",
-            "extended",
-        )
-    if n_outputs > basis.size:
-        raise InputError(
-            "basis",
-            f"at least {n_outputs} coefficients to reach the {n_outputs}-dimensional task space",
-            basis.size,
-        )
-    chosen = [basis.offset(i) for i in range(m)]
-    for i in reversed(range(m)):
-        for k in range(1, basis.sizes[i]):
-            if len(chosen) < n_outputs:
-                chosen.append(basis.offset(i) + k)
-    return tuple(sorted(chosen))
-
-
 def make_inverse(name: str, basis, n_outputs: int, eps: float = 1e-6, argument: str = "inverse"):
     """The right inverse called ``name`` for a basis and task dimension.
 
@@ -335,7 +305,7 @@ def make_inverse(name: str, basis, n_outputs: int, eps: float = 1e-6, argument: 
     ``damped``: the damped pseudoinverse with ``δ² = eps``.
     """
     from ..common.validate import regularisation
-    from ..inverses.augmenting import CoefficientScaling
+    from ..inverses.augmenting import CoefficientScaling, coordinating_coefficients
     from ..inverses.right import ClosedFormExtendedInverse, DampedPseudoinverse, Pseudoinverse
 
     key = str(name).strip().lower()

@@ -28,7 +28,7 @@ one fused pass, as with the fixed step.
 from __future__ import annotations
 
 import abc
-from typing import ClassVar, NamedTuple
+from typing import ClassVar, NamedTuple, final
 
 import equinox as eqx
 import jax
@@ -58,6 +58,7 @@ class StepRule(eqx.Module):
         """The accepted configuration, the step length and the trial evaluations spent."""
 
 
+@final
 class FixedStep(StepRule):
     """The explicit Euler step of eq. (10): ``λ_{k+1} = λ_k − γ J#(λ_k) e(λ_k)``.
 
@@ -80,6 +81,7 @@ class FixedStep(StepRule):
         return f"fixed γ={self.gamma:g}"
 
 
+@final
 class AdaptiveStep(StepRule):
     """Step-length control along the right inverse's direction, starting from ``α = 1``.
 
