@@ -142,15 +142,19 @@ def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) ->
         is differentiable for extended inverses: see :func:`traced_solve`.
     """
     enable_x64()
-    if is_traced((problem.q0, problem.target, lam0, _parts(solver)[0])):
+    if is_traced((problem.q0, problem.target, lam0)) or _parts(solver) is None:
         if throw:
             raise InputError("throw", "False inside jit/vmap/grad (a traced status)", throw)
         return traced_solve(problem, solver, lam0)
     lam0 = problem.basis.check_lam(lam0)
     batch = np.broadcast_shapes(problem.batch_shape, lam0.shape[:-1])
     if not batch:
-        raw = _solve_refining(problem, solver, lam0[None], single=True)
-        raw = {k: v[0] for k, v in raw.items()}
+        raw = _solve_one(problem, solver, lam0)
+        raw["refinements"] = 0
+        if raw["status"] == Status.INACCURATE and solver.refinements:
+            first = {k: np.asarray(v)[None] for k, v in raw.items()}
+            raw = _solve_refining(problem, solver, lam0[None], single=True, first=first)
+            raw = {k: v[0] for k, v in raw.items()}
     else:
         p = problem.basis.size
         flat = int(np.prod(batch))
@@ -199,11 +203,12 @@ def traced_solve(problem, solver, lam0) -> Solution:
     return Solution.from_raw(raw, solver, problem)
 
 
-def _solve_refining(problem, solver, lam, *, single: bool) -> dict:
+def _solve_refining(problem, solver, lam, *, single: bool, first: dict | None = None) -> dict:
     """Solve a flat batch; re-solve the ``inaccurate`` runs with a refined integrator.
 
     ``single``: ``problem`` is unbatched and ``lam`` is one row (shape ``(1, p)``);
-    the results still carry a leading axis of length 1.
+    the results still carry a leading axis of length 1.  ``first``: the first
+    stage's results, if they are known already.
 
     Each stage continues from the λ the last one reached, on the refined
     integrator (twice the RK4 steps), until every run is decided or
@@ -212,7 +217,7 @@ def _solve_refining(problem, solver, lam, *, single: bool) -> dict:
     refined batch trajectory is sampled back onto the first stage's grid (its
     nodes are nodes of every refined grid); a single run keeps the finest.
     """
-    raw = _solve_stage(problem, solver, lam, single)
+    raw = _solve_stage(problem, solver, lam, single) if first is None else first
     raw["refinements"] = np.zeros(lam.shape[0], np.int32)
     stage = problem
     for level in range(1, solver.refinements + 1):
@@ -308,26 +313,41 @@ _INTEGERS = ("status", "iterations", "function_evaluations")
 
 
 def _pack(out: dict, record: bool) -> dict:
-    """Inside ``jit``: the scalars stacked in ``"scalars"``; no empty histories."""
+    """Inside ``jit``: the per-run numbers in one array, so that one transfer brings them.
+
+    Without ``record`` everything a run returns (the scalars, ``λ``, ``K(λ)``
+    and ``q(T)``) goes into ``"packed"``; with it, the scalars are packed and
+    the histories and trajectory come as they are.
+    """
     out = dict(out)
-    out["scalars"] = jnp.stack([out.pop(k).astype(jnp.float64) for k in _SCALARS], axis=-1)
-    if not record:
-        for k in _JOINED + ("augmenting_history",):
-            del out[k]
-    return out
+    scalars = jnp.stack([out.pop(k).astype(jnp.float64) for k in _SCALARS], axis=-1)
+    if record:
+        out["scalars"] = scalars
+        return out
+    lead = scalars.shape[:-1]
+    parts = [scalars, out["lam"], out["endpoint"], out["states"].reshape(lead + (-1,))]
+    return {"packed": jnp.concatenate(parts, axis=-1)}
 
 
-def _unpack(packed: dict, solver, lam) -> dict:
+def _unpack(packed: dict, solver, problem, lam) -> dict:
     """NumPy arrays of :func:`_pack`'s output, histories restored (empty without ``record``)."""
-    out = jax.device_get(packed)
-    scalars = out.pop("scalars")
+    # np.asarray per array: a few µs each, where jax.device_get costs about 20.
+    out = {k: np.asarray(v) for k, v in packed.items()}
+    if "packed" in out:
+        flat = out.pop("packed")
+        lead = flat.shape[:-1]
+        p, r, n = lam.shape[-1], problem.target.shape[-1], problem.q0.shape[-1]
+        ends = np.cumsum([len(_SCALARS), p, r, n])
+        scalars, out["lam"], out["endpoint"], states, _ = np.split(flat, ends, axis=-1)
+        out["states"] = states.reshape(lead + (1, n))
+        empty = np.empty(lead + (0,))
+        out.update({k: empty for k in _JOINED[:3]})
+        out["lam_history"] = np.empty(lead + (0, p))
+        out["augmenting_history"] = np.empty(lead + (0, 0))
+    else:
+        scalars = out.pop("scalars")
     for i, k in enumerate(_SCALARS):
         out[k] = scalars[..., i].astype(np.int64) if k in _INTEGERS else scalars[..., i]
-    if not solver.record:
-        lead = lam.shape[:-1] + (0,)
-        out.update({k: np.empty(lead) for k in _JOINED[:3]})
-        out["lam_history"] = np.empty(lead + lam.shape[-1:])
-        out["augmenting_history"] = np.empty(lead + (0,))
     return out
 
 
@@ -338,10 +358,11 @@ class _Static:
     an equinox module hashes by flattening itself, a cost per solve.
     """
 
-    __slots__ = ("tree", "_hash")
+    __slots__ = ("tree", "treedef", "_hash")
 
-    def __init__(self, tree):
+    def __init__(self, tree, treedef):
         self.tree = tree
+        self.treedef = treedef  # of the array leaves, passed as a flat tuple
         self._hash = hash(tree)
 
     def __hash__(self):
@@ -351,14 +372,18 @@ class _Static:
         return self is other or (isinstance(other, _Static) and bool(self.tree == other.tree))
 
 
-def _run_batch(problem, dynamic, static, lam0):
-    solver = eqx.combine(dynamic, static.tree)
+def _combine(leaves, static):
+    return eqx.combine(jax.tree_util.tree_unflatten(static.treedef, leaves), static.tree)
+
+
+def _run_batch(problem, leaves, static, lam0):
+    solver = _combine(leaves, static)
     out = map_in_chunks(lambda p, lam: _run(p, solver, lam), (problem, lam0), batch_chunk())
     return _pack(out, solver.record)
 
 
-def _run_one(problem, dynamic, static, lam0):
-    solver = eqx.combine(dynamic, static.tree)
+def _run_one(problem, leaves, static, lam0):
+    solver = _combine(leaves, static)
     return _pack(_run(problem, solver, lam0), solver.record)
 
 
@@ -369,26 +394,34 @@ _PARTITIONS: dict = {}
 
 
 def _parts(solver):
-    """``(array leaves, static rest)`` of the solver, kept while it lives (it is immutable)."""
+    """``(array leaves, static rest)`` of the solver, kept while it lives (it is immutable).
+
+    The leaves are a flat tuple of device arrays: ``jit`` then dispatches them
+    without flattening a module on every call.  ``None`` for a solver holding
+    tracers (it is being swept inside ``jit``).
+    """
     hit = _PARTITIONS.get(id(solver))
     if hit is not None and hit[0]() is solver:
         return hit[1]
     if len(_PARTITIONS) > 256:
         _PARTITIONS.clear()
     dynamic, static = eqx.partition(solver, eqx.is_array)
+    leaves, treedef = jax.tree_util.tree_flatten(dynamic)
+    if is_traced(leaves):
+        return None  # a setting swept inside jit: the traced solve, nothing cached
     # On the device once: not a transfer of every setting at every call.
-    parts = (jax.device_put(dynamic), _Static(static))
+    parts = (tuple(jax.device_put(leaves)), _Static(static, treedef))
     _PARTITIONS[id(solver)] = (weakref.ref(solver), parts)
     return parts
 
 
 def _solve_one(problem, solver, lam0) -> dict:
     """One compiled run as NumPy arrays; the solver's array leaves are data, the rest static."""
-    return _unpack(_jit_one(problem, *_parts(solver), lam0), solver, lam0)
+    return _unpack(_jit_one(problem, *_parts(solver), lam0), solver, problem, lam0)
 
 
 def _solve_batch(problem, solver, lam0) -> dict:
-    return _unpack(_jit_batch(problem, *_parts(solver), lam0), solver, lam0)
+    return _unpack(_jit_batch(problem, *_parts(solver), lam0), solver, problem, lam0)
 
 
 def _run(problem, solver: JacobianIK, lam0, *, on_leaf: bool = False):
