@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import run_cli as run
 
 import endoik as ek
-from endoik.cli import main
 from endoik.common.errors import InputError
 from endoik.robots import CarChainedForm, registry
 
@@ -24,16 +24,6 @@ states = ["x", "y", "theta"]
 inputs = ["v", "omega"]
 G = [["cos(theta)", 0], ["sin(theta)", 0], [0, 1]]
 """
-
-
-def run(argv, capsys):
-    """Run the CLI in-process; return (exit code, stdout, stderr)."""
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def solve_json(argv, capsys):

@@ -6,19 +6,10 @@ import json
 
 import numpy as np
 import pytest
+from helpers import run_cli as run
 
 import endoik as ek
-from endoik.cli import main
 from endoik.paper.experiment import PAPER_LAM0, initial_state, paper_solver
-
-
-def run(argv, capsys):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_solve_exact_matches_the_library(capsys):

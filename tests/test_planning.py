@@ -8,12 +8,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 import shapely
+from helpers import run_cli as run
 
 from endoik.apps.planning import geometry as geo
 from endoik.apps.planning.checker import check, obstacle_clearance
 from endoik.apps.planning.rest import RestBasis
 from endoik.apps.planning.scene import load_scene
-from endoik.cli import main
 from endoik.common.errors import InputError
 from endoik.model.bases import FourierBasis, LegendreBasis
 
@@ -55,15 +55,6 @@ type = "halfplane"
 normal = [0.0, 1.0]
 offset = -1.0
 """
-
-
-def run(argv, capsys):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def _write(tmp_path, text, name="scene.toml"):

@@ -10,9 +10,9 @@ from importlib import resources
 import numpy as np
 import pytest
 import shapely
+from helpers import run_cli as run
 
 from endoik.apps.planning import builtin_names
-from endoik.cli import main
 
 SCENES = (
     "parallel-parking",
@@ -22,15 +22,6 @@ SCENES = (
     "trailer-bay",
     "corridor",
 )
-
-
-def run(argv, capsys):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_the_six_scenes_are_built_in(capsys):

@@ -19,7 +19,7 @@ def register(app) -> None:
     ):
         """Run points A–H at the paper's settings; print ours beside the paper's."""
         from ..common.validate import integer_at_least, positive
-        from ..paper.experiment import paper_solver, run_experiment
+        from ..paper.experiment import ROW_KEYS, paper_solver, run_experiment
         from .common import print_json
 
         integer_at_least(steps, "--steps", 1)
@@ -30,21 +30,7 @@ def register(app) -> None:
             integrator=make_integrator(integrator, steps),
         )
         if json_out:
-            keys = (
-                "point",
-                "angle_deg",
-                "q0",
-                "status",
-                "iterations",
-                "error",
-                "verified_error",
-                "integration_error",
-                "integrator",
-                "lam",
-                "paper_iterations",
-                "paper_error",
-            )
-            print_json([{k: r[k] for k in keys} for r in rows])
+            print_json([{k: r[k] for k in ROW_KEYS} for r in rows])
             return
         print_table(rows)
 

@@ -75,6 +75,24 @@ def paper_solver(gamma: float = PAPER_GAMMA, inverse=None, max_iter: int = 1000,
     )
 
 
+ROW_KEYS = (
+    "point",
+    "angle_deg",
+    "q0",
+    "status",
+    "iterations",
+    "error",
+    "verified_error",
+    "integration_error",
+    "integrator",
+    "refinements",
+    "lam",
+    "paper_iterations",
+    "paper_error",
+)
+"""The keys of a row of :func:`run_experiment` that go into JSON (all but ``solution``)."""
+
+
 def run_experiment(points: str = POINTS, *, steps: int = PAPER_STEPS, solver=None, integrator=None):
     """Run the paper's experiment; one dict per point, ours beside the paper's.
 

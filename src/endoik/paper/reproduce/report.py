@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ...common.version import __version__
-from ..experiment import PAPER_EPS, PAPER_GAMMA, PAPER_LAM0, PAPER_TOL
+from ..experiment import PAPER_EPS, PAPER_GAMMA, PAPER_LAM0, PAPER_TOL, ROW_KEYS
 from . import study
 from .claims import FAILS, HOLDS, UNCHECKABLE
 from .compute import linear_rate_prediction
@@ -20,31 +20,13 @@ def _g(x, digits=4) -> str:
     return f"{x:.{digits}g}"
 
 
-POINT_KEYS = (
-    "point",
-    "angle_deg",
-    "q0",
-    "status",
-    "iterations",
-    "error",
-    "verified_error",
-    "integration_error",
-    "integrator",
-    "refinements",
-    "lam",
-    "paper_iterations",
-    "paper_error",
-)
-"""What ``results.json`` keeps of each point's run (and its figure)."""
-
-
 def results_json(r, claims, files: list[str]) -> dict:
     """The machine-readable results: one entry per point, the singularities, the claims."""
     points = []
     for x in r.rows:
         points.append(
             dict(
-                {k: x[k] for k in POINT_KEYS},
+                {k: x[k] for k in ROW_KEYS},
                 figure=solution_files(r.rows)[x["point"]],
             )
         )
