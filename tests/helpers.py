@@ -13,3 +13,13 @@ def run_cli(argv, capsys):
         code = exc.code
     out, err = capsys.readouterr()
     return code, out, err
+
+
+CTRL_C_AT_ITS_DEFAULT = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+"""Code a child runs first, to see Ctrl-C as a terminal's foreground job does.
+
+A shell that runs the tests as a background job ignores SIGINT, and its
+children inherit that (Python then installs no KeyboardInterrupt handler).
+Resetting it in the child's own code, not in a ``preexec_fn``, keeps the
+fork-free process start (a fork of this multithreaded process can deadlock).
+"""

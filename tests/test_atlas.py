@@ -25,6 +25,7 @@ import warnings
 
 import numpy as np
 import pytest
+from helpers import CTRL_C_AT_ITS_DEFAULT
 
 import endoik as ek
 from endoik.apps.atlas import (
@@ -157,7 +158,7 @@ def _gated_cli(args, cache_dir, after: int):
     proc = _cli(
         [str(write), str(after), *args],
         cache_dir,
-        code=_GATED_CLI,
+        code=CTRL_C_AT_ITS_DEFAULT + _GATED_CLI,
         pass_fds=(write,),
         start_new_session=True,  # its own process group, as a shell job has
     )
@@ -311,7 +312,11 @@ def test_ctrl_c_keeps_the_finished_tiles_and_exits_130(tmp_path, cache_dir, slow
     args = ["atlas", "--out", str(path), *SLOW_CLI, "--workers", "1", "--no-pictures", "--json"]
     proc = _gated_cli(args, cache_dir, after=1)
     os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C sends: the whole process group
-    out, err = proc.communicate(timeout=SAFETY_NET)
+    try:
+        out, err = proc.communicate(timeout=SAFETY_NET)
+    finally:
+        if proc.poll() is None:  # never leave the run behind
+            os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 130, err
     assert "Traceback" not in err, err  # neither the command's nor a worker's
     assert "endoik: interrupted" in err, err

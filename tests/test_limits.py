@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import CTRL_C_AT_ITS_DEFAULT
 
 import endoik as ek
 from endoik.cli import main
@@ -331,8 +332,12 @@ def _cpu_seconds(pid: int) -> float:
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 def test_ctrl_c_stops_a_long_solve_with_exit_code_130():
     args = A + ["--max-iter", "10000000", "--gamma", "1e-9", "--json"]
+    code = CTRL_C_AT_ITS_DEFAULT + "from endoik.cli import main; main()"
     proc = subprocess.Popen(
-        _cli_command(args), env=_child_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        [sys.executable, "-c", code, *args],
+        env=_child_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
     )
     try:
         # Busy long enough to be past the imports and compilation, inside the solve.
