@@ -40,7 +40,7 @@ import jax.numpy as jnp
 
 from ..common.errors import EndoikError
 from ..inverses.right import ExtendedRightInverse
-from ..model.kinematics import endpoint, endpoint_and_jacobian
+from ..model.kinematics import endpoint, endpoint_and_jacobian, jacobian
 
 LEAF_NEWTON_STEPS = 12
 """At most this many Newton steps move the last iterate onto the leaf."""
@@ -62,9 +62,9 @@ def _residual(problem, augmenting_map, lam, lam0):
     )
 
 
-def _extended_jacobian(problem, augmenting_map, lam):
-    y, J = endpoint_and_jacobian(problem, lam)
-    return y, J, jnp.concatenate([J, jax.jacfwd(augmenting_map)(lam)], axis=0)
+def _extended(J, augmenting_map, lam):
+    """The extended Jacobian ``J̄ = [J; DH]`` of eq. (13), ``DH`` by forward-mode autodiff."""
+    return jnp.concatenate([J, jax.jacfwd(augmenting_map)(lam)], axis=0)
 
 
 def project_to_leaf(problem, augmenting_map, lam, lam0, J):
@@ -80,7 +80,7 @@ def project_to_leaf(problem, augmenting_map, lam, lam0, J):
 
     def body(c):
         k, lam, y, J, norm, _ = c
-        Jbar = jnp.concatenate([J, jax.jacfwd(augmenting_map)(lam)], axis=0)
+        Jbar = _extended(J, augmenting_map, lam)
         lam_new = lam - jnp.linalg.solve(Jbar, residual(y, lam))
         y_new, J_new = endpoint_and_jacobian(problem, lam_new)
         norm_new = jnp.linalg.norm(residual(y_new, lam_new))
@@ -123,7 +123,7 @@ def _on_leaf_jvp(static, primals, tangents):
 
     _, dR = jax.jvp(R, (data,), (d_data,))
     problem, augmenting_map, _ = eqx.combine(data, static)
-    _, _, Jbar = _extended_jacobian(problem, augmenting_map, lam)
+    Jbar = _extended(jacobian(problem, lam), augmenting_map, lam)
     return lam, -jnp.linalg.solve(Jbar, dR)
 
 

@@ -110,7 +110,7 @@ class Solution:  # a PyTree: registered below
 
     def _trimmed(self) -> Solution:
         n = int(self.iterations) + 1
-        return _replace(self, **_trimmed_histories({h: getattr(self, h) for h in _HISTORIES}, n))
+        return _replace(self, **_trimmed_histories({h: getattr(self, h) for h in HISTORIES}, n))
 
     # -- python-control vocabulary -------------------------------------------------
     @property
@@ -211,7 +211,7 @@ class Solution:  # a PyTree: registered below
 _META = ("measure_name", "labels", "integrator")
 """Fields of a :class:`Solution` that are static in its PyTree (the rest are arrays)."""
 
-_HISTORIES = (
+HISTORIES = (
     "error_history",
     "measure_history",
     "rcond_history",
@@ -222,7 +222,7 @@ _HISTORIES = (
 
 def _trimmed_histories(fields_: dict, n: int) -> dict:
     """The recorded histories among ``fields_`` cut to their first ``n`` entries."""
-    return {h: fields_[h][:n] for h in _HISTORIES if fields_[h].shape[0]}
+    return {h: fields_[h][:n] for h in HISTORIES if fields_[h].shape[0]}
 
 
 def _replace(sol, **changes):

@@ -32,7 +32,7 @@ from ..inverses.right import ExtendedRightInverse, RightInverse
 from ..model.kinematics import endpoint_and_jacobian, trajectory, verified_endpoint
 from .implicit import attach_derivative, is_traced, project_to_leaf
 from .problem import Problem
-from .solution import Solution
+from .solution import HISTORIES, Solution
 from .status import Status
 from .stepping import FixedStep, StepRule
 
@@ -239,7 +239,7 @@ def _solve_stage(problem, solver, lam, single: bool) -> dict:
     return _solve_flat(problem, solver, lam)
 
 
-_JOINED = ("error_history", "measure_history", "rcond_history", "lam_history")
+_JOINED = HISTORIES[:4]  # joined stage after stage; the augmenting history only if kept
 _LATEST = ("lam", "status", "error", "endpoint", "measure", "verified_error", "integration_error")
 
 
