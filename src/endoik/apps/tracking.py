@@ -40,6 +40,7 @@ from ..common.resources import check_tracking_steps
 from ..common.validate import as_vector, integer_at_least, non_negative, positive
 from ..common.x64 import enable_x64
 from ..model.kinematics import endpoint, endpoint_and_jacobian
+from ..model.runge_kutta import TABLEAUS, rk_step
 from ..solving.status import Status
 
 SCHEMES = ("rk4", "euler")
@@ -224,22 +225,17 @@ def _lap(problem, path, tracker, lam_start):
     inverse = tracker.inverse
     h = 1.0 / tracker.steps
 
-    def flow(s, lam):
+    def flow(lam, s):
         y_d, dy_d = jax.jvp(path, (s,), (jnp.ones_like(s),))
         y, J = endpoint_and_jacobian(problem, lam)
         res = inverse(problem, lam, J)
         return res.matrix @ (dy_d - tracker.gamma * (y - y_d)), res.rcond
 
+    tableau = TABLEAUS[tracker.scheme]
+
     def step(lam, k):
-        s = k * h
-        k1, rc = flow(s, lam)
-        if tracker.scheme == "euler":
-            lam_new = lam + h * k1
-        else:
-            k2, _ = flow(s + 0.5 * h, lam + 0.5 * h * k1)
-            k3, _ = flow(s + 0.5 * h, lam + 0.5 * h * k2)
-            k4, _ = flow(s + h, lam + h * k3)
-            lam_new = lam + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        stage_s = [(k * h + c * h,) for c in tableau.c]
+        lam_new, rc = rk_step(flow, lam, h, stage_s, tableau, has_aux=True)
         return lam_new, (lam_new, rc)
 
     _, (lams, rconds) = jax.lax.scan(step, lam_start, jnp.arange(tracker.steps, dtype=jnp.float64))

@@ -35,6 +35,18 @@ class SolveRun:
     motion: object
 
 
+@dataclass(frozen=True)
+class _Settings:
+    """The checked numerical settings of one solve (horizon, step, tolerance, ...)."""
+
+    T: float
+    gamma: float
+    eps: float
+    tol: float
+    max_iter: int
+    steps: int
+
+
 def run_solve(
     system: str = "chained",
     q0: str | None = None,
@@ -51,9 +63,76 @@ def run_solve(
     integrator: str = "rk4",
 ) -> SolveRun:
     """Check the options (as the command line spells them), solve, and build the report."""
-    from ..common.resources import check_problem
+    from ..common.x64 import enable_x64
+    from ..robots import registry
+    from ..solving.problem import Problem
+    from ..solving.solver import JacobianIK, solve
+    from .integration import make_integrator
+
+    enable_x64()
+    entry = registry.resolve(system, "--system")
+    settings = _checked_settings(T, gamma, eps, tol, max_iter, steps)
+    integration = make_integrator(integrator, settings.steps, entry.system)
+    inverse_name = _inverse_name(entry, inverse)
+    harmonics, fourier = _fourier_basis(entry.system, basis, settings)
+    q0_user, target_user = _start_and_target(entry, q0, target)
+    q0_solver, target_solver = _in_solver_coordinates(entry, q0_user, target_user)
+    lam_start = _initial_coefficients(entry.system, fourier, lam0)
+    inv = _right_inverse(inverse_name, entry.system, fourier, settings.eps)
+
+    problem = Problem.create(
+        entry.system, q0_solver, target_solver, basis=fourier, integrator=integration
+    )
+    solver = JacobianIK(inv, gamma=settings.gamma, tol=settings.tol, max_iter=settings.max_iter)
+    start = time.perf_counter()
+    sol = solve(problem, solver, lam_start)
+    wall = time.perf_counter() - start
+
+    report = _solve_report(
+        entry,
+        sol,
+        wall,
+        settings,
+        q0=q0_user,
+        target=target_user,
+        lam0=lam_start,
+        fourier=fourier,
+        harmonics=harmonics,
+        inverse=inverse_name,
+    )
+    drawn = _drawn_motion(entry, sol, report, target_user, target_solver)
+    return SolveRun(report, sol, problem, drawn)
+
+
+def _solve_report(
+    entry, sol, wall, settings: _Settings, *, q0, target, lam0, fourier, harmonics, inverse
+) -> dict:
+    """The report of one solve: the solution's own entries, then the inputs and settings."""
+    return {
+        "system": entry.name,
+        "source": entry.source,
+        **sol.to_dict(),
+        "wall_seconds": wall,
+        "q0": q0.tolist(),
+        "target": target.tolist(),
+        "lam0": np.asarray(lam0).tolist(),
+        "labels": list(fourier.labels),
+        "T": settings.T,
+        "harmonics": list(harmonics),
+        "inverse": inverse,
+        "gamma": settings.gamma,
+        "eps": settings.eps,
+        "tol": settings.tol,
+        "max_iter": settings.max_iter,
+        "steps": settings.steps,
+        "state_names": list(entry.state_names),
+        "input_names": list(entry.system.input_names),
+    }
+
+
+def _checked_settings(T, gamma, eps, tol, max_iter, steps) -> _Settings:
+    """Check the numerical options, in the order the command line reports them."""
     from ..common.validate import (
-        coordinates,
         integer_at_least,
         iteration_limit,
         positive,
@@ -61,39 +140,42 @@ def run_solve(
         step_length,
         tolerance,
     )
-    from ..common.x64 import enable_x64
-    from ..model.bases import FourierBasis
-    from ..plotting.drawing import Motion
-    from ..robots import registry
-    from ..solving.problem import Problem
-    from ..solving.solver import JacobianIK, solve
-    from .common import parse_vector
-    from .integration import make_integrator
 
-    enable_x64()
-    entry = registry.resolve(system, "--system")
-    sys_ = entry.system
     T = positive(PAPER_T if T is None else T, "--T")
     gamma = step_length(gamma, "--gamma")
     tol = tolerance(tol, "--tol")
     eps = regularisation(eps, "--eps")
     steps = integer_at_least(steps, "--steps", 1)
     max_iter = iteration_limit(max_iter, "--max-iter")
-    integration = make_integrator(integrator, steps, sys_)
+    return _Settings(T=T, gamma=gamma, eps=eps, tol=tol, max_iter=max_iter, steps=steps)
+
+
+def _inverse_name(entry, inverse: str | None) -> str:
+    """The right inverse asked for by ``--inverse``, or the system's own."""
+    from ..robots import registry
+
     inverse_name = entry.default_inverse if inverse is None else inverse.strip().lower()
     if inverse_name not in registry.INVERSES:
         raise InputError("--inverse", f"one of {', '.join(registry.INVERSES)}", repr(inverse))
+    return inverse_name
 
-    harmonics = _harmonics(basis, sys_.n_inputs) or registry.default_harmonics(sys_)
-    fourier = FourierBasis(harmonics, T)
+
+def _fourier_basis(system, basis: str | None, settings: _Settings):
+    """The harmonics per input and the Fourier basis on ``[0, T]``, checked against the task."""
+    from ..common.resources import check_problem
+    from ..model.bases import FourierBasis
+    from ..robots import registry
+
+    harmonics = _harmonics(basis, system.n_inputs) or registry.default_harmonics(system)
+    fourier = FourierBasis(harmonics, settings.T)
     check_problem(
-        sys_.n_states,
-        sys_.n_inputs,
+        system.n_states,
+        system.n_inputs,
         fourier.size,
-        steps,
+        settings.steps,
         names={"system": "--system", "basis": "--basis", "steps": "--steps"},
     )
-    r = sys_.n_outputs
+    r = system.n_outputs
     if fourier.size < r:
         raise InputError(
             "--basis",
@@ -101,6 +183,13 @@ def run_solve(
             f"(harmonics h give the sum of 1 + 2h coefficients)",
             f"{fourier.size} from harmonics {','.join(map(str, harmonics))}",
         )
+    return harmonics, fourier
+
+
+def _start_and_target(entry, q0: str | None, target: str | None):
+    """The initial state and the task-space target, in the coordinates the user wrote."""
+    from ..common.validate import coordinates
+    from .common import parse_vector
 
     if q0 is None:
         raise InputError("--q0", f"the initial state ({', '.join(entry.state_names)})")
@@ -115,75 +204,71 @@ def run_solve(
         raise InputError(
             "--target", f"{n_target} entries ({', '.join(entry.output_names)})", target_user.size
         )
-    if entry.transform is not None:
-        q0_solver = entry.transform.to_chained(q0_user, "--q0")
-        target_solver = entry.transform.to_chained(target_user, "--target")
-    else:
-        q0_solver, target_solver = q0_user, target_user
+    return q0_user, target_user
+
+
+def _in_solver_coordinates(entry, q0_user, target_user):
+    """The initial state and target mapped to the chained form when the system has a transform."""
+    if entry.transform is None:
+        return q0_user, target_user
+    return (
+        entry.transform.to_chained(q0_user, "--q0"),
+        entry.transform.to_chained(target_user, "--target"),
+    )
+
+
+def _initial_coefficients(system, fourier, lam0: str | None):
+    """The initial coefficients ``λ0``: from ``--lam0``, or the system's own."""
+    from ..common.validate import coordinates
+    from ..robots import registry
+    from .common import parse_vector
 
     if lam0 is None:
-        lam_start = registry.initial_configuration(sys_, fourier)
-    else:
-        lam_start = coordinates(parse_vector(lam0, "--lam0", fourier.size), "--lam0")
+        return registry.initial_configuration(system, fourier)
+    return coordinates(parse_vector(lam0, "--lam0", fourier.size), "--lam0")
+
+
+def _right_inverse(inverse_name: str, system, fourier, eps: float):
+    """The right inverse ``J#`` named by ``inverse_name``, refused where it does not apply."""
+    from ..robots import registry
+
+    r = system.n_outputs
     if inverse_name == "damped" and not eps > 0:
         raise InputError("--eps", "a number > 0 for the damped inverse (δ² = ε)", eps)
-    if inverse_name == "extended" and r < sys_.n_inputs:
+    if inverse_name == "extended" and r < system.n_inputs:
         raise InputError(
             "--inverse",
             f"pseudo or damped for a system with fewer outputs ({r}) than inputs "
-            f"({sys_.n_inputs}): the map (19) needs every input's constant coefficient among "
+            f"({system.n_inputs}): the map (19) needs every input's constant coefficient among "
             "the coordinating ones",
             "extended",
         )
-    inv = registry.make_inverse(inverse_name, fourier, r, eps, argument="--inverse")
+    return registry.make_inverse(inverse_name, fourier, r, eps, argument="--inverse")
 
-    problem = Problem.create(sys_, q0_solver, target_solver, basis=fourier, integrator=integration)
-    solver = JacobianIK(inv, gamma=gamma, tol=tol, max_iter=max_iter)
-    start = time.perf_counter()
-    sol = solve(problem, solver, lam_start)
-    wall = time.perf_counter() - start
 
-    report = {
-        "system": entry.name,
-        "source": entry.source,
-        **sol.to_dict(),
-        "wall_seconds": wall,
-        "q0": q0_user.tolist(),
-        "target": target_user.tolist(),
-        "lam0": np.asarray(lam_start).tolist(),
-        "labels": list(fourier.labels),
-        "T": T,
-        "harmonics": list(harmonics),
-        "inverse": inverse_name,
-        "gamma": gamma,
-        "eps": eps,
-        "tol": tol,
-        "max_iter": max_iter,
-        "steps": steps,
-        "state_names": list(entry.state_names),
-        "input_names": list(sys_.input_names),
-    }
-    if entry.transform is not None:
-        motion = entry.transform.car_motion(sol.time, sol.states, sol.inputs)
-        report["q_final_chained"] = report["q_final"]
-        report["q_final"] = motion.states[-1].tolist()
-        report["car_input_names"] = list(entry.transform.car.input_names)
-        report["car_error"] = float(np.linalg.norm(motion.states[-1] - target_user))
-        car = entry.transform.car
-        drawn = Motion(
-            time=motion.time,
-            states=motion.states,
-            inputs=motion.inputs,
-            state_names=car.state_names,
-            input_names=car.input_names,
-            vehicle=dict(car.extras.get("drawing", {})),
-            error_history=np.asarray(sol.error_history),
-            target=target_user,
-            title=f"{entry.name}: {sol.status.label}, {int(sol.iterations)} iterations",
-        )
-    else:
-        drawn = Motion.from_solution(sol, sys_, target=target_solver, title=None)
-    return SolveRun(report, sol, problem, drawn)
+def _drawn_motion(entry, sol, report: dict, target_user, target_solver):
+    """The motion to draw: for a transformed system the car's, its end state added to ``report``."""
+    from ..plotting.drawing import Motion
+
+    if entry.transform is None:
+        return Motion.from_solution(sol, entry.system, target=target_solver, title=None)
+    motion = entry.transform.car_motion(sol.time, sol.states, sol.inputs)
+    report["q_final_chained"] = report["q_final"]
+    report["q_final"] = motion.states[-1].tolist()
+    report["car_input_names"] = list(entry.transform.car.input_names)
+    report["car_error"] = float(np.linalg.norm(motion.states[-1] - target_user))
+    car = entry.transform.car
+    return Motion(
+        time=motion.time,
+        states=motion.states,
+        inputs=motion.inputs,
+        state_names=car.state_names,
+        input_names=car.input_names,
+        vehicle=dict(car.extras.get("drawing", {})),
+        error_history=np.asarray(sol.error_history),
+        target=target_user,
+        title=f"{entry.name}: {sol.status.label}, {int(sol.iterations)} iterations",
+    )
 
 
 def _harmonics(text, m):
@@ -205,142 +290,164 @@ def _harmonics(text, m):
 
 def register(app) -> None:
     """Add ``solve`` and ``systems`` to the app."""
+    app.command("solve")(solve_command)
+    app.command("systems")(systems_command)
 
-    @app.command("solve")
-    def solve_command(
-        system: str = typer.Option(
-            "chained", "--system", help="A built-in system (see `endoik systems`) or a file."
-        ),
-        q0: str = typer.Option(..., "--q0", help="Initial state, comma-separated."),
-        target: str | None = typer.Option(
-            None, "--target", help="Desired task-space point (default: the origin)."
-        ),
-        T: float | None = typer.Option(None, "--T", help="Horizon T > 0 (default 1)."),
-        basis: str | None = typer.Option(
-            None, "--basis", help="Fourier harmonics per input, e.g. 1,2 (default: the system's)."
-        ),
-        lam0: str | None = typer.Option(
-            None, "--lam0", help="Initial coefficients λ0 (default: the system's)."
-        ),
-        inverse: str | None = typer.Option(None, "--inverse", help=_INVERSE_HELP),
-        gamma: float = typer.Option(
-            PAPER_GAMMA, "--gamma", help="Step length γ of eq. (10), 0 < γ ≤ 2."
-        ),
-        eps: float = typer.Option(
-            PAPER_EPS, "--eps", help="Regularisation ε of the map (19), 0 ≤ ε ≤ 1e3."
-        ),
-        tol: float = typer.Option(PAPER_TOL, "--tol", help="Stop when ‖e‖ < tol, 1e-15 ≤ tol ≤ 1."),
-        max_iter: int = typer.Option(1000, "--max-iter", help="Iteration limit."),
-        steps: int = typer.Option(PAPER_STEPS, "--steps", help="RK4 steps on [0, T], at most 1e6."),
-        integrator: str = integrator_option(),
-        plot: str | None = typer.Option(
-            None, "--plot", help="Write the path, controls and error to FILE (.png, .pdf, .svg)."
-        ),
-        animate: str | None = typer.Option(
-            None, "--animate", help="Write an animation of the motion to FILE.gif."
-        ),
-        json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
-        csv_out: str | None = typer.Option(
-            None, "--csv", help="Write t, q and u at >= 1000 instants to FILE (.csv)."
-        ),
-    ):
-        """Solve one inverse kinematics problem: reach the target at time T from q0."""
-        from ..plotting.drawing import animate_motion, check_output_path, plot_motion
-        from .common import print_json
 
-        plot_path = None if plot is None else check_output_path(plot, "--plot")
-        gif_path = None if animate is None else check_output_path(animate, "--animate", (".gif",))
-        run = _with_status(
-            not json_out,
-            "solving",
-            lambda: run_solve(
-                system,
-                q0,
-                target,
-                T,
-                basis,
-                lam0,
-                inverse,
-                gamma,
-                eps,
-                tol,
-                max_iter,
-                steps,
-                integrator,
-            ),
-        )
-        _add_motion(run, csv_out, system)
-        drawable = bool(np.all(np.isfinite(run.motion.states)))
-        if (plot_path or gif_path) and not drawable:
-            print("endoik: warning: nothing drawn: the trajectory is not finite", file=sys.stderr)
-        elif plot_path is not None or gif_path is not None:
-            if plot_path is not None:
-                plot_motion(run.motion, plot_path)
-                run.report["plot"] = str(plot_path)
-            if gif_path is not None:
-                _animate(run.motion, gif_path, animate_motion, quiet=json_out)
-                run.report["animation"] = str(gif_path)
-        if json_out:
-            print_json(run.report)
-        else:
-            print_report(run.report)
-        raise typer.Exit(0 if run.report["status"] == "converged" else 1)
+def solve_command(
+    system: str = typer.Option(
+        "chained", "--system", help="A built-in system (see `endoik systems`) or a file."
+    ),
+    q0: str = typer.Option(..., "--q0", help="Initial state, comma-separated."),
+    target: str | None = typer.Option(
+        None, "--target", help="Desired task-space point (default: the origin)."
+    ),
+    T: float | None = typer.Option(None, "--T", help="Horizon T > 0 (default 1)."),
+    basis: str | None = typer.Option(
+        None, "--basis", help="Fourier harmonics per input, e.g. 1,2 (default: the system's)."
+    ),
+    lam0: str | None = typer.Option(
+        None, "--lam0", help="Initial coefficients λ0 (default: the system's)."
+    ),
+    inverse: str | None = typer.Option(None, "--inverse", help=_INVERSE_HELP),
+    gamma: float = typer.Option(
+        PAPER_GAMMA, "--gamma", help="Step length γ of eq. (10), 0 < γ ≤ 2."
+    ),
+    eps: float = typer.Option(
+        PAPER_EPS, "--eps", help="Regularisation ε of the map (19), 0 ≤ ε ≤ 1e3."
+    ),
+    tol: float = typer.Option(PAPER_TOL, "--tol", help="Stop when ‖e‖ < tol, 1e-15 ≤ tol ≤ 1."),
+    max_iter: int = typer.Option(1000, "--max-iter", help="Iteration limit."),
+    steps: int = typer.Option(PAPER_STEPS, "--steps", help="RK4 steps on [0, T], at most 1e6."),
+    integrator: str = integrator_option(),
+    plot: str | None = typer.Option(
+        None, "--plot", help="Write the path, controls and error to FILE (.png, .pdf, .svg)."
+    ),
+    animate: str | None = typer.Option(
+        None, "--animate", help="Write an animation of the motion to FILE.gif."
+    ),
+    json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    csv_out: str | None = typer.Option(
+        None, "--csv", help="Write t, q and u at >= 1000 instants to FILE (.csv)."
+    ),
+):
+    """Solve one inverse kinematics problem: reach the target at time T from q0."""
+    from ..plotting.drawing import check_output_path
+    from .common import print_json
 
-    @app.command("systems")
-    def systems_command(
-        json_out: bool = typer.Option(False, "--json", help="Print a JSON array."),
-    ):
-        """List the built-in systems with their state, input and output dimensions."""
-        from ..robots import registry
-        from .common import print_json
+    plot_path = None if plot is None else check_output_path(plot, "--plot")
+    gif_path = None if animate is None else check_output_path(animate, "--animate", (".gif",))
+    run = _with_status(
+        not json_out,
+        "solving",
+        lambda: run_solve(
+            system,
+            q0,
+            target,
+            T,
+            basis,
+            lam0,
+            inverse,
+            gamma,
+            eps,
+            tol,
+            max_iter,
+            steps,
+            integrator,
+        ),
+    )
+    _add_motion(run, csv_out, system)
+    _draw(run, plot_path, gif_path, quiet=json_out)
+    if json_out:
+        print_json(run.report)
+    else:
+        print_report(run.report)
+    raise typer.Exit(0 if run.report["status"] == "converged" else 1)
 
-        rows = []
-        for name in registry.available():
-            entry = registry.get_entry(name)
-            sys_ = entry.system
-            rows.append(
-                dict(
-                    name=name,
-                    states=len(entry.state_names),
-                    inputs=sys_.n_inputs,
-                    outputs=len(entry.output_names),
-                    state_names=list(entry.state_names),
-                    input_names=list(sys_.input_names),
-                    harmonics=list(registry.default_harmonics(sys_)),
-                    inverse=entry.default_inverse,
-                    summary=registry.SUMMARIES.get(name, entry.description),
-                    description=entry.description,
-                )
+
+def _draw(run: SolveRun, plot_path, gif_path, quiet: bool) -> None:
+    """Write ``--plot`` and ``--animate``, named in the report, when the motion is finite."""
+    from ..plotting.drawing import animate_motion, plot_motion
+
+    if plot_path is None and gif_path is None:
+        return
+    if not np.all(np.isfinite(run.motion.states)):
+        print("endoik: warning: nothing drawn: the trajectory is not finite", file=sys.stderr)
+        return
+    if plot_path is not None:
+        plot_motion(run.motion, plot_path)
+        run.report["plot"] = str(plot_path)
+    if gif_path is not None:
+        _animate(run.motion, gif_path, animate_motion, quiet=quiet)
+        run.report["animation"] = str(gif_path)
+
+
+def systems_command(
+    json_out: bool = typer.Option(False, "--json", help="Print a JSON array."),
+):
+    """List the built-in systems with their state, input and output dimensions."""
+    from .common import print_json
+
+    rows = _system_rows()
+    if json_out:
+        print_json(rows)
+        return
+    _print_systems_table(rows)
+
+
+def _system_rows() -> list[dict]:
+    """One row per built-in system: its dimensions, names and defaults."""
+    from ..robots import registry
+
+    rows = []
+    for name in registry.available():
+        entry = registry.get_entry(name)
+        sys_ = entry.system
+        rows.append(
+            dict(
+                name=name,
+                states=len(entry.state_names),
+                inputs=sys_.n_inputs,
+                outputs=len(entry.output_names),
+                state_names=list(entry.state_names),
+                input_names=list(sys_.input_names),
+                harmonics=list(registry.default_harmonics(sys_)),
+                inverse=entry.default_inverse,
+                summary=registry.SUMMARIES.get(name, entry.description),
+                description=entry.description,
             )
-        if json_out:
-            print_json(rows)
-            return
-        from rich import box
-        from rich.console import Console
-        from rich.table import Table
-
-        table = Table(
-            title="Built-in systems (chained-N and car-trailers-N take any N)",
-            box=box.SIMPLE_HEAD,
-            padding=(0, 1),
-            caption="n states, m inputs, r outputs (task-space dimension)",
         )
-        table.add_column("name", no_wrap=True)
-        for col in ("n", "m", "r"):
-            table.add_column(col, justify="right")
-        for col in ("basis", "inverse", "system"):
-            table.add_column(col)
-        for r in rows:
-            table.add_row(
-                r["name"],
-                str(r["states"]),
-                str(r["inputs"]),
-                str(r["outputs"]),
-                ",".join(map(str, r["harmonics"])),
-                r["inverse"],
-                r["summary"],
-            )
-        Console().print(table)
+    return rows
+
+
+def _print_systems_table(rows: list[dict]) -> None:
+    """The built-in systems as a table on stdout."""
+    from rich import box
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(
+        title="Built-in systems (chained-N and car-trailers-N take any N)",
+        box=box.SIMPLE_HEAD,
+        padding=(0, 1),
+        caption="n states, m inputs, r outputs (task-space dimension)",
+    )
+    table.add_column("name", no_wrap=True)
+    for col in ("n", "m", "r"):
+        table.add_column(col, justify="right")
+    for col in ("basis", "inverse", "system"):
+        table.add_column(col)
+    for r in rows:
+        table.add_row(
+            r["name"],
+            str(r["states"]),
+            str(r["inputs"]),
+            str(r["outputs"]),
+            ",".join(map(str, r["harmonics"])),
+            r["inverse"],
+            r["summary"],
+        )
+    Console().print(table)
 
 
 def _add_motion(run, csv_out, system) -> None:

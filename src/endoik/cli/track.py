@@ -98,10 +98,10 @@ def _settings(point, q0, centre, radius, laps, steps, scheme, gamma, inverses) -
         q0=[float(v) for v in start],
         start_label=label,
         path=path,
+        gamma=non_negative(gamma, "--gamma"),
         laps=laps,
         steps=steps,
         scheme=scheme,
-        gamma=non_negative(gamma, "--gamma"),
         inverses=tuple(dict.fromkeys(names)),
     )
 

@@ -74,8 +74,23 @@ def as_augmenting_map(value) -> AugmentingMap:
     raise InputError("augmenting_map", "an AugmentingMap or a JAX function of λ", value)
 
 
+class CoefficientSplit(AugmentingMap):
+    """A map on the quotient coefficients, each scaled by a function of one other coefficient.
+
+    The index structure shared by :class:`CoefficientScaling` (eq. 19) and
+    :class:`~endoik.inverses.maps.AmplitudeExchange`: the ``r`` coordinating
+    coefficients (those ``F`` moves), the ``p − r`` quotient ones (the
+    components of ``H``), and for each of those the index of the coefficient
+    that scales it (``-1``: none).  All three are static.
+    """
+
+    coordinating: tuple[int, ...] = eqx.field(static=True)
+    quotient: tuple[int, ...] = eqx.field(static=True)
+    scale_by: tuple[int, ...] = eqx.field(static=True)
+
+
 @final
-class CoefficientScaling(AugmentingMap):
+class CoefficientScaling(CoefficientSplit):
     """The augmenting map (19), generalised to any basis and choice of coordinates.
 
     Parameters
@@ -90,9 +105,6 @@ class CoefficientScaling(AugmentingMap):
         The regularisation ``ε ≥ 0``.
     """
 
-    coordinating: tuple[int, ...] = eqx.field(static=True)
-    quotient: tuple[int, ...] = eqx.field(static=True)
-    scale_by: tuple[int, ...] = eqx.field(static=True)
     eps: float
 
     def __post_init__(self):

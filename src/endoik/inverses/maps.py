@@ -43,14 +43,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import final
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
 from ..common.errors import InputError
 from ..common.validate import non_negative, number_leaf
 from ..model.bases import Basis
-from .augmenting import AugmentingMap
+from .augmenting import CoefficientSplit
 
 ESCAPE_BETA = 0.2
 """``β`` of :func:`escape_map`: the leaf through the paper's ``λ0`` multiplies
@@ -58,7 +57,7 @@ ESCAPE_BETA = 0.2
 
 
 @final
-class AmplitudeExchange(AugmentingMap):
+class AmplitudeExchange(CoefficientSplit):
     """``H(λ)``: quotient coefficients, those of input ``i`` scaled by ``exp(β λ_i0²)``.
 
     Parameters
@@ -74,9 +73,6 @@ class AmplitudeExchange(AugmentingMap):
         ``β ≥ 0``; ``β = 0`` gives the linear coordinate selection.
     """
 
-    coordinating: tuple[int, ...] = eqx.field(static=True)
-    quotient: tuple[int, ...] = eqx.field(static=True)
-    scale_by: tuple[int, ...] = eqx.field(static=True)
     beta: float
 
     def __post_init__(self):

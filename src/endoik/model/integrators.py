@@ -35,6 +35,7 @@ import numpy as np
 
 from ..common.validate import integer_at_least, positive
 from ..common.x64 import enable_x64
+from .runge_kutta import CLASSICAL, rk_step
 
 
 def _velocity(system, q, u):
@@ -154,11 +155,7 @@ class RK4(Integrator):
         """One classical RK4 step of ``x' = rhs(x, w)``, ``w`` at the start, middle and end."""
 
         def step(x, w0, wm, w1):
-            k1 = rhs(x, *w0)
-            k2 = rhs(x + (0.5 * h) * k1, *wm)
-            k3 = rhs(x + (0.5 * h) * k2, *wm)
-            k4 = rhs(x + h * k3, *w1)
-            return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            return rk_step(rhs, x, h, (w0, wm, wm, w1), CLASSICAL)
 
         return step
 

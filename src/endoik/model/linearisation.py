@@ -24,6 +24,7 @@ import numpy as np
 
 from ..common.x64 import enable_x64
 from .integrators import RK4
+from .runge_kutta import CLASSICAL, rk_step
 
 
 @dataclass(frozen=True)
@@ -103,20 +104,15 @@ def _linearise_impl(problem, lam, panels):
     Pm = basis.matrix(t[:-1] + 0.5 * h)
     U, Um = P @ lam, Pm @ lam
 
-    def rhs(q, Z, u):
+    def rhs(qZ, u):
+        q, Z = qZ
         dq, lin = jax.linearize(lambda x: system.velocity(x, u), q)
         return dq, jax.vmap(lin, in_axes=1, out_axes=1)(Z)
 
     def step(carry, x):
-        q, Z = carry
         u0, um, u1 = x
-        a1, b1 = rhs(q, Z, u0)
-        a2, b2 = rhs(q + 0.5 * h * a1, Z + 0.5 * h * b1, um)
-        a3, b3 = rhs(q + 0.5 * h * a2, Z + 0.5 * h * b2, um)
-        a4, b4 = rhs(q + h * a3, Z + h * b3, u1)
-        q = q + (h / 6.0) * (a1 + 2 * a2 + 2 * a3 + a4)
-        Z = Z + (h / 6.0) * (b1 + 2 * b2 + 2 * b3 + b4)
-        return (q, Z), (q, Z)
+        carry = rk_step(rhs, carry, h, ((u0,), (um,), (um,), (u1,)), CLASSICAL)
+        return carry, carry
 
     q0 = problem.q0
     _, (qs, Zs) = jax.lax.scan(step, (q0, jnp.eye(n)), (U[:-1], Um, U[1:]))

@@ -39,7 +39,7 @@ INVERSES = INVERSE_NAMES
 
 @dataclass(frozen=True, eq=False)
 class SystemEntry:
-    """A system as the command line sees it.
+    """A system as the command line sees it: what ``--system`` names or loads.
 
     Attributes
     ----------

@@ -190,27 +190,70 @@ def load_toml(path):
 def system_from_dict(data: dict, where: str = "system", default_name: str = "system"):
     """Build a system from the parsed contents of a TOML file (see the module docstring)."""
     enable()
-    import jax.numpy as jnp
     import sympy as sp
 
     from ..model.systems import ControlSystem
 
+    _check_keys(data, where)
+    states, inputs = _state_and_input_names(data, where)
+    params = _parameters(data.get("parameters", {}), f"{where}: parameters", states)
+    symbols = {s: sp.Symbol(s, real=True) for s in states}
+    parse = _entry_parser(symbols, params, states, inputs)
+    g_exprs = _g_expressions(data["G"], where, states, len(inputs), parse)
+    k_exprs = _k_expressions(data, where, parse)
+    output_names = _output_names(data, where, states, k_exprs)
+
+    args = [symbols[s] for s in states]
+    G = _compiled_matrix(g_exprs, args)
+    k = None if k_exprs is None else _compiled_vector(k_exprs, args)
+    harmonics, lam0, extras = _defaults(data, where, len(inputs))
+    return ControlSystem.from_functions(
+        G,
+        k,
+        n_states=len(states),
+        name=_system_name(data, where, default_name),
+        state_names=states,
+        input_names=inputs,
+        output_names=output_names,
+        default_lam0=lam0,
+        default_harmonics=harmonics,
+        description=str(data.get("description", f"from {where}")),
+        extras=extras,
+    )
+
+
+def _check_keys(data: dict, where: str) -> None:
+    """Refuse an unknown top-level key, and a missing ``states``, ``inputs`` or ``G``."""
     unknown = sorted(set(data) - _KEYS)
     if unknown:
         raise InputError(f"{where}: {unknown[0]}", f"one of the keys {', '.join(sorted(_KEYS))}")
     for key in ("states", "inputs", "G"):
         if key not in data:
             raise InputError(f"{where}: {key}", f"the key '{key}' ({_WHAT[key]})", "nothing")
+
+
+def _state_and_input_names(data: dict, where: str):
+    """The state names and the input names, each distinct, and no name in both."""
     states = _names(data["states"], f"{where}: states")
     inputs = _names(data["inputs"], f"{where}: inputs")
     clash = set(states) & set(inputs)
     if clash:
         raise InputError(f"{where}: inputs", "names different from the state names", min(clash))
-    params = _parameters(data.get("parameters", {}), f"{where}: parameters", states)
-    symbols = {s: sp.Symbol(s, real=True) for s in states}
-    n, m = len(states), len(inputs)
+    return states, inputs
 
-    rows = data["G"]
+
+def _entry_parser(symbols, params, states, inputs):
+    """``parse(entry, where)``: one entry of ``G`` or ``k`` as a SymPy expression."""
+
+    def parse(entry, where):
+        return _expression(entry, where, symbols, params, states, inputs)
+
+    return parse
+
+
+def _g_expressions(rows, where: str, states, m: int, parse) -> list[list]:
+    """``G(q)`` as ``n`` rows (one per state) of ``m`` expressions (one per input)."""
+    n = len(states)
     shape_msg = f"a list of {n} rows (one per state) of {m} entries (one per input)"
     if not isinstance(rows, list) or len(rows) != n:
         got = f"{len(rows)} rows" if isinstance(rows, list) else type(rows).__name__
@@ -220,32 +263,38 @@ def system_from_dict(data: dict, where: str = "system", default_name: str = "sys
         if not isinstance(row, list) or len(row) != m:
             got = f"{len(row)} entries" if isinstance(row, list) else repr(row)
             raise SystemDefinitionError(f"{where}: G[{i}] (state {states[i]})", shape_msg, got)
-        exprs.append(
-            [
-                _expression(e, f"{where}: G[{i}][{j}]", symbols, params, states, inputs)
-                for j, e in enumerate(row)
-            ]
-        )
+        exprs.append([parse(e, f"{where}: G[{i}][{j}]") for j, e in enumerate(row)])
+    return exprs
 
-    k_exprs = None
-    if "k" in data:
-        k = data["k"]
-        if not isinstance(k, list) or not k:
-            raise SystemDefinitionError(f"{where}: k", "a non-empty list of expressions", repr(k))
-        k_exprs = [
-            _expression(e, f"{where}: k[{i}]", symbols, params, states, inputs)
-            for i, e in enumerate(k)
-        ]
+
+def _k_expressions(data: dict, where: str, parse) -> list | None:
+    """The output map ``k(q)`` as a list of expressions, or ``None`` for ``y = q``."""
+    if "k" not in data:
+        return None
+    k = data["k"]
+    if not isinstance(k, list) or not k:
+        raise SystemDefinitionError(f"{where}: k", "a non-empty list of expressions", repr(k))
+    return [parse(e, f"{where}: k[{i}]") for i, e in enumerate(k)]
+
+
+def _output_names(data: dict, where: str, states, k_exprs):
+    """The output names: given (one per output), the state names for ``y = q``, else ``None``."""
     output_names = data.get("output_names")
     if output_names is not None:
         output_names = _names(output_names, f"{where}: output_names", unique=False)
-        r = len(k_exprs) if k_exprs is not None else n
+        r = len(k_exprs) if k_exprs is not None else len(states)
         if len(output_names) != r:
             raise SystemDefinitionError(f"{where}: output_names", f"{r} names", len(output_names))
     elif k_exprs is None:
         output_names = states
+    return output_names
 
-    args = [symbols[s] for s in states]
+
+def _compiled_matrix(exprs, args):
+    """``G(q)``: the matrix of expressions compiled to a JAX function of the state."""
+    import jax.numpy as jnp
+
+    n = len(args)
     g_funcs = [[_compile(e, args) for e in row] for row in exprs]
 
     def G(q):
@@ -254,14 +303,25 @@ def system_from_dict(data: dict, where: str = "system", default_name: str = "sys
             [jnp.stack([_as_float(f(*parts), q) for f in row]) for row in g_funcs], axis=0
         )
 
-    k = None
-    if k_exprs is not None:
-        k_funcs = [_compile(e, args) for e in k_exprs]
+    return G
 
-        def k(q):
-            parts = [q[i] for i in range(n)]
-            return jnp.stack([_as_float(f(*parts), q) for f in k_funcs])
 
+def _compiled_vector(exprs, args):
+    """``k(q)``: the list of expressions compiled to a JAX function of the state."""
+    import jax.numpy as jnp
+
+    n = len(args)
+    k_funcs = [_compile(e, args) for e in exprs]
+
+    def k(q):
+        parts = [q[i] for i in range(n)]
+        return jnp.stack([_as_float(f(*parts), q) for f in k_funcs])
+
+    return k
+
+
+def _defaults(data: dict, where: str, m: int):
+    """The ``[defaults]`` table: harmonics per input, ``λ0`` and the extras (default inverse)."""
     defaults = data.get("defaults", {})
     if not isinstance(defaults, dict):
         raise InputError(f"{where}: defaults", "a table", repr(defaults))
@@ -273,14 +333,7 @@ def system_from_dict(data: dict, where: str = "system", default_name: str = "sys
     harmonics = defaults.get("harmonics")
     if harmonics is not None:
         harmonics = _int_list(harmonics, f"{where}: defaults.harmonics", m)
-    lam0 = defaults.get("lam0")
-    if lam0 is not None:
-        from ..common.validate import as_vector
-
-        if harmonics is None:
-            raise InputError(f"{where}: defaults.lam0", "defaults.harmonics to go with it")
-        p = sum(1 + 2 * h for h in harmonics)
-        lam0 = tuple(as_vector(lam0, f"{where}: defaults.lam0", p).tolist())
+    lam0 = _default_lam0(defaults.get("lam0"), harmonics, where)
     extras = {}
     if "inverse" in defaults:
         from ..inverses.right import INVERSE_NAMES as INVERSES
@@ -290,23 +343,27 @@ def system_from_dict(data: dict, where: str = "system", default_name: str = "sys
                 f"{where}: defaults.inverse", f"one of {', '.join(INVERSES)}", defaults["inverse"]
             )
         extras["default_inverse"] = defaults["inverse"]
+    return harmonics, lam0, extras
 
+
+def _default_lam0(lam0, harmonics, where: str):
+    """``defaults.lam0`` as a tuple of ``p`` floats, ``p`` given by ``defaults.harmonics``."""
+    if lam0 is None:
+        return None
+    from ..common.validate import as_vector
+
+    if harmonics is None:
+        raise InputError(f"{where}: defaults.lam0", "defaults.harmonics to go with it")
+    p = sum(1 + 2 * h for h in harmonics)
+    return tuple(as_vector(lam0, f"{where}: defaults.lam0", p).tolist())
+
+
+def _system_name(data: dict, where: str, default_name: str) -> str:
+    """``name``, or ``default_name`` (the file's stem) when the file gives none."""
     name = data.get("name", default_name)
     if not isinstance(name, str) or not name.strip():
         raise InputError(f"{where}: name", "a non-empty string", repr(name))
-    return ControlSystem.from_functions(
-        G,
-        k,
-        n_states=n,
-        name=name,
-        state_names=states,
-        input_names=inputs,
-        output_names=output_names,
-        default_lam0=lam0,
-        default_harmonics=harmonics,
-        description=str(data.get("description", f"from {where}")),
-        extras=extras,
-    )
+    return name
 
 
 _WHAT = {
@@ -378,6 +435,13 @@ def _expression(entry, where, symbols, params, states, inputs=()):
         raise InputError(
             where, f"an expression of at most {MAX_EXPRESSION_CHARS} characters", len(text)
         )
+    _check_tokens(text, where, symbols, params, inputs, allowed)
+    _check_bounds(text, where)
+    return _sympy_expression(text, where, symbols, params, allowed)
+
+
+def _check_tokens(text, where, symbols, params, inputs, allowed: str) -> None:
+    """Refuse unknown functions and names, the inputs, and anything but arithmetic."""
     try:
         tokens = list(tokenize.generate_tokens(io.StringIO(text).readline))
     except (tokenize.TokenError, IndentationError, SyntaxError) as exc:
@@ -393,24 +457,33 @@ def _expression(entry, where, symbols, params, states, inputs=()):
                         f"unknown function {tok.string!r} in {text!r}",
                     )
             elif tok.string not in symbols and tok.string not in params:
-                if tok.string in inputs:
-                    raise InputError(
-                        where,
-                        f"an expression in the states and parameters ({allowed}); "
-                        "G(q) and k(q) do not depend on the inputs",
-                        f"the input {tok.string!r} in {text!r}",
-                    )
-                if tok.string not in CONSTANTS:
-                    raise InputError(
-                        where,
-                        f"an expression in the states and parameters ({allowed})",
-                        f"unknown symbol {tok.string!r} in {text!r}",
-                    )
+                _check_name(tok.string, text, where, inputs, allowed)
         elif tok.type == tokenize.OP and tok.string in (".", "[", "]", "{", "}", ":", ";", "="):
             raise InputError(where, "an arithmetic expression", f"{text!r}")
         elif tok.type == tokenize.ERRORTOKEN and tok.string.strip():
             raise InputError(where, "an expression that parses", f"{text!r}")
-    _check_bounds(text, where)
+
+
+def _check_name(name: str, text: str, where, inputs, allowed: str) -> None:
+    """Refuse a name that is neither a state, a parameter nor a constant."""
+    if name in inputs:
+        raise InputError(
+            where,
+            f"an expression in the states and parameters ({allowed}); "
+            "G(q) and k(q) do not depend on the inputs",
+            f"the input {name!r} in {text!r}",
+        )
+    if name not in CONSTANTS:
+        raise InputError(
+            where,
+            f"an expression in the states and parameters ({allowed})",
+            f"unknown symbol {name!r} in {text!r}",
+        )
+
+
+def _sympy_expression(text: str, where, symbols, params, allowed: str):
+    """Parse checked ``text`` with SymPy (``^`` a power); refuse complex or infinite results."""
+    import sympy as sp
     from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
     namespace = {f: getattr(sp, f) for f in FUNCTIONS}
@@ -575,25 +648,30 @@ def load_python(path):
         )
     system = module.system
     if callable(system) and not isinstance(system, ControlSystem):
-        try:
-            system = system()
-        except EndoikError:
-            raise
-        except _LoadTimeout:
-            raise
-        except SystemExit as exc:
-            raise InputError(
-                f"{where}: system()",
-                "a function that returns a ControlSystem without exiting",
-                f"sys.exit({exc.code!r})",
-            ) from None
-        except BaseException as exc:
-            raise InputError(
-                f"{where}: system()", "a function that returns a ControlSystem", _described(exc)
-            ) from None
+        system = _called_factory(system, where)
     if not isinstance(system, ControlSystem):
         raise InputError(f"{where}: system", "an endoik ControlSystem", type(system).__name__)
     return system
+
+
+def _called_factory(factory, where: str):
+    """The result of a file's ``system()`` function; its failures as an InputError."""
+    try:
+        return factory()
+    except EndoikError:
+        raise
+    except _LoadTimeout:
+        raise
+    except SystemExit as exc:
+        raise InputError(
+            f"{where}: system()",
+            "a function that returns a ControlSystem without exiting",
+            f"sys.exit({exc.code!r})",
+        ) from None
+    except BaseException as exc:
+        raise InputError(
+            f"{where}: system()", "a function that returns a ControlSystem", _described(exc)
+        ) from None
 
 
 def _described(exc: BaseException) -> str:

@@ -30,6 +30,7 @@ from ..common.validate import integer_at_least, iteration_limit, number_leaf, po
 from ..common.x64 import enable_x64
 from ..inverses.right import ExtendedRightInverse, RightInverse
 from ..model.kinematics import endpoint_and_jacobian, trajectory, verified_endpoint
+from .continuation import Direction, Move, continuation
 from .implicit import attach_derivative, is_traced, project_to_leaf
 from .problem import Problem
 from .solution import HISTORIES, Solution
@@ -432,115 +433,82 @@ def _run(problem, solver: JacobianIK, lam0, *, on_leaf: bool = False):
     :func:`~endoik.solving.implicit.project_to_leaf` before it is verified.
     """
     inverse = solver.inverse
-    target = problem.target
-    L = solver.history_length
     aug = inverse.augmenting_map if isinstance(inverse, ExtendedRightInverse) else None
     h_size = aug(lam0).shape[0] if aug is not None and solver.record else 0
+    c = _iterate(problem, solver, lam0, aug, h_size)
+    if on_leaf:
+        c["lam"], c["y"], c["J"] = project_to_leaf(problem, aug, c["lam"], lam0, c["J"])
+        c["err"] = jnp.linalg.norm(c["y"] - problem.target)
+    return _outputs(problem, solver, c, aug, h_size)
 
+
+def _iterate(problem, solver, lam0, aug, h_size) -> dict:
+    """The continuation loop with the solver's pieces; its final state with the histories."""
+    inverse, target, L = solver.inverse, problem.target, solver.history_length
     y0, J0 = endpoint_and_jacobian(problem, lam0)
-    err0 = jnp.linalg.norm(y0 - target)
-    status0 = jnp.where(
-        ~jnp.isfinite(err0),
-        Status.NON_FINITE,
-        jnp.where(err0 < solver.tol, Status.CONVERGED, Status.RUNNING),
-    )
-    status0 = jnp.where(
-        (status0 == Status.RUNNING) & (solver.max_iter == 0), Status.MAX_ITERATIONS, status0
-    )
-    bound = solver.divergence * jnp.maximum(err0, 1.0)
     nan = jnp.nan
-
-    carry = dict(
-        k=jnp.asarray(0),
-        lam=lam0,
-        y=y0,
-        J=J0,
-        err=err0,
-        status=status0.astype(jnp.int32),
-        min_rcond=jnp.asarray(jnp.inf),
+    extra = dict(
         min_measure=jnp.asarray(jnp.inf),
-        evals=jnp.asarray(1),
-        err_hist=jnp.full((L,), nan).at[:1].set(err0),
+        err_hist=jnp.full((L,), nan).at[:1].set(jnp.linalg.norm(y0 - target)),
         meas_hist=jnp.full((L,), nan),
         rcond_hist=jnp.full((L,), nan),
         lam_hist=jnp.full((L, lam0.shape[0]), nan).at[:1].set(lam0[None]),
         h_hist=jnp.full((L, h_size), nan),
     )
 
-    def record(c, k, name, value):
-        if L:
-            c[name] = c[name].at[k].set(value, mode="drop")
+    def direction(lam, y, J, e):
+        res = inverse(problem, lam, J)
+        return Direction(res.matrix @ e, res.rcond, res)
 
-    def body(c):
-        c = dict(c)
-        k = c["k"]
-        e = c["y"] - target
-        res = inverse(problem, c["lam"], c["J"])
-        record(c, k, "meas_hist", res.measure)
-        record(c, k, "rcond_hist", res.rcond)
-        if h_size:
-            record(c, k, "h_hist", aug(c["lam"]))
-        step = res.matrix @ e
-        singular = (res.rcond < solver.singular_rcond) | ~jnp.all(jnp.isfinite(step))
-        move = solver.step_rule(problem, c["lam"], step, e)
-        lam_new = move.lam
-        c["evals"] = c["evals"] + 1 + move.evaluations
-        y_new, J_new = endpoint_and_jacobian(problem, lam_new)
-        err_new = jnp.linalg.norm(y_new - target)
-        finite = jnp.isfinite(err_new) & jnp.all(jnp.isfinite(lam_new))
-        status = jnp.select(
-            [
-                singular,
-                ~finite,
-                err_new > bound,
-                err_new < solver.tol,
-                k + 1 >= solver.max_iter,
-            ],
-            [
-                Status.SINGULAR,
-                Status.NON_FINITE,
-                Status.DIVERGED,
-                Status.CONVERGED,
-                Status.MAX_ITERATIONS,
-            ],
-            Status.RUNNING,
-        ).astype(jnp.int32)
-        accept = ~singular
-        c["min_rcond"] = jnp.minimum(c["min_rcond"], res.rcond)
+    def step(lam, d, e, target):
+        move = solver.step_rule(problem, lam, d.direction, e)
+        return Move(move.lam, move.evaluations, jnp.inf)
+
+    def monitor(before, after, d, target):
+        res, k = d.info, before["k"]
+        c = {name: before[name] for name in extra}
         c["min_measure"] = jnp.minimum(c["min_measure"], jnp.abs(res.measure))
-        c["lam"] = jnp.where(accept, lam_new, c["lam"])
-        c["y"] = jnp.where(accept, y_new, c["y"])
-        c["J"] = jnp.where(accept, J_new, c["J"])
-        c["err"] = jnp.where(accept, err_new, c["err"])
-        c["k"] = jnp.where(accept, k + 1, k)
-        c["status"] = status
-        record(c, c["k"], "err_hist", c["err"])
-        record(c, c["k"], "lam_hist", c["lam"])
+        if L:
+            _record(c, k, meas_hist=res.measure, rcond_hist=res.rcond)
+            _record(c, k, **({"h_hist": aug(before["lam"])} if h_size else {}))
+            _record(c, after["k"], err_hist=after["err"], lam_hist=after["lam"])
         return c
 
-    c = jax.lax.while_loop(lambda c: c["status"] == Status.RUNNING, body, carry)
+    return continuation(
+        lambda lam: endpoint_and_jacobian(problem, lam),
+        direction,
+        step,
+        lam0,
+        target[None],
+        tol=solver.tol,
+        max_iter=solver.max_iter,
+        singular_rcond=solver.singular_rcond,
+        divergence=solver.divergence,
+        start=(y0, J0),
+        extra=extra,
+        monitor=monitor,
+    )
 
-    if on_leaf:
-        c["lam"], c["y"], c["J"] = project_to_leaf(problem, aug, c["lam"], lam0, c["J"])
-        c["err"] = jnp.linalg.norm(c["y"] - target)
-    lam = c["lam"]
-    final = inverse(problem, lam, c["J"])
-    if L:
-        c["meas_hist"] = c["meas_hist"].at[c["k"]].set(final.measure, mode="drop")
-        c["rcond_hist"] = c["rcond_hist"].at[c["k"]].set(final.rcond, mode="drop")
-        if h_size:
-            c["h_hist"] = c["h_hist"].at[c["k"]].set(aug(lam), mode="drop")
+
+def _record(c: dict, k, **values) -> None:
+    """Write ``values`` into row ``k`` of the histories of ``c`` (beyond the end: dropped)."""
+    for name, value in values.items():
+        c[name] = c[name].at[k].set(value, mode="drop")
+
+
+def _outputs(problem, solver, c: dict, aug, h_size) -> dict:
+    """The run's outputs: the last rows of the histories, the verification, the trajectory."""
+    lam, target = c["lam"], problem.target
+    final = solver.inverse(problem, lam, c["J"])
+    if solver.history_length:
+        _record(c, c["k"], meas_hist=final.measure, rcond_hist=final.rcond)
+        _record(c, c["k"], **({"h_hist": aug(lam)} if h_size else {}))
     y_check = verified_endpoint(problem, lam)
     verified_error = jnp.linalg.norm(y_check - target)
     integration_error = jnp.linalg.norm(y_check - c["y"])
+    bound = continuous_error_bound(problem.integrator, verified_error, integration_error)
     status = jnp.where(
-        (c["status"] == Status.CONVERGED)
-        & ~(
-            continuous_error_bound(problem.integrator, verified_error, integration_error)
-            < solver.tol
-        ),
-        Status.INACCURATE,
-        c["status"],
+        (c["status"] == Status.CONVERGED) & ~(bound < solver.tol), Status.INACCURATE, c["status"]
     ).astype(jnp.int32)
     out = dict(
         lam=lam,
@@ -564,9 +532,8 @@ def _run(problem, solver: JacobianIK, lam0, *, on_leaf: bool = False):
         t, q, u = trajectory(problem, lam)
         out.update(time=t, states=q, inputs=u)
     else:
-        out.update(
-            states=problem.integrator.endpoint(problem.system, problem.basis, problem.q0, lam)[None]
-        )
+        qT = problem.integrator.endpoint(problem.system, problem.basis, problem.q0, lam)
+        out.update(states=qT[None])
     return out
 
 

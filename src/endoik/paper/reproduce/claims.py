@@ -141,80 +141,93 @@ def _match(printed: str, roots: np.ndarray) -> float:
 
 
 def _singularities(r) -> list[Claim]:
+    """Sec. VI: the algorithmic singularities on the H-invariant family."""
     p = printed_values()
+    algorithmic = r.singular_formula.algorithmic
+    return [
+        _singularity_count(r, p),
+        *[_printed_root(text, algorithmic) for text in p["algorithmic_singularities_printed"]],
+        _original_singularity(r),
+        _small_determinant(r, p),
+    ]
+
+
+def _singularity_count(r, p: dict) -> Claim:
+    """The number of algorithmic singularities besides λ10 = 0."""
     f, n = r.singular_formula, r.singular_numerical
     roots = r.checks["roots"]
-    out = []
     algorithmic = f.algorithmic
-    out.append(
-        Claim(
-            "Sec. VI",
-            f"Besides λ10 = 0 there are {p['algorithmic_singularity_count']} algorithmic "
-            "singularities (roots of det E on the family)",
-            f"roots of the derived det E: {[_g(v, 5) for v in f.roots]}; of det(J F) from the "
-            f"solver: {[_g(v, 5) for v in n.roots]}",
-            f"{algorithmic.size} sign changes besides λ10 = 0 on a grid dense around 0 "
-            f"(|λ10| up to {_g(10 * max(abs(f.lam0[0]), 1), 3)})",
-            pred.singularity_count(
-                algorithmic,
-                roots["sign_change"],
-                f.roots,
-                n.roots,
-                roots["numerical_error"],
-                p["algorithmic_singularity_count"],
-            ),
-        )
+    return Claim(
+        "Sec. VI",
+        f"Besides λ10 = 0 there are {p['algorithmic_singularity_count']} algorithmic "
+        "singularities (roots of det E on the family)",
+        f"roots of the derived det E: {[_g(v, 5) for v in f.roots]}; of det(J F) from the "
+        f"solver: {[_g(v, 5) for v in n.roots]}",
+        f"{algorithmic.size} sign changes besides λ10 = 0 on a grid dense around 0 "
+        f"(|λ10| up to {_g(10 * max(abs(f.lam0[0]), 1), 3)})",
+        pred.singularity_count(
+            algorithmic,
+            roots["sign_change"],
+            f.roots,
+            n.roots,
+            roots["numerical_error"],
+            p["algorithmic_singularity_count"],
+        ),
     )
-    for text in p["algorithmic_singularities_printed"]:
-        root = _match(text, algorithmic)
-        check = pred.printed_root(root, text)
-        out.append(
-            Claim(
-                "Sec. VI",
-                f"An algorithmic singularity at λ10 = {text}",
-                f"computed root of that sign {_g(root, 5)} (formula), relative difference "
-                f"{_g(abs(root - float(text)) / abs(root), 2)}",
-                "agrees to the printed digits"
-                if check.verdict == HOLDS
-                else f"the printed value is {_g(abs(root / float(text)), 3)}× too small in "
-                f"magnitude; the root is {_g(root / 1e-5, 3)}e-05",
-                check,
-            )
-        )
+
+
+def _printed_root(text: str, algorithmic: np.ndarray) -> Claim:
+    """One algorithmic singularity the paper prints, against the computed root of its sign."""
+    root = _match(text, algorithmic)
+    check = pred.printed_root(root, text)
+    return Claim(
+        "Sec. VI",
+        f"An algorithmic singularity at λ10 = {text}",
+        f"computed root of that sign {_g(root, 5)} (formula), relative difference "
+        f"{_g(abs(root - float(text)) / abs(root), 2)}",
+        "agrees to the printed digits"
+        if check.verdict == HOLDS
+        else f"the printed value is {_g(abs(root / float(text)), 3)}× too small in "
+        f"magnitude; the root is {_g(root / 1e-5, 3)}e-05",
+        check,
+    )
+
+
+def _original_singularity(r) -> Claim:
+    """λ10 = 0 on the family as a singularity of the kinematics."""
     zero = r.pointwise["lam10_zero_on_family"]
     lam0 = r.pointwise["lam0"]
     check = pred.kinematic_singularity(zero["sigma_J"], _j_bound(zero))
-    out.append(
-        Claim(
-            "Sec. VI",
-            "λ10 = 0 is 'the original singular configuration' (a singularity of the kinematics)",
-            f"at λ10 = 0 on the family: det E = {_g(zero['det_E'], 2)}, rank J = "
-            f"{int(zero['rank_J'])}, σ_min(J) = {_g(zero['sigma_J'], 3)}, its error bound "
-            f"{_g(_j_bound(zero), 2)} (at λ0: σ_min(J) = {_g(lam0['sigma_J'], 3)})",
-            "with ε > 0 the family keeps u1 = λ11 sin ωt + λ12 cos ωt ≠ 0 at λ10 = 0, so J is "
-            "surjective (nearly singular); it is a zero of det E from the factor λ10, singular "
-            "only as ε → 0"
-            if check.verdict != HOLDS
-            else "σ_min(J) is within the error of J",
-            check,
-        )
+    return Claim(
+        "Sec. VI",
+        "λ10 = 0 is 'the original singular configuration' (a singularity of the kinematics)",
+        f"at λ10 = 0 on the family: det E = {_g(zero['det_E'], 2)}, rank J = "
+        f"{int(zero['rank_J'])}, σ_min(J) = {_g(zero['sigma_J'], 3)}, its error bound "
+        f"{_g(_j_bound(zero), 2)} (at λ0: σ_min(J) = {_g(lam0['sigma_J'], 3)})",
+        "with ε > 0 the family keeps u1 = λ11 sin ωt + λ12 cos ωt ≠ 0 at λ10 = 0, so J is "
+        "surjective (nearly singular); it is a zero of det E from the factor λ10, singular "
+        "only as ε → 0"
+        if check.verdict != HOLDS
+        else "σ_min(J) is within the error of J",
+        check,
     )
+
+
+def _small_determinant(r, p: dict) -> Claim:
+    """The paper's bound on |det E| near λ10 = 0."""
     threshold, region = p["small_determinant_threshold"], p["small_determinant_region"]
     lo, hi = r.small_interval
     worst = max(r.max_det_region.values())
-    out.append(
-        Claim(
-            "Sec. VI",
-            f"|det E| < {threshold:g} for |λ10| ≤ {region:g} on the family",
-            f"max |det E| on |λ10| ≤ {region:g}: {_g(r.max_det_region['formula'], 4)} (formula), "
-            f"{_g(r.max_det_region['numerical'], 4)} (det(J F)); |det E| < {threshold:g} "
-            f"exactly on ({_g(lo, 4)}, {_g(hi, 4)})",
-            f"the bound is reached at |λ10| ≈ {_g(min(-lo, hi), 3)}"
-            + (f", just outside {region:g}" if min(-lo, hi) > region else f", inside {region:g}"),
-            pred.small_determinant(worst, threshold),
-        )
+    return Claim(
+        "Sec. VI",
+        f"|det E| < {threshold:g} for |λ10| ≤ {region:g} on the family",
+        f"max |det E| on |λ10| ≤ {region:g}: {_g(r.max_det_region['formula'], 4)} (formula), "
+        f"{_g(r.max_det_region['numerical'], 4)} (det(J F)); |det E| < {threshold:g} "
+        f"exactly on ({_g(lo, 4)}, {_g(hi, 4)})",
+        f"the bound is reached at |λ10| ≈ {_g(min(-lo, hi), 3)}"
+        + (f", just outside {region:g}" if min(-lo, hi) > region else f", inside {region:g}"),
+        pred.small_determinant(worst, threshold),
     )
-    return out
 
 
 def _row(r, point):
@@ -222,89 +235,109 @@ def _row(r, point):
 
 
 def _experiment(r) -> list[Claim]:
-    from .. import experiment as paper
-
-    out = []
+    """Secs. V, VII and Figs. 1–9: the runs from the paper's points A–H."""
     failing = [x for x in r.rows if x["paper_iterations"] is None]
     statuses = {x["point"]: x["status"] for x in failing}
+    converged = [x for x in r.rows if x["status"] == "converged"]
+    out = [_no_convergence(failing, statuses), _start_needs_lam10_zero(r, statuses)]
+    if r.near_points:
+        out.append(_near_points(r))
+    out += _iteration_counts(r)
+    out += [_final_errors(r, converged), _smoothness(converged), _figures()]
+    return out
+
+
+def _no_convergence(failing: list[dict], statuses: dict) -> Claim:
+    """No convergence from the points the paper lists as failing (C and G)."""
     detail = "; ".join(
         f"{x['point']}: {x['status']} after {x['iterations']} iterations, λ10 = "
         f"{_g(x['lam'][0], 3)}, det E = {_g(float(x['solution'].measure), 3)}, "
         f"error {_g(x['error'], 3)}"
         for x in failing
     )
-    out.append(
-        Claim(
-            "Sec. V",
-            f"No convergence from {' and '.join(statuses)}",
-            detail,
-            "both runs stop when E becomes numerically singular (rcond < 1e-13)"
-            if all(s == "singular" for s in statuses.values())
-            else "statuses: " + ", ".join(f"{k} {v}" for k, v in statuses.items()),
-            pred.no_convergence(statuses),
-        )
+    return Claim(
+        "Sec. V",
+        f"No convergence from {' and '.join(statuses)}",
+        detail,
+        "both runs stop when E becomes numerically singular (rcond < 1e-13)"
+        if all(s == "singular" for s in statuses.values())
+        else "statuses: " + ", ".join(f"{k} {v}" for k, v in statuses.items()),
+        pred.no_convergence(statuses),
     )
+
+
+def _start_needs_lam10_zero(r, statuses: dict) -> Claim:
+    """From the failing points every solution has λ10 = −q01/T = 0."""
+    from .. import experiment as paper
+
     starts = {p: _row(r, p)["q0"] for p in statuses}
     q01 = max(abs(q[0]) for q in starts.values())
     bound = paper.PAPER_RADIUS * pred.UNIT_ROUNDOFF * (2 + 6 * math.pi)
-    out.append(
-        Claim(
-            "Sec. V",
-            f"From {' and '.join(statuses)} the solution requires λ10 = 0",
-            "q1' = u1 gives q1(T) = q01 + λ10 T exactly, so every solution has λ10 = −q01/T; "
-            + ", ".join(f"q01 = {_g(q[0], 2)} ({p})" for p, q in starts.items()),
-            "and λ10 = 0 is a zero of det E on the family the algorithm is confined to",
-            pred.start_coordinate_zero(q01, bound),
-        )
+    return Claim(
+        "Sec. V",
+        f"From {' and '.join(statuses)} the solution requires λ10 = 0",
+        "q1' = u1 gives q1(T) = q01 + λ10 T exactly, so every solution has λ10 = −q01/T; "
+        + ", ".join(f"q01 = {_g(q[0], 2)} ({p})" for p, q in starts.items()),
+        "and λ10 = 0 is a zero of det E on the family the algorithm is confined to",
+        pred.start_coordinate_zero(q01, bound),
     )
-    if r.near_points:
-        ok = [c.case.label for c in r.near_points if c.status == "converged"]
-        bad = [c for c in r.near_points if c.status != "converged"]
-        failing_q01 = sorted({c.case.q0[0] for c in bad})
-        out.append(
-            Claim(
-                "Sec. V",
-                "Runs from points near C and G with q04 = ±10 do not converge either",
-                f"converge: {', '.join(ok) or 'none'}; do not: "
-                f"{', '.join(c.case.label for c in bad) or 'none'}",
-                "of the starts (q01, 0, 0, ±10) tried, only q01 ∈ {"
-                + ", ".join(f"{v:g}" for v in failing_q01)
-                + "} fail; the paper does not list its points",
-                pred.no_convergence({c.case.label: c.status for c in r.near_points}),
-            )
-        )
+
+
+def _near_points(r) -> Claim:
+    """Runs from starts near C and G."""
+    ok = [c.case.label for c in r.near_points if c.status == "converged"]
+    bad = [c for c in r.near_points if c.status != "converged"]
+    failing_q01 = sorted({c.case.q0[0] for c in bad})
+    return Claim(
+        "Sec. V",
+        "Runs from points near C and G with q04 = ±10 do not converge either",
+        f"converge: {', '.join(ok) or 'none'}; do not: "
+        f"{', '.join(c.case.label for c in bad) or 'none'}",
+        "of the starts (q01, 0, 0, ±10) tried, only q01 ∈ {"
+        + ", ".join(f"{v:g}" for v in failing_q01)
+        + "} fail; the paper does not list its points",
+        pred.no_convergence({c.case.label: c.status for c in r.near_points}),
+    )
+
+
+def _iteration_counts(r) -> list[Claim]:
+    """One claim per figure of a converging run: its iteration count and final error."""
     converging_in_paper = [y["point"] for y in r.rows if y["paper_iterations"] is not None]
-    for x in r.rows:
-        if x["paper_iterations"] is None:
-            continue
-        out.append(
-            Claim(
-                f"Fig. {2 + converging_in_paper.index(x['point'])}",
-                f"Point {x['point']}: {x['paper_iterations']} iterations, final error "
-                f"{x['paper_error']:g}",
-                f"{x['status']}, {x['iterations']} iterations, error {_g(x['error'], 6)} "
-                f"(verified {_g(x['verified_error'], 3)})",
-                f"{x['iterations'] - x['paper_iterations']:+d} iterations; both errors below "
-                f"{PAPER_TOL:g} (see the iteration-count study)",
-                pred.iteration_count(x["status"], x["iterations"], x["paper_iterations"]),
-            )
+    return [
+        Claim(
+            f"Fig. {2 + converging_in_paper.index(x['point'])}",
+            f"Point {x['point']}: {x['paper_iterations']} iterations, final error "
+            f"{x['paper_error']:g}",
+            f"{x['status']}, {x['iterations']} iterations, error {_g(x['error'], 6)} "
+            f"(verified {_g(x['verified_error'], 3)})",
+            f"{x['iterations'] - x['paper_iterations']:+d} iterations; both errors below "
+            f"{PAPER_TOL:g} (see the iteration-count study)",
+            pred.iteration_count(x["status"], x["iterations"], x["paper_iterations"]),
         )
-    converged = [x for x in r.rows if x["status"] == "converged"]
+        for x in r.rows
+        if x["paper_iterations"] is not None
+    ]
+
+
+def _final_errors(r, converged: list[dict]) -> Claim:
+    """The final task-space errors, ours and the paper's, against the tolerance."""
     band = (1.0 - PAPER_GAMMA) * PAPER_TOL
     ours = [x["error"] for x in converged]
     verified = [x["verified_error"] for x in converged]
     theirs = [x["paper_error"] for x in r.rows if x["paper_error"] is not None]
-    out.append(
-        Claim(
-            "Figs. 2–7",
-            f"Final task-space errors below the tolerance {PAPER_TOL:g}",
-            f"ours in [{_g(min(ours), 3)}, {_g(max(ours), 3)}] (re-integrated: up to "
-            f"{_g(max(verified), 3)}), the paper's in [{_g(min(theirs), 3)}, {_g(max(theirs), 3)}]",
-            f"both lie in [(1 − γ)·tol, tol) = [{_g(band, 2)}, {PAPER_TOL:g}), the band a "
-            "contraction by 1 − γ per iteration ends in",
-            pred.below_tolerance(max(ours + verified + theirs), PAPER_TOL),
-        )
+    return Claim(
+        "Figs. 2–7",
+        f"Final task-space errors below the tolerance {PAPER_TOL:g}",
+        f"ours in [{_g(min(ours), 3)}, {_g(max(ours), 3)}] (re-integrated: up to "
+        f"{_g(max(verified), 3)}), the paper's in [{_g(min(theirs), 3)}, {_g(max(theirs), 3)}]",
+        f"both lie in [(1 − γ)·tol, tol) = [{_g(band, 2)}, {PAPER_TOL:g}), the band a "
+        "contraction by 1 − γ per iteration ends in",
+        pred.below_tolerance(max(ours + verified + theirs), PAPER_TOL),
     )
+
+
+def _smoothness(converged: list[dict]) -> Claim:
+    """Whether the error decreases at every iteration of the converging runs."""
     jumps, worst = [], 0.0
     for x in converged:
         h = x["solution"].error_history
@@ -314,131 +347,149 @@ def _experiment(r) -> list[Claim]:
         if np.any(ratio > 1.0):
             k = int(np.argmax(ratio))
             jumps.append(f"{x['point']} (×{_g(float(ratio[k]), 3)} at iteration {k + 1})")
-    out.append(
-        Claim(
-            "Sec. VII",
-            "The algorithm converges in a very smooth way (away from C, G)",
-            "the error grows at one iteration in: " + (", ".join(jumps) or "none"),
-            "where λ10 must change sign, one Euler step jumps across λ10 = 0 and the error "
-            "grows before it decays",
-            pred.monotone(worst),
-        )
+    return Claim(
+        "Sec. VII",
+        "The algorithm converges in a very smooth way (away from C, G)",
+        "the error grows at one iteration in: " + (", ".join(jumps) or "none"),
+        "where λ10 must change sign, one Euler step jumps across λ10 = 0 and the error "
+        "grows before it decays",
+        pred.monotone(worst),
     )
-    out.append(
-        Claim(
-            "Figs. 1–9",
-            "The figures themselves",
-            "fig1.png … fig9.png drawn from our runs",
-            "the text extraction has no figures; only their captions can be compared",
-            pred.figures(),
-        )
+
+
+def _figures() -> Claim:
+    """The figures, which the text extraction does not contain."""
+    return Claim(
+        "Figs. 1–9",
+        "The figures themselves",
+        "fig1.png … fig9.png drawn from our runs",
+        "the text extraction has no figures; only their captions can be compared",
+        pred.figures(),
     )
-    return out
 
 
 def _properties(r) -> list[Claim]:
-    out = []
+    """The properties of J# and of the augmenting map, checked pointwise and along runs."""
     p = r.pointwise
-    if r.study_cases:
-        euler = [c for c in r.study_cases if c.case.reading.name == "euler"]
-        good = [c for c in euler if c.status == "converged"]
-        identity = max(c.residuals[0] for c in good)
-        annihilation = max(c.residuals[1] for c in good)
-        worst = max(c.residuals[0] for c in euler)
-        beta = [max(c.residual_scales[i] for c in good) for i in (0, 1)]
-        out += [
-            Claim(
-                "eq. (14)",
-                "Identity property J J# = I",
-                f"max |J J# − I| along the converging runs {_g(identity, 2)} (C, G included: "
-                f"{_g(worst, 2)}); round-off scale β = max ‖J‖‖F‖‖E⁻¹‖ = {_g(beta[0], 3)}",
-                "round-off; larger only where E is nearly singular",
-                pred.roundoff_identity(
-                    identity,
-                    pred.roundoff_bound(8, beta[0]),
-                    "max |J J# − I| along the converging runs",
-                    "max ‖J‖‖F‖‖E⁻¹‖ along them",
-                ),
-            ),
-            Claim(
-                "eq. (15)",
-                "Annihilation property DH J# = 0",
-                f"max |DH J#| along the converging runs {_g(annihilation, 2)}; round-off scale "
-                f"β = max ‖DH‖‖F‖‖E⁻¹‖ = {_g(beta[1], 3)}",
-                "round-off",
-                pred.roundoff_identity(
-                    annihilation,
-                    pred.roundoff_bound(8, beta[1]),
-                    "max |DH J#| along the converging runs",
-                    "max ‖DH‖‖F‖‖E⁻¹‖ along them",
-                ),
-            ),
-        ]
-    random = p["random"]
-    route = p["paper_route"]
-    out.append(
-        Claim(
-            "eqs. (4), (25), (28)",
-            "J = C(T)∫Φ(T,s)B(s)P(s)ds and E = ∫Φ(T,t)B(t)F(t)dt, the paper's route",
-            f"J and E by Φ(T,t), B(t) and Simpson's rule against the solver's sensitivities "
-            f"and J F: max relative difference {_g(route['max_rel_J'], 2)} (J), "
-            f"{_g(route['max_rel_E'], 2)} (E); integration-error bounds {_g(route['error_J'], 2)}"
-            f" (J), {_g(route['error_E'], 2)} (E)",
-            "the two routes are both fourth order and agree to the integration accuracy",
-            pred.routes_agree(
-                dict(J=route["max_rel_J"], E=route["max_rel_E"]),
-                dict(J=route["error_J"], E=route["error_E"]),
-            ),
-        )
-    )
-    points = [p["lam0"], *random]
-    closed = max(x["closed_vs_generic"] for x in points)
-    beta = max(max(x["cond_E"], x["cond_Jbar"]) for x in points)
-    out.append(
-        Claim(
-            "eq. (26)",
-            "F E⁻¹ is the extended Jacobian inverse J̄⁻¹(η, 0) of eq. (13)",
-            f"max relative difference {_g(p['lam0']['closed_vs_generic'], 2)} at λ0, "
-            f"{_g(max(x['closed_vs_generic'] for x in random), 2)} at random configurations; "
-            f"max condition number of E and J̄ {_g(beta, 3)}",
-            "the closed form and the generic p × p inverse agree to round-off",
-            pred.roundoff_identity(
-                closed,
-                pred.roundoff_bound(8, beta),
-                "max relative difference of the two inverses",
-                "the largest condition number of E and of J̄ = (J; DH)",
-            ),
-        )
-    )
-    rank_tol = max(x["sigma_max_DH"] for x in points) * 8 * 2 * pred.UNIT_ROUNDOFF
-    out.append(
-        Claim(
-            "eq. (20)",
-            "The augmenting map (19) is non-singular",
-            f"σ_min(DH) = {_g(p['lam0']['sigma_DH'], 3)} at λ0, ≥ "
-            f"{_g(min(x['sigma_DH'] for x in random), 3)} at random configurations",
-            "DH has full rank p − r: its quotient block is diagonal with entries 1/√(λi0² + ε) > 0",
-            pred.full_rank(min(x["sigma_DH"] for x in points), rank_tol),
-        )
-    )
-    z = p["u1_zero"]
-    out.append(
-        Claim(
-            "Sec. IV, VI",
-            "Configurations with u1 ≡ 0 are singular, and det E vanishes there",
-            f"at λ1 = 0: rank J = {int(z['rank_J'])}, σ_min(J) = {_g(z['sigma_J'], 2)} (bound "
-            f"{_g(_j_bound(z), 2)}), det E = {_g(z['det_E'], 2)} (bound {_g(_det_bound(z), 2)}); "
-            f"at λ0 and 5 random λ: rank "
-            f"{', '.join(sorted({str(int(x['rank_J'])) for x in points}))}",
-            "with u1 ≡ 0 the q4 row of J vanishes",
-            pred.singular_where_u1_vanishes(z["sigma_J"], _j_bound(z), z["det_E"], _det_bound(z)),
-        )
-    )
+    points = [p["lam0"], *p["random"]]
+    out = _identity_and_annihilation(r) if r.study_cases else []
+    out += [
+        _paper_route(p),
+        _closed_form_inverse(p, points),
+        _augmenting_map_regular(p, points),
+        _u1_zero_singular(p, points),
+    ]
     if r.study_cases:
         out += _invariance(r)
     if r.loops:
         out.append(_repeatability(r))
     return out
+
+
+def _identity_and_annihilation(r) -> list[Claim]:
+    """Properties (14) and (15) of J# along the converging Euler runs."""
+    euler = [c for c in r.study_cases if c.case.reading.name == "euler"]
+    good = [c for c in euler if c.status == "converged"]
+    identity = max(c.residuals[0] for c in good)
+    annihilation = max(c.residuals[1] for c in good)
+    worst = max(c.residuals[0] for c in euler)
+    beta = [max(c.residual_scales[i] for c in good) for i in (0, 1)]
+    return [
+        Claim(
+            "eq. (14)",
+            "Identity property J J# = I",
+            f"max |J J# − I| along the converging runs {_g(identity, 2)} (C, G included: "
+            f"{_g(worst, 2)}); round-off scale β = max ‖J‖‖F‖‖E⁻¹‖ = {_g(beta[0], 3)}",
+            "round-off; larger only where E is nearly singular",
+            pred.roundoff_identity(
+                identity,
+                pred.roundoff_bound(8, beta[0]),
+                "max |J J# − I| along the converging runs",
+                "max ‖J‖‖F‖‖E⁻¹‖ along them",
+            ),
+        ),
+        Claim(
+            "eq. (15)",
+            "Annihilation property DH J# = 0",
+            f"max |DH J#| along the converging runs {_g(annihilation, 2)}; round-off scale "
+            f"β = max ‖DH‖‖F‖‖E⁻¹‖ = {_g(beta[1], 3)}",
+            "round-off",
+            pred.roundoff_identity(
+                annihilation,
+                pred.roundoff_bound(8, beta[1]),
+                "max |DH J#| along the converging runs",
+                "max ‖DH‖‖F‖‖E⁻¹‖ along them",
+            ),
+        ),
+    ]
+
+
+def _paper_route(p: dict) -> Claim:
+    """J and E by the paper's route (Φ, B, quadrature) against the solver's."""
+    route = p["paper_route"]
+    return Claim(
+        "eqs. (4), (25), (28)",
+        "J = C(T)∫Φ(T,s)B(s)P(s)ds and E = ∫Φ(T,t)B(t)F(t)dt, the paper's route",
+        f"J and E by Φ(T,t), B(t) and Simpson's rule against the solver's sensitivities "
+        f"and J F: max relative difference {_g(route['max_rel_J'], 2)} (J), "
+        f"{_g(route['max_rel_E'], 2)} (E); integration-error bounds {_g(route['error_J'], 2)}"
+        f" (J), {_g(route['error_E'], 2)} (E)",
+        "the two routes are both fourth order and agree to the integration accuracy",
+        pred.routes_agree(
+            dict(J=route["max_rel_J"], E=route["max_rel_E"]),
+            dict(J=route["error_J"], E=route["error_E"]),
+        ),
+    )
+
+
+def _closed_form_inverse(p: dict, points: list[dict]) -> Claim:
+    """The closed form F E⁻¹ (26) against the generic extended Jacobian inverse."""
+    random = p["random"]
+    closed = max(x["closed_vs_generic"] for x in points)
+    beta = max(max(x["cond_E"], x["cond_Jbar"]) for x in points)
+    return Claim(
+        "eq. (26)",
+        "F E⁻¹ is the extended Jacobian inverse J̄⁻¹(η, 0) of eq. (13)",
+        f"max relative difference {_g(p['lam0']['closed_vs_generic'], 2)} at λ0, "
+        f"{_g(max(x['closed_vs_generic'] for x in random), 2)} at random configurations; "
+        f"max condition number of E and J̄ {_g(beta, 3)}",
+        "the closed form and the generic p × p inverse agree to round-off",
+        pred.roundoff_identity(
+            closed,
+            pred.roundoff_bound(8, beta),
+            "max relative difference of the two inverses",
+            "the largest condition number of E and of J̄ = (J; DH)",
+        ),
+    )
+
+
+def _augmenting_map_regular(p: dict, points: list[dict]) -> Claim:
+    """The augmenting map (19) has a full-rank derivative DH (eq. 20)."""
+    random = p["random"]
+    rank_tol = max(x["sigma_max_DH"] for x in points) * 8 * 2 * pred.UNIT_ROUNDOFF
+    return Claim(
+        "eq. (20)",
+        "The augmenting map (19) is non-singular",
+        f"σ_min(DH) = {_g(p['lam0']['sigma_DH'], 3)} at λ0, ≥ "
+        f"{_g(min(x['sigma_DH'] for x in random), 3)} at random configurations",
+        "DH has full rank p − r: its quotient block is diagonal with entries 1/√(λi0² + ε) > 0",
+        pred.full_rank(min(x["sigma_DH"] for x in points), rank_tol),
+    )
+
+
+def _u1_zero_singular(p: dict, points: list[dict]) -> Claim:
+    """Configurations with u1 ≡ 0: J singular and det E zero."""
+    z = p["u1_zero"]
+    return Claim(
+        "Sec. IV, VI",
+        "Configurations with u1 ≡ 0 are singular, and det E vanishes there",
+        f"at λ1 = 0: rank J = {int(z['rank_J'])}, σ_min(J) = {_g(z['sigma_J'], 2)} (bound "
+        f"{_g(_j_bound(z), 2)}), det E = {_g(z['det_E'], 2)} (bound {_g(_det_bound(z), 2)}); "
+        f"at λ0 and 5 random λ: rank "
+        f"{', '.join(sorted({str(int(x['rank_J'])) for x in points}))}",
+        "with u1 ≡ 0 the q4 row of J vanishes",
+        pred.singular_where_u1_vanishes(z["sigma_J"], _j_bound(z), z["det_E"], _det_bound(z)),
+    )
 
 
 def _keeps_sign(c) -> bool:

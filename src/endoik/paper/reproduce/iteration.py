@@ -3,7 +3,8 @@
 Everything a reading changes is *data* of the loop, so that many readings and
 points run in one ``vmap`` and compile once per θ scheme:
 
-* the integrator of (16) is an explicit Runge–Kutta scheme with its tableau
+* the integrator of (16) is the package's explicit Runge–Kutta step
+  (:func:`~endoik.model.runge_kutta.rk_step`) with its tableau
   and its number of steps as data (classical RK4 with ``N`` steps, or
   explicit Euler), on a scan of fixed length with zero-length steps after the
   ``N``-th; the Jacobian is the exact derivative of that discrete end point,
@@ -25,27 +26,22 @@ import numpy as np
 
 from ...inverses.augmenting import CoefficientScaling
 from ...inverses.right import ClosedFormExtendedInverse, Pseudoinverse, _lu_solve
-from ...solving.status import Status
+from ...model.runge_kutta import CLASSICAL, EULER, TABLEAUS, Tableau, rk_step, rk_step_rolled
+from ...solving.continuation import Direction, Move, continuation
 
 SINGULAR_RCOND = 1e-13
 """As the solver's default: stop as ``singular`` below this reciprocal condition."""
 MAX_THETA = 300.0
 """Each leg of a run stops at θ = 300 (three times the paper's largest count)."""
 
-TABLEAUS = {
-    # (c, a (4×4, strictly lower), b)
-    "rk4": (
-        (0.0, 0.5, 0.5, 1.0),
-        ((0, 0, 0, 0), (0.5, 0, 0, 0), (0, 0.5, 0, 0), (0, 0, 1.0, 0)),
-        (1 / 6, 1 / 3, 1 / 3, 1 / 6),
-    ),
-    "euler": ((0.0, 0.0, 0.0, 0.0), ((0, 0, 0, 0),) * 4, (1.0, 0.0, 0.0, 0.0)),
-}
+STAGES = 4
+"""Every reading's scheme is padded to four stages (zero weights), so that all run in one vmap."""
 
 
 def tableau(name: str) -> dict:
-    c, a, b = TABLEAUS[name]
-    return dict(rk_c=np.array(c), rk_a=np.array(a, dtype=float), rk_b=np.array(b))
+    """The reading's scheme for (16) as data: ``rk_c``, ``rk_a``, ``rk_b``, ``rk_divisor``."""
+    arrays = TABLEAUS[name].as_arrays(STAGES)
+    return {f"rk_{k}": v for k, v in arrays.items()}
 
 
 def _endpoint(system, basis, q0, lam, par, length):
@@ -54,17 +50,14 @@ def _endpoint(system, basis, q0, lam, par, length):
     k = jnp.arange(length)
     hs = jnp.where(k < par["n_steps"], h, 0.0)
     ts = jnp.minimum(k * h, basis.T)
-    c, a, b = par["rk_c"], par["rk_a"], par["rk_b"]
+    scheme = Tableau.from_arrays({k: par[f"rk_{k}"] for k in ("c", "a", "b", "divisor")})
     # u at every stage of every step, computed at once: (length, 4, m).
-    U = basis.controls(lam, ts[:, None] + c[None, :] * hs[:, None])
+    U = basis.controls(lam, ts[:, None] + scheme.c[None, :] * hs[:, None])
 
     def step(q, x):
         hk, Uk = x
-        ks = []
-        for i in range(4):
-            qi = q + hk * sum(a[i, j] * ks[j] for j in range(i)) if i else q
-            ks.append(system.velocity(qi, Uk[i]))
-        return q + hk * sum(b[i] * ks[i] for i in range(4)), None
+        stage_inputs = [(Uk[i],) for i in range(STAGES)]
+        return rk_step(system.velocity, q, hk, stage_inputs, scheme), None
 
     qT, _ = jax.lax.scan(step, q0, (hs, U))
     return qT
@@ -112,107 +105,94 @@ def _inverse(problem, lam, J, par):
 def iterate(problem, lam0, par, scheme, cap, length, gamma, tol):
     """Run (10) from ``lam0`` through the case's waypoints until ``‖e‖₁ < tol`` at the last.
 
-    A leg ends when the 1-norm error, the largest of the three norms tried,
-    is below ``tol``; the count for each norm is read off the error history.
-    One Euler step uses the end point and Jacobian at ``λ_k`` (computed at
-    the end of the previous step); an RK4 step in θ adds three stages,
-    evaluated in one ``lax.scan``.
+    The package's continuation loop (:func:`~endoik.solving.continuation.continuation`)
+    with the reading's end point, inverse and θ scheme.  A leg ends when the
+    1-norm error, the largest of the three norms tried, is below ``tol``; the
+    count for each norm is read off the error history.  One Euler step uses
+    the end point and Jacobian at ``λ_k`` (computed at the end of the
+    previous step); an RK4 step in θ adds three stages, evaluated in one
+    ``lax.scan``.
     """
     basis = problem.basis
     aug = _scaling(basis, par["eps"])
-    y0, J0 = _endpoint_and_jacobian(problem, lam0, par, length)
     legs = par["legs"]
 
-    def target_of(leg):
-        last_is_home = par["home_last"] & (leg == legs - 1)
-        return jnp.where(last_is_home, y0, par["waypoints"][leg])
+    def evaluate(lam):
+        return _endpoint_and_jacobian(problem, lam, par, length)
 
-    def velocity(lam, y, J, target):
+    def direction(lam, y, J, e):
         X, rcond, X_lib = _inverse(problem, lam, J, par)
-        return -gamma * X @ (y - target), rcond, X_lib
+        return Direction(X @ e, rcond, X_lib)
 
-    def body(c):
-        lam, y, J = c["lam"], c["y"], c["J"]
-        target = target_of(c["leg"])
-        h = par["dtheta"]
-        k1, rc, X_lib = velocity(lam, y, J, target)
-        DH = jax.jacfwd(aug)(lam)
-        residuals = jnp.stack(
-            [
-                jnp.max(jnp.abs(J @ X_lib - jnp.eye(J.shape[0]))),  # identity (14)
-                jnp.max(jnp.abs(DH @ X_lib)),  # annihilation (15)
-            ]
-        )
-        # Their round-off scales ‖J‖‖F‖‖E⁻¹‖ and ‖DH‖‖F‖‖E⁻¹‖ (Frobenius norms, E = J F).
-        F_lib = aug.kernel(lam)
-        inv_scale = jnp.linalg.norm(F_lib) * jnp.linalg.norm(jnp.linalg.inv(J @ F_lib))
-        scales = jnp.stack([jnp.linalg.norm(J), jnp.linalg.norm(DH)]) * inv_scale
+    def stage(point, target):
+        y, J = evaluate(point)
+        X, rcond, _ = _inverse(problem, point, J, par)
+        return -gamma * (X @ (y - target)), rcond
+
+    def step(lam, d, e, target):
+        k1, h = -gamma * d.direction, par["dtheta"]
         if scheme == "euler":
-            lam_new = lam + h * k1
-        else:
+            return Move(rk_step(lambda _: k1, lam, h, tableau=EULER), 0, jnp.inf)
+        lam_new, rcs = rk_step_rolled(lambda x: stage(x, target), lam, h, k1, CLASSICAL)
+        return Move(lam_new, 3, jnp.min(rcs))
 
-            def stage(k_prev, a):
-                point = lam + a * h * k_prev
-                y_s, J_s = _endpoint_and_jacobian(problem, point, par, length)
-                k_s, rc_s, _ = velocity(point, y_s, J_s, target)
-                return k_s, (k_s, rc_s)
-
-            _, (ks, rcs) = jax.lax.scan(stage, k1, jnp.array([0.5, 0.5, 1.0]))
-            rc = jnp.minimum(rc, jnp.min(rcs))
-            lam_new = lam + h / 6.0 * (k1 + 2.0 * ks[0] + 2.0 * ks[1] + ks[2])
-        y_new, J_new = _endpoint_and_jacobian(problem, lam_new, par, length)
-        e = y_new - target
-        err = jnp.sum(jnp.abs(e))
-        singular = (rc < SINGULAR_RCOND) | ~jnp.all(jnp.isfinite(lam_new))
-        arrived = err < tol
-        turn = arrived & (c["leg"] < legs - 1)
-        status = jnp.select(
-            [singular, ~jnp.isfinite(err), arrived & ~turn, c["k"] + 1 >= c["limit"]],
-            [Status.SINGULAR, Status.NON_FINITE, Status.CONVERGED, Status.MAX_ITERATIONS],
-            Status.RUNNING,
-        ).astype(jnp.int32)
-        ok = ~singular
-        k = jnp.where(ok, c["k"] + 1, c["k"])
-        H = augmenting_map(basis, lam_new, par["eps"], par["alpha"])
-        drift = jnp.max(jnp.abs(H - c["h0"]) / jnp.maximum(jnp.abs(c["h0"]), 1e-300))
-        keep = partial(jnp.where, ok)
-        slot = jnp.minimum(k, cap)
-        return dict(
-            c,
-            k=k,
-            leg=jnp.where(ok & turn, c["leg"] + 1, c["leg"]),
-            turns=jnp.where(ok & turn, c["turns"].at[c["leg"]].set(k), c["turns"]),
-            lam=keep(lam_new, lam),
-            y=keep(y_new, y),
-            J=keep(J_new, J),
-            status=status,
-            h_drift=keep(jnp.maximum(c["h_drift"], drift), c["h_drift"]),
-            residuals=jnp.maximum(c["residuals"], residuals),
-            scales=jnp.maximum(c["scales"], scales),
-            e_hist=keep(c["e_hist"].at[slot].set(e), c["e_hist"]),
-            lam10=keep(c["lam10"].at[slot].set(lam_new[0]), c["lam10"]),
-        )
-
-    e0 = y0 - target_of(0)
-    init = dict(
-        k=jnp.asarray(0),
-        limit=jnp.ceil(MAX_THETA * legs / par["dtheta"]).astype(jnp.int32),
-        leg=jnp.asarray(0),
-        turns=jnp.full((par["waypoints"].shape[0],), -1),
-        lam=lam0,
-        y=y0,
-        J=J0,
+    y0, J0 = evaluate(lam0)
+    last_is_home = par["home_last"] & (jnp.arange(par["waypoints"].shape[0]) == legs - 1)
+    targets = jnp.where(last_is_home[:, None], y0[None], par["waypoints"])
+    e0 = y0 - targets[0]
+    extra = dict(
         h0=augmenting_map(basis, lam0, par["eps"], par["alpha"]),
-        status=jnp.where(jnp.sum(jnp.abs(e0)) < tol, Status.CONVERGED, Status.RUNNING).astype(
-            jnp.int32
-        ),
         h_drift=jnp.asarray(0.0),
         residuals=jnp.zeros(2),
         scales=jnp.zeros(2),
         e_hist=jnp.full((cap + 1, e0.shape[0]), jnp.nan).at[0].set(e0),
         lam10=jnp.full((cap + 1,), jnp.nan).at[0].set(lam0[0]),
     )
-    return jax.lax.while_loop(lambda c: c["status"] == Status.RUNNING, body, init)
+    return continuation(
+        evaluate,
+        direction,
+        step,
+        lam0,
+        targets,
+        tol=tol,
+        max_iter=jnp.ceil(MAX_THETA * legs / par["dtheta"]).astype(jnp.int32),
+        singular_rcond=SINGULAR_RCOND,
+        legs=legs,
+        order=1,
+        start=(y0, J0),
+        extra=extra,
+        monitor=partial(_monitor, basis, aug, par, cap),
+    )
+
+
+def _monitor(basis, aug, par, cap, before, after, d, target):
+    """What the study keeps along a run: residuals of (14), (15) and their scales, H drift,
+    the error and λ10 histories."""
+    lam, J, X_lib = before["lam"], before["J"], d.info
+    DH = jax.jacfwd(aug)(lam)
+    residuals = jnp.stack(
+        [
+            jnp.max(jnp.abs(J @ X_lib - jnp.eye(J.shape[0]))),  # identity (14)
+            jnp.max(jnp.abs(DH @ X_lib)),  # annihilation (15)
+        ]
+    )
+    # Their round-off scales ‖J‖‖F‖‖E⁻¹‖ and ‖DH‖‖F‖‖E⁻¹‖ (Frobenius norms, E = J F).
+    F_lib = aug.kernel(lam)
+    inv_scale = jnp.linalg.norm(F_lib) * jnp.linalg.norm(jnp.linalg.inv(J @ F_lib))
+    scales = jnp.stack([jnp.linalg.norm(J), jnp.linalg.norm(DH)]) * inv_scale
+    H = augmenting_map(basis, after["lam"], par["eps"], par["alpha"])
+    h0 = before["h0"]
+    drift = jnp.max(jnp.abs(H - h0) / jnp.maximum(jnp.abs(h0), 1e-300))
+    slot = jnp.minimum(after["k"], cap)
+    moved = after["k"] > before["k"]
+    keep = partial(jnp.where, moved)
+    return dict(
+        h_drift=keep(jnp.maximum(before["h_drift"], drift), before["h_drift"]),
+        residuals=jnp.maximum(before["residuals"], residuals),
+        scales=jnp.maximum(before["scales"], scales),
+        e_hist=keep(before["e_hist"].at[slot].set(after["y"] - target), before["e_hist"]),
+        lam10=keep(before["lam10"].at[slot].set(after["lam"][0]), before["lam10"]),
+    )
 
 
 @partial(jax.jit, static_argnums=(1, 2))

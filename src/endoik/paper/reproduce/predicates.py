@@ -68,6 +68,38 @@ class Verdict:
         return self.op is not None
 
 
+STATEMENTS = {
+    # What each predicate below asserts, in words (written into claims.json).
+    "kinematic_singularity": (
+        "σ_min(J) ≤ 2·(16/15)‖J_N − J_2N‖₂ + 16u‖J‖₂: the integration error of J "
+        "(RK4 with N against 2N steps) plus the rank tolerance of NumPy's matrix_rank (Weyl)"
+    ),
+    "full_rank": "min σ_min(DH) > max σ_max(DH)·8·2u, the rank tolerance of NumPy's matrix_rank",
+    "first_integral": (
+        "max relative drift of H along the flow runs that keep the sign of λ10 ≤ the "
+        "θ-integration error of the same runs: max |‖e(θ)‖/(‖e0‖e^(−γθ)) − 1| (the flow "
+        "gives ‖e0‖e^(−γθ) exactly), or round-off if larger"
+    ),
+    "invariant_under_steps": (
+        f"max relative drift of H along the Euler runs ≤ c·k·u, c = {ROUNDOFF_SAFETY:g}: "
+        "round-off accumulated over the k steps of the longest run"
+    ),
+    "repeatable": (
+        "‖λ_end − λ0‖ of the flow (extended inverse) ≤ ‖J̄⁻¹(λ0)‖₂·(tol + ‖H(λ_end) − "
+        "H(λ0)‖₂): the end-point tolerance and the θ-integration drift of H, mapped back to "
+        "λ by the extended Jacobian J̄ = (J; DH) of (13) (first order)"
+    ),
+    "start_coordinate_zero": (
+        "max |q01| over the starts ≤ r·u·(2 + 6π), the rounding of r cos θ for θ in "
+        "[0, 2π), so that λ10 = −q01/T is 0"
+    ),
+    "below_tolerance": (
+        "the largest final error (ours, ours re-integrated with 2N steps, the paper's) < tol"
+    ),
+    "monotone": "max ‖e_(k+1)‖/‖e_k‖ over the converging runs ≤ 1 (the error never grows)",
+}
+
+
 def compare(measured: float, op: str, threshold: float, predicate: str) -> Verdict:
     """``holds`` iff ``measured op threshold``; a non-finite value cannot be checked."""
     if op not in OPS:
@@ -166,13 +198,7 @@ def printed_root(root: float, printed: str) -> Verdict:
 
 def kinematic_singularity(sigma_min: float, bound: float) -> Verdict:
     """J is singular: its smallest singular value is within the bound on its error."""
-    return compare(
-        sigma_min,
-        "<=",
-        bound,
-        "σ_min(J) ≤ 2·(16/15)‖J_N − J_2N‖₂ + 16u‖J‖₂: the integration error of J (RK4 with "
-        "N against 2N steps) plus the rank tolerance of NumPy's matrix_rank (Weyl)",
-    )
+    return compare(sigma_min, "<=", bound, STATEMENTS["kinematic_singularity"])
 
 
 def small_determinant(worst: float, bound: float) -> Verdict:
@@ -218,13 +244,7 @@ def start_coordinate_zero(q01: float, bound: float) -> Verdict:
     ``bound`` is ``r·u·(2 + 6π)``: θ = radians(angle) carries a relative error of
     3u, so ``|Δθ| ≤ 6πu`` on [0, 2π), plus one rounding each for cos and the product.
     """
-    return compare(
-        abs(q01),
-        "<=",
-        bound,
-        "max |q01| over the starts ≤ r·u·(2 + 6π), the rounding of r cos θ for θ in "
-        "[0, 2π), so that λ10 = −q01/T is 0",
-    )
+    return compare(abs(q01), "<=", bound, STATEMENTS["start_coordinate_zero"])
 
 
 def iteration_count(status: str, ours: int, printed: int) -> Verdict:
@@ -245,22 +265,12 @@ def iteration_count(status: str, ours: int, printed: int) -> Verdict:
 
 def below_tolerance(worst: float, tol: float) -> Verdict:
     """Final errors (ours, re-integrated, and the paper's) below the tolerance."""
-    return compare(
-        worst,
-        "<",
-        tol,
-        "the largest final error (ours, ours re-integrated with 2N steps, the paper's) < tol",
-    )
+    return compare(worst, "<", tol, STATEMENTS["below_tolerance"])
 
 
 def monotone(worst_ratio: float) -> Verdict:
     """'Converges in a very smooth way': the error never grows from one iteration to the next."""
-    return compare(
-        worst_ratio,
-        "<=",
-        1.0,
-        "max ‖e_(k+1)‖/‖e_k‖ over the converging runs ≤ 1 (the error never grows)",
-    )
+    return compare(worst_ratio, "<=", 1.0, STATEMENTS["monotone"])
 
 
 def figures() -> Verdict:
@@ -293,44 +303,19 @@ def routes_agree(difference: dict, bound: dict) -> Verdict:
 
 def full_rank(sigma_min: float, bound: float) -> Verdict:
     """A matrix has full rank: its smallest singular value exceeds the rank tolerance."""
-    return compare(
-        sigma_min,
-        ">",
-        bound,
-        "min σ_min(DH) > max σ_max(DH)·8·2u, the rank tolerance of NumPy's matrix_rank",
-    )
+    return compare(sigma_min, ">", bound, STATEMENTS["full_rank"])
 
 
 def first_integral(drift: float, theta_error: float) -> Verdict:
     """H is conserved by the flow to the θ-integration error of the same runs."""
-    return compare(
-        drift,
-        "<=",
-        theta_error,
-        "max relative drift of H along the flow runs that keep the sign of λ10 ≤ the "
-        "θ-integration error of the same runs: max |‖e(θ)‖/(‖e0‖e^(−γθ)) − 1| (the flow "
-        "gives ‖e0‖e^(−γθ) exactly), or round-off if larger",
-    )
+    return compare(drift, "<=", theta_error, STATEMENTS["first_integral"])
 
 
 def invariant_under_steps(drift: float, bound: float) -> Verdict:
     """H is invariant under the algorithm's own steps: the drift is round-off."""
-    return compare(
-        drift,
-        "<=",
-        bound,
-        f"max relative drift of H along the Euler runs ≤ c·k·u, c = {ROUNDOFF_SAFETY:g}: "
-        "round-off accumulated over the k steps of the longest run",
-    )
+    return compare(drift, "<=", bound, STATEMENTS["invariant_under_steps"])
 
 
 def repeatable(gap: float, bound: float) -> Verdict:
     """A closed task-space path returns to λ0 within what the tolerance and H drift allow."""
-    return compare(
-        gap,
-        "<=",
-        bound,
-        "‖λ_end − λ0‖ of the flow (extended inverse) ≤ ‖J̄⁻¹(λ0)‖₂·(tol + ‖H(λ_end) − "
-        "H(λ0)‖₂): the end-point tolerance and the θ-integration drift of H, mapped back to "
-        "λ by the extended Jacobian J̄ = (J; DH) of (13) (first order)",
-    )
+    return compare(gap, "<=", bound, STATEMENTS["repeatable"])

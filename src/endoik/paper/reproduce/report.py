@@ -22,16 +22,42 @@ def _g(x, digits=4) -> str:
 
 def results_json(r, claims, files: list[str]) -> dict:
     """The machine-readable results: one entry per point, the singularities, the claims."""
-    points = []
-    for x in r.rows:
-        points.append(
-            dict(
-                {k: x[k] for k in ROW_KEYS},
-                figure=solution_files(r.rows)[x["point"]],
-            )
-        )
+    figures = solution_files(r.rows)
+    points = [dict({k: x[k] for k in ROW_KEYS}, figure=figures[x["point"]]) for x in r.rows]
+    out = dict(
+        paper="Tchoń & Jakubiak, A Definition of the Extended Jacobian Inverse Kinematics "
+        "Algorithm for Mobile Robots",
+        endoik_version=__version__,
+        settings=_settings_json(r),
+        points=points,
+        singularities=_singularities_json(r),
+        symbolic=_symbolic_json(r),
+        pointwise=r.pointwise,
+        claims=[c.to_dict() for c in claims],
+        files=sorted(files),
+        timings_s=r.timings,
+    )
+    if r.study_cases:
+        out["iteration_study"] = _iteration_study_json(r)
+    return out
+
+
+def _settings_json(r) -> dict:
+    """The paper's settings and how eq. (10) and the chained form are discretised."""
+    return dict(
+        lam0=list(PAPER_LAM0),
+        eps=PAPER_EPS,
+        gamma=PAPER_GAMMA,
+        tol=PAPER_TOL,
+        integrator=f"RK4({r.steps} steps)",
+        discretisation="one Euler step of eq. (10) per iteration, stop at ‖e‖₂ < tol",
+    )
+
+
+def _singularities_json(r) -> dict:
+    """The roots of det E on the family, from the formula and from the solver."""
     f, n = r.singular_formula, r.singular_numerical
-    singularities = dict(
+    return dict(
         lambda10=[float(v) for v in f.roots],
         at_zero=[float(v) for v in f.at_zero],
         algorithmic=[float(v) for v in f.algorithmic],
@@ -43,56 +69,46 @@ def results_json(r, claims, files: list[str]) -> dict:
         small_determinant_interval=list(r.small_interval),
         max_abs_det_on_region=r.max_det_region,
     )
+
+
+def _symbolic_json(r) -> dict:
+    """The symbolic derivation of det E and its comparison with the printed entries."""
     d = r.derivation
-    out = dict(
-        paper="Tchoń & Jakubiak, A Definition of the Extended Jacobian Inverse Kinematics "
-        "Algorithm for Mobile Robots",
-        endoik_version=__version__,
-        settings=dict(
-            lam0=list(PAPER_LAM0),
-            eps=PAPER_EPS,
-            gamma=PAPER_GAMMA,
-            tol=PAPER_TOL,
-            integrator=f"RK4({r.steps} steps)",
-            discretisation="one Euler step of eq. (10) per iteration, stop at ‖e‖₂ < tol",
-        ),
-        points=points,
-        singularities=singularities,
-        symbolic=dict(
-            det_E=str(d.det),
-            det_over_eq29=str(d.det_over_eq29),
-            det_over_eq30=str(d.det_over_eq30),
-            eq30_holds_T1=d.eq30_holds,
-            eq31_holds_typo_corrected=d.eq31_holds,
-            printed_entries=r.printed_entries,
-            symbolic_vs_numerical=r.symbolic_vs_numerical,
-        ),
-        pointwise=r.pointwise,
-        claims=[c.to_dict() for c in claims],
-        files=sorted(files),
-        timings_s=r.timings,
+    return dict(
+        det_E=str(d.det),
+        det_over_eq29=str(d.det_over_eq29),
+        det_over_eq30=str(d.det_over_eq30),
+        eq30_holds_T1=d.eq30_holds,
+        eq31_holds_typo_corrected=d.eq31_holds,
+        printed_entries=r.printed_entries,
+        symbolic_vs_numerical=r.symbolic_vs_numerical,
     )
-    if r.study_cases:
-        out["iteration_study"] = dict(
-            readings=study.table(r.study_cases, r.reported),
-            near_C_G=[
-                dict(
-                    start=c.case.label, q0=list(c.case.q0), status=c.status, iterations=c.iterations
-                )
-                for c in r.near_points
-            ],
-            repeatability_loop=[
-                dict(
-                    reading=c.case.reading.name,
-                    description=c.case.reading.description,
-                    status=c.status,
-                    distance_to_lam0=float(np.linalg.norm(np.array(c.lam) - np.array(c.case.lam0))),
-                    h_drift=c.h_drift,
-                )
-                for c in r.loops
-            ],
-        )
-    return out
+
+
+def _iteration_study_json(r) -> dict:
+    """The readings of the text, the points near C and G, and the repeatability loop."""
+    return dict(
+        readings=study.table(r.study_cases, r.reported),
+        near_C_G=[
+            dict(start=c.case.label, q0=list(c.case.q0), status=c.status, iterations=c.iterations)
+            for c in r.near_points
+        ],
+        repeatability_loop=[
+            dict(
+                reading=c.case.reading.name,
+                description=c.case.reading.description,
+                status=c.status,
+                distance_to_lam0=_loop_gap(c),
+                h_drift=c.h_drift,
+            )
+            for c in r.loops
+        ],
+    )
+
+
+def _loop_gap(c) -> float:
+    """``‖λ_end − λ0‖`` of one run around the closed loop."""
+    return float(np.linalg.norm(np.array(c.lam) - np.array(c.case.lam0)))
 
 
 def _cell(value) -> str:
@@ -246,6 +262,7 @@ def _singularities(r) -> list[str]:
 
 
 def _study(r) -> list[str]:
+    """The iteration-count study: our counts, the readings of the text, the extra runs."""
     if not r.study_cases:
         return [
             "## Iteration counts",
@@ -253,9 +270,7 @@ def _study(r) -> list[str]:
             "The iteration-count study was skipped (`--no-study`).",
             "",
         ]
-    reported = r.reported
     base = {c.case.label: c for c in r.study_cases if c.case.reading.name == "euler"}
-    pts = [x for x in r.rows if x["paper_iterations"] is not None]
     out = [
         "## Why our iteration counts differ from the paper's",
         "",
@@ -263,13 +278,32 @@ def _study(r) -> list[str]:
         "reading below is run once as written, with the paper's λ0, ε, γ and tolerance "
         "(`endoik.paper.reproduce.study`); nothing is tuned.",
         "",
+    ]
+    out += _linear_rate(r, base)
+    table = study.table(r.study_cases, r.reported)
+    out += _readings(table, r.reported)
+    norms = {n: [base[p].first_below(n) for p in "ABDEFH"] for n in ("2", "inf", "1")}
+    by_name = {row["name"]: row for row in table}
+    out += ["", *_study_findings(by_name, r.reported, norms), ""]
+    if r.near_points:
+        out += _near_points(r)
+    if r.loops:
+        out += _repeatability(r)
+    return out
+
+
+def _linear_rate(r, base: dict) -> list[str]:
+    """Our iteration counts against a contraction by exactly 1 − γ per step."""
+    out = [
         "**Our iteration is linear from the first step.** If each Euler step shrank the error "
         "by exactly 1 − γ, it would take N = ⌈ln(‖e0‖/tol) / ln(1/(1−γ))⌉ iterations; the "
         "flow (10) itself reaches the tolerance at θ* = ln(‖e0‖/tol)/γ.",
         "",
     ]
     rows = []
-    for x in pts:
+    for x in r.rows:
+        if x["paper_iterations"] is None:
+            continue
         e0 = float(np.linalg.norm(base[x["point"]].errors[0]))
         n_lin, theta = linear_rate_prediction(e0)
         rows.append(
@@ -308,11 +342,17 @@ def _study(r) -> list[str]:
         f"{verdict} The paper's last column bounds its final contraction ρ per iteration "
         "(the last error is at least ρ·tol, so ρ ≤ e_N/tol).",
         "",
+    ]
+    return out
+
+
+def _readings(table: list[dict], reported: dict) -> list[str]:
+    """The iteration counts of every reading of the text at the points A–H, and the paper's."""
+    out = [
         "**Readings of the text.** Iterations to ‖e‖₂ < tol (θ for the flow), 'sing' where the "
         "run stopped singular; last column: mean |ours − paper| over the six points.",
         "",
     ]
-    table = study.table(r.study_cases, reported)
     header = ("reading", *[p for p in "ABCDEFGH"], "mean |Δ|")
     rows = []
     for row in table:
@@ -330,32 +370,30 @@ def _study(r) -> list[str]:
     rows.append(
         ("paper", *[_g(reported[p][0]) if reported[p][0] else "none" for p in "ABCDEFGH"], "0")
     )
-    out += _table(header, rows)
-    norms = {n: [base[p].first_below(n) for p in "ABDEFH"] for n in ("2", "inf", "1")}
-    by_name = {row["name"]: row for row in table}
-    out += ["", *_study_findings(by_name, reported, norms), ""]
-    if r.near_points:
-        rows = [(c.case.label, c.status, _g(c.iterations, 4)) for c in r.near_points]
-        out += ["**Points near C and G** (q0 = (q01, 0, 0, ±10)):", ""]
-        out += _table(("start", "status", "iterations"), rows)
-        out.append("")
-    if r.loops:
-        rows = [
-            (
-                c.case.reading.description,
-                c.status,
-                _g(float(np.linalg.norm(np.array(c.lam) - np.array(c.case.lam0))), 3),
-                _g(c.h_drift, 3),
-            )
-            for c in r.loops
-        ]
-        out += [
-            "**Repeatability**: the closed task-space path K(λ0) → 0 → (0,0,0,5) → K(λ0) "
-            "from point A.",
-            "",
-        ]
-        out += _table(("inverse, discretisation", "status", "‖λ_end − λ0‖", "max drift of H"), rows)
-        out.append("")
+    return out + _table(header, rows)
+
+
+def _near_points(r) -> list[str]:
+    """The runs from starts near C and G."""
+    rows = [(c.case.label, c.status, _g(c.iterations, 4)) for c in r.near_points]
+    out = ["**Points near C and G** (q0 = (q01, 0, 0, ±10)):", ""]
+    out += _table(("start", "status", "iterations"), rows)
+    out.append("")
+    return out
+
+
+def _repeatability(r) -> list[str]:
+    """The closed task-space loop from point A, for each inverse and discretisation."""
+    rows = [
+        (c.case.reading.description, c.status, _g(_loop_gap(c), 3), _g(c.h_drift, 3))
+        for c in r.loops
+    ]
+    out = [
+        "**Repeatability**: the closed task-space path K(λ0) → 0 → (0,0,0,5) → K(λ0) from point A.",
+        "",
+    ]
+    out += _table(("inverse, discretisation", "status", "‖λ_end − λ0‖", "max drift of H"), rows)
+    out.append("")
     return out
 
 

@@ -233,7 +233,7 @@ def _parameters(chosen, n_legs) -> dict:
     for k in ("printed_e", "pseudo"):
         par[k] = column([getattr(c.reading, k) for c in chosen], bool)
     par["n_steps"] = column([c.reading.steps for c in chosen], jnp.int32)
-    for k in ("rk_c", "rk_a", "rk_b"):
+    for k in ("rk_c", "rk_a", "rk_b", "rk_divisor"):
         par[k] = column([iteration.tableau(c.reading.integrator)[k] for c in chosen])
     par["home_last"] = column([c.home_last for c in chosen], bool)
     par["legs"] = column([len(c.waypoints) for c in chosen], jnp.int32)
