@@ -153,30 +153,41 @@ def compare(
         solver = method.solver(tol, max_iter)
         solve(problems[0][1], solver, lam0)  # compile once, untimed
         for label, problem in problems:
-            times = []
-            for _ in range(max(int(repeats), 1)):
-                start = time.perf_counter()
-                sol = solve(problem, solver, lam0)
-                times.append(time.perf_counter() - start)
-            verified = float(sol.verified_error)
-            rows.append(
-                dict(
-                    method=method.name,
-                    point=label,
-                    status=sol.status.label,
-                    iterations=int(sol.iterations),
-                    error=float(sol.error),
-                    verified_error=verified,
-                    verified=bool(sol.success and verified < tol),
-                    function_evaluations=int(sol.function_evaluations),
-                    min_rcond=float(sol.min_rcond),
-                    wall_seconds=float(np.median(times)),
-                    lam=[float(v) for v in sol.lam],
-                )
-            )
+            sol, seconds = _timed_solve(problem, solver, lam0, repeats)
+            rows.append(_row(method, label, sol, seconds, tol))
             if progress is not None:
                 progress(f"{method.name} {label}")
     return rows
+
+
+def _timed_solve(problem, solver, lam0, repeats: int):
+    """The last of ``repeats`` solves (at least one), and the median of their wall times."""
+    from ..solving.solver import solve
+
+    times = []
+    for _ in range(max(int(repeats), 1)):
+        start = time.perf_counter()
+        sol = solve(problem, solver, lam0)
+        times.append(time.perf_counter() - start)
+    return sol, float(np.median(times))
+
+
+def _row(method: Method, label: str, sol, seconds: float, tol: float) -> dict:
+    """One row of :func:`compare`: how the method's solve of one problem ended."""
+    verified = float(sol.verified_error)
+    return dict(
+        method=method.name,
+        point=label,
+        status=sol.status.label,
+        iterations=int(sol.iterations),
+        error=float(sol.error),
+        verified_error=verified,
+        verified=bool(sol.success and verified < tol),
+        function_evaluations=int(sol.function_evaluations),
+        min_rcond=float(sol.min_rcond),
+        wall_seconds=seconds,
+        lam=[float(v) for v in sol.lam],
+    )
 
 
 def paper_point_problems(points: str, steps: int, integrator=None):

@@ -49,129 +49,148 @@ _BASIS = typer.Option(
 
 
 def register(app) -> None:
-    @app.command("atlas")
-    def atlas(
-        out: str = typer.Option(..., "--out", help="The zarr store (created, or resumed)."),
-        resolution: int = typer.Option(
-            DEFAULTS["resolution"], "--resolution", help="N: an N × N grid (odd N has x = 0)."
-        ),
-        extent: float = typer.Option(
-            DEFAULTS["extent"], "--extent", help="L: the grid covers centre ± L on both axes."
-        ),
-        chunk: int = typer.Option(
-            DEFAULTS["chunk"], "--chunk", help="K: grid points per task (whole rows if K ≥ N)."
-        ),
-        scheduler: str = typer.Option(
-            None, "--scheduler", help="Address of a running Dask scheduler (tcp://host:8786)."
-        ),
-        workers: int = typer.Option(
-            None,
-            "--workers",
-            help="Worker processes of the embedded cluster (default: the CPU count).",
-        ),
-        json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON (stdout)."),
-        system: str = typer.Option(DEFAULTS["system"], "--system", help="The control system."),
-        axes: str = typer.Option(
-            None,
-            "--axes",
-            help="The two state components varied, x,y "
-            "(default: q1,q4 for chained forms, else the first two).",
-        ),
-        center: str = typer.Option(
-            None, "--center", help="Full initial state at the grid's centre (default: the target)."
-        ),
-        target: str = typer.Option(None, "--target", help="Task-space target y_d (default: 0)."),
-        inverse: list[str] = _INVERSE,
-        gamma: list[str] = _GAMMA,
-        eps: list[str] = _EPS,
-        lam0: list[str] = _LAM0,
-        basis: list[str] = _BASIS,
-        step: list[str] = _STEP,
-        steps: int = typer.Option(DEFAULTS["steps"], "--steps", help="RK4 steps on 0 ≤ t ≤ T."),
-        integrator: str = integrator_option(),
-        tol: float = typer.Option(DEFAULTS["tol"], "--tol", help="Stop when ‖e‖₂ < tol."),
-        max_iter: int = typer.Option(
-            DEFAULTS["max_iter"], "--max-iter", help="Iteration limit of each run."
-        ),
-        pictures: str = typer.Option(
-            None,
-            "--pictures",
-            help="Directory of the pictures (default: <store>_pictures beside it).",
-        ),
-        no_pictures: bool = typer.Option(False, "--no-pictures", help="Draw no pictures."),
-        progress: bool = typer.Option(
-            True, "--progress/--no-progress", help="Progress bar with time left (stderr)."
-        ),
-    ):
-        """Solve from every point of a grid of initial states; store, summarise and draw it.
+    """Add ``atlas`` to the app."""
+    app.command("atlas")(atlas_command)
 
-        The default is the paper's plane: q0 = (x, 0, 0, y) on a grid over
-        [−L, L]² around the target, the extended Jacobian inverse (26)
-        (ε = 1e-6), the paper's λ0, and γ = 1.  Re-running the same command
-        on the same store computes only what is missing.
-        """
-        start = time.perf_counter()
-        from ..apps.atlas import draw_pictures, make_spec, summarize
-        from .common import parse_vector, print_json
 
-        settings = dict(
-            inverses=_words(inverse, "--inverse") or (None,),
-            gammas=_numbers(gamma, "--gamma") or (DEFAULTS["gamma"],),
-            epss=_numbers(eps, "--eps") or (DEFAULTS["eps"],),
-            lam0s=tuple(parse_vector(v, "--lam0") for v in lam0 or ()) or (None,),
-            bases=tuple(basis or ()) or (None,),
-            step_rules=_words(step, "--step") or ("fixed",),
-        )
-        axis_names = _words([axes], "--axes") if axes else None
-        if axis_names is not None and len(axis_names) != 2:
-            from ..common.errors import InputError
+def atlas_command(
+    out: str = typer.Option(..., "--out", help="The zarr store (created, or resumed)."),
+    resolution: int = typer.Option(
+        DEFAULTS["resolution"], "--resolution", help="N: an N × N grid (odd N has x = 0)."
+    ),
+    extent: float = typer.Option(
+        DEFAULTS["extent"], "--extent", help="L: the grid covers centre ± L on both axes."
+    ),
+    chunk: int = typer.Option(
+        DEFAULTS["chunk"], "--chunk", help="K: grid points per task (whole rows if K ≥ N)."
+    ),
+    scheduler: str = typer.Option(
+        None, "--scheduler", help="Address of a running Dask scheduler (tcp://host:8786)."
+    ),
+    workers: int = typer.Option(
+        None,
+        "--workers",
+        help="Worker processes of the embedded cluster (default: the CPU count).",
+    ),
+    json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON (stdout)."),
+    system: str = typer.Option(DEFAULTS["system"], "--system", help="The control system."),
+    axes: str = typer.Option(
+        None,
+        "--axes",
+        help="The two state components varied, x,y "
+        "(default: q1,q4 for chained forms, else the first two).",
+    ),
+    center: str = typer.Option(
+        None, "--center", help="Full initial state at the grid's centre (default: the target)."
+    ),
+    target: str = typer.Option(None, "--target", help="Task-space target y_d (default: 0)."),
+    inverse: list[str] = _INVERSE,
+    gamma: list[str] = _GAMMA,
+    eps: list[str] = _EPS,
+    lam0: list[str] = _LAM0,
+    basis: list[str] = _BASIS,
+    step: list[str] = _STEP,
+    steps: int = typer.Option(DEFAULTS["steps"], "--steps", help="RK4 steps on 0 ≤ t ≤ T."),
+    integrator: str = integrator_option(),
+    tol: float = typer.Option(DEFAULTS["tol"], "--tol", help="Stop when ‖e‖₂ < tol."),
+    max_iter: int = typer.Option(
+        DEFAULTS["max_iter"], "--max-iter", help="Iteration limit of each run."
+    ),
+    pictures: str = typer.Option(
+        None,
+        "--pictures",
+        help="Directory of the pictures (default: <store>_pictures beside it).",
+    ),
+    no_pictures: bool = typer.Option(False, "--no-pictures", help="Draw no pictures."),
+    progress: bool = typer.Option(
+        True, "--progress/--no-progress", help="Progress bar with time left (stderr)."
+    ),
+):
+    """Solve from every point of a grid of initial states; store, summarise and draw it.
 
-            raise InputError("--axes", "two state names, x,y", axes)
-        spec = make_spec(
-            system=system,
-            resolution=resolution,
-            extent=extent,
-            chunk=chunk,
-            axes=axis_names,
-            center=parse_vector(center, "--center"),
-            target=parse_vector(target, "--target"),
-            steps=steps,
-            tol=tol,
-            max_iter=max_iter,
-            integrator=integrator,
-            **settings,
-        )
-        out = Path(out)
-        run = _run(spec, out, scheduler, workers, progress)
-        summary = summarize(out)
-        files = []
-        if not no_pictures:
-            files = draw_pictures(out, Path(pictures) if pictures else _pictures_dir(out))
-        result = dict(
-            points=summary["points"],
-            converged_fraction=summary["converged_fraction"],
-            chunks_total=run.chunks_total,
-            chunks_computed=run.chunks_computed,
-            chunks_reused=run.chunks_reused,
-            wall_seconds=time.perf_counter() - start,
-            points_computed=run.points_computed,
-            sweep_seconds=run.sweep_seconds,
-            startup_seconds=run.startup_seconds,
-            steady_seconds=run.steady_seconds,
-            points_per_second=run.points_computed / run.sweep_seconds
-            if run.points_computed
-            else None,
-            workers=run.workers,
-            statuses=summary["statuses"],
-            iterations=summary["iterations"],
-            settings=summary["settings"],
-            store=str(out),
-            pictures=[str(f) for f in files],
-        )
-        if json_out:
-            print_json(result)
-        else:
-            _print_summary(result)
+    The default is the paper's plane: q0 = (x, 0, 0, y) on a grid over
+    [−L, L]² around the target, the extended Jacobian inverse (26)
+    (ε = 1e-6), the paper's λ0, and γ = 1.  Re-running the same command
+    on the same store computes only what is missing.
+    """
+    start = time.perf_counter()
+    from ..apps.atlas import draw_pictures, make_spec, summarize
+    from .common import parse_vector, print_json
+
+    settings = _sweep_settings(inverse, gamma, eps, lam0, basis, step)
+    axis_names = _axis_names(axes)
+    spec = make_spec(
+        system=system,
+        resolution=resolution,
+        extent=extent,
+        chunk=chunk,
+        axes=axis_names,
+        center=parse_vector(center, "--center"),
+        target=parse_vector(target, "--target"),
+        steps=steps,
+        tol=tol,
+        max_iter=max_iter,
+        integrator=integrator,
+        **settings,
+    )
+    out = Path(out)
+    run = _run(spec, out, scheduler, workers, progress)
+    summary = summarize(out)
+    files = []
+    if not no_pictures:
+        files = draw_pictures(out, Path(pictures) if pictures else _pictures_dir(out))
+    result = _result(run, summary, out, files, time.perf_counter() - start)
+    if json_out:
+        print_json(result)
+    else:
+        _print_summary(result)
+
+
+def _sweep_settings(inverse, gamma, eps, lam0, basis, step) -> dict:
+    """The swept values of each setting (the system's default where an option is absent)."""
+    from .common import parse_vector
+
+    return dict(
+        inverses=_words(inverse, "--inverse") or (None,),
+        gammas=_numbers(gamma, "--gamma") or (DEFAULTS["gamma"],),
+        epss=_numbers(eps, "--eps") or (DEFAULTS["eps"],),
+        lam0s=tuple(parse_vector(v, "--lam0") for v in lam0 or ()) or (None,),
+        bases=tuple(basis or ()) or (None,),
+        step_rules=_words(step, "--step") or ("fixed",),
+    )
+
+
+def _axis_names(axes: str | None) -> tuple[str, ...] | None:
+    """The two state names of ``--axes``, or ``None`` for the system's default."""
+    axis_names = _words([axes], "--axes") if axes else None
+    if axis_names is not None and len(axis_names) != 2:
+        from ..common.errors import InputError
+
+        raise InputError("--axes", "two state names, x,y", axes)
+    return axis_names
+
+
+def _result(run, summary: dict, out: Path, files, wall_seconds: float) -> dict:
+    """The summary of a sweep as printed by ``--json``."""
+    return dict(
+        points=summary["points"],
+        converged_fraction=summary["converged_fraction"],
+        chunks_total=run.chunks_total,
+        chunks_computed=run.chunks_computed,
+        chunks_reused=run.chunks_reused,
+        wall_seconds=wall_seconds,
+        points_computed=run.points_computed,
+        sweep_seconds=run.sweep_seconds,
+        startup_seconds=run.startup_seconds,
+        steady_seconds=run.steady_seconds,
+        points_per_second=run.points_computed / run.sweep_seconds if run.points_computed else None,
+        workers=run.workers,
+        statuses=summary["statuses"],
+        iterations=summary["iterations"],
+        settings=summary["settings"],
+        store=str(out),
+        pictures=[str(f) for f in files],
+    )
 
 
 def _run(spec, out, scheduler, workers, progress):

@@ -8,78 +8,98 @@ from .integration import integrator_option, make_integrator
 
 
 def register(app) -> None:
-    @app.command("compare")
-    def compare_command(
-        json_out: bool = typer.Option(
-            False, "--json", help="Print a JSON array, one row per (method, point)."
-        ),
-        points: str = typer.Option(
-            "ABCDEFGH", "--points", help="Which of the paper's points A–H to solve."
-        ),
-        methods: str = typer.Option(
-            None,
-            "--methods",
-            help="Comma-separated method names (default: all; see the table's first column).",
-        ),
-        steps: int = typer.Option(
-            200,
-            "--steps",
-            help="RK4 steps on [0, T]; 200 keeps the integration error of every "
-            "solution below the tolerance.",
-        ),
-        integrator: str = integrator_option(),
-        tol: float = typer.Option(1e-6, "--tol", help="Stop when ‖e‖₂ < tol."),
-        max_iter: int = typer.Option(1000, "--max-iter", help="Iteration limit of each run."),
-        repeats: int = typer.Option(
-            3, "--repeats", help="Timed runs per (method, point); the median is reported."
-        ),
-        plots: str = typer.Option(
-            None,
-            "--plots",
-            help="Directory: also draw adaptive_convergence.png and escape_C.png there.",
-        ),
-        progress: bool = typer.Option(
-            True, "--progress/--no-progress", help="Progress bar (stderr)."
-        ),
-    ):
-        """Run every inverse (and the adaptive step) on points A–H; print status, iterations,
-        final error and time."""
-        from ..apps.comparison import compare, paper_methods, paper_point_problems, select_methods
-        from ..common.validate import integer_at_least, positive
-        from ..paper.experiment import PAPER_LAM0
-        from .common import print_json
+    """Add ``compare`` to the app."""
+    app.command("compare")(compare_command)
 
-        labels = _points(points)
-        integer_at_least(steps, "--steps", 1)
-        integer_at_least(max_iter, "--max-iter", 0)
-        integer_at_least(repeats, "--repeats", 1)
-        positive(tol, "--tol")
-        names = [n.strip() for n in methods.split(",") if n.strip()] if methods else None
-        chosen = select_methods(paper_methods(), names)
-        problems = paper_point_problems(labels, steps, make_integrator(integrator, steps))
-        rows = _with_progress(
-            progress and not json_out,
-            len(chosen) * len(problems),
-            lambda tick: compare(
-                problems,
-                chosen,
-                PAPER_LAM0,
-                tol=tol,
-                max_iter=max_iter,
-                repeats=repeats,
-                progress=tick,
-            ),
-        )
-        if plots:
-            _draw(plots, problems, steps, tol, max_iter)
-        if json_out:
-            print_json(rows)
-            return
-        print_table(rows, steps, tol)
-        if plots:
-            from rich.console import Console
 
-            Console().print(f"plots: {plots}/adaptive_convergence.png, {plots}/escape_C.png")
+def compare_command(
+    json_out: bool = typer.Option(
+        False, "--json", help="Print a JSON array, one row per (method, point)."
+    ),
+    points: str = typer.Option(
+        "ABCDEFGH", "--points", help="Which of the paper's points A–H to solve."
+    ),
+    methods: str = typer.Option(
+        None,
+        "--methods",
+        help="Comma-separated method names (default: all; see the table's first column).",
+    ),
+    steps: int = typer.Option(
+        200,
+        "--steps",
+        help="RK4 steps on [0, T]; 200 keeps the integration error of every "
+        "solution below the tolerance.",
+    ),
+    integrator: str = integrator_option(),
+    tol: float = typer.Option(1e-6, "--tol", help="Stop when ‖e‖₂ < tol."),
+    max_iter: int = typer.Option(1000, "--max-iter", help="Iteration limit of each run."),
+    repeats: int = typer.Option(
+        3, "--repeats", help="Timed runs per (method, point); the median is reported."
+    ),
+    plots: str = typer.Option(
+        None,
+        "--plots",
+        help="Directory: also draw adaptive_convergence.png and escape_C.png there.",
+    ),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bar (stderr)."),
+):
+    """Run every inverse (and the adaptive step) on points A–H; print status, iterations,
+    final error and time."""
+    from ..apps.comparison import paper_methods, paper_point_problems, select_methods
+
+    labels = _points(points)
+    _check_settings(steps, max_iter, repeats, tol)
+    names = [n.strip() for n in methods.split(",") if n.strip()] if methods else None
+    chosen = select_methods(paper_methods(), names)
+    problems = paper_point_problems(labels, steps, make_integrator(integrator, steps))
+    rows = _run(problems, chosen, tol, max_iter, repeats, progress and not json_out)
+    if plots:
+        _draw(plots, problems, steps, tol, max_iter)
+    _report(rows, steps, tol, plots, json_out)
+
+
+def _check_settings(steps: int, max_iter: int, repeats: int, tol: float) -> None:
+    """Refuse step counts, iteration limits, repeats and tolerances out of range."""
+    from ..common.validate import integer_at_least, positive
+
+    integer_at_least(steps, "--steps", 1)
+    integer_at_least(max_iter, "--max-iter", 0)
+    integer_at_least(repeats, "--repeats", 1)
+    positive(tol, "--tol")
+
+
+def _run(problems, methods, tol: float, max_iter: int, repeats: int, show: bool) -> list[dict]:
+    """One row per (method, point), from the paper's λ0, with a progress bar when ``show``."""
+    from ..apps.comparison import compare
+    from ..paper.experiment import PAPER_LAM0
+
+    return _with_progress(
+        show,
+        len(methods) * len(problems),
+        lambda tick: compare(
+            problems,
+            methods,
+            PAPER_LAM0,
+            tol=tol,
+            max_iter=max_iter,
+            repeats=repeats,
+            progress=tick,
+        ),
+    )
+
+
+def _report(rows: list[dict], steps: int, tol: float, plots: str | None, json_out: bool) -> None:
+    """Print the rows as JSON or as tables, and where the plots are."""
+    from .common import print_json
+
+    if json_out:
+        print_json(rows)
+        return
+    print_table(rows, steps, tol)
+    if plots:
+        from rich.console import Console
+
+        Console().print(f"plots: {plots}/adaptive_convergence.png, {plots}/escape_C.png")
 
 
 def _draw(folder, problems, steps, tol, max_iter) -> None:

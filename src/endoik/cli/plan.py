@@ -18,65 +18,86 @@ _INVERSE_HELP = (
 
 def register(app) -> None:
     """Add ``plan`` and ``scenes`` to the app."""
+    app.command("plan")(plan_command)
+    app.command("scenes")(scenes_command)
 
-    @app.command("plan")
-    def plan_command(
-        scene: str = typer.Argument(..., help="A scene file (.toml) or a built-in scene name."),
-        json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
-        plot: str | None = typer.Option(None, "--plot", help="Write a picture to FILE."),
-        animate: str | None = typer.Option(None, "--animate", help="Write a GIF to FILE.gif."),
-        inverse: str | None = typer.Option(None, "--inverse", help=_INVERSE_HELP),
-        max_iter: int = typer.Option(300, "--max-iter", help="Iteration limit per stage."),
-    ):
-        """Plan a motion that reaches the scene's goal within its bounds and clear of obstacles."""
-        from ..apps.planning import load_scene, plan
-        from ..apps.planning.methods import METHODS
-        from ..common.errors import InputError
-        from ..plotting.drawing import check_output_path
-        from .common import print_json
 
-        plot_path = None if plot is None else check_output_path(plot, "--plot")
-        gif_path = None if animate is None else check_output_path(animate, "--animate", (".gif",))
-        method = None if inverse is None else inverse.strip().lower()
-        if method is not None and method not in METHODS:
-            raise InputError("--inverse", f"one of {', '.join(METHODS)}", repr(inverse))
-        if max_iter < 1:
-            raise InputError("--max-iter", "an integer >= 1", max_iter)
-        result = plan(load_scene(scene), method, max_iter)
-        report = result.to_dict()
-        if plot_path is not None:
-            from ..apps.planning.plot import plot_plan
+def plan_command(
+    scene: str = typer.Argument(..., help="A scene file (.toml) or a built-in scene name."),
+    json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    plot: str | None = typer.Option(None, "--plot", help="Write a picture to FILE."),
+    animate: str | None = typer.Option(None, "--animate", help="Write a GIF to FILE.gif."),
+    inverse: str | None = typer.Option(None, "--inverse", help=_INVERSE_HELP),
+    max_iter: int = typer.Option(300, "--max-iter", help="Iteration limit per stage."),
+):
+    """Plan a motion that reaches the scene's goal within its bounds and clear of obstacles."""
+    from ..apps.planning import load_scene, plan
+    from ..plotting.drawing import check_output_path
+    from .common import print_json
 
-            plot_plan(result, plot_path)
-            report["plot"] = str(plot_path)
-        if gif_path is not None:
-            from ..apps.planning.plot import animate_plan
+    plot_path = None if plot is None else check_output_path(plot, "--plot")
+    gif_path = None if animate is None else check_output_path(animate, "--animate", (".gif",))
+    method = _method(inverse)
+    _check_max_iter(max_iter)
+    result = plan(load_scene(scene), method, max_iter)
+    report = result.to_dict()
+    _draw(result, report, plot_path, gif_path)
+    if json_out:
+        print_json(_finite(report))
+    else:
+        _print(report)
+    raise typer.Exit(result.exit_code)
 
-            animate_plan(result, gif_path)
-            report["animation"] = str(gif_path)
-        if json_out:
-            print_json(_finite(report))
-        else:
-            _print(report)
-        raise typer.Exit(result.exit_code)
 
-    @app.command("scenes")
-    def scenes_command(
-        json_out: bool = typer.Option(False, "--json", help="Print a JSON array."),
-    ):
-        """List the built-in scenes."""
-        from ..apps.planning import builtin_names, load_scene
-        from .common import print_json
+def _method(inverse: str | None) -> str | None:
+    """The planning method named by ``--inverse`` (``None``: the default)."""
+    from ..apps.planning.methods import METHODS
+    from ..common.errors import InputError
 
-        rows = []
-        for name in builtin_names():
-            s = load_scene(name)
-            rows.append(dict(name=name, system=s.vehicle.name, T=s.T, description=s.description))
-        if json_out:
-            print_json(rows)
-            return
-        for r in rows:
-            typer.echo(f"{r['name']:<18} {r['system']:<12} T={r['T']:<5g} {r['description']}")
+    method = None if inverse is None else inverse.strip().lower()
+    if method is not None and method not in METHODS:
+        raise InputError("--inverse", f"one of {', '.join(METHODS)}", repr(inverse))
+    return method
+
+
+def _check_max_iter(max_iter: int) -> None:
+    """Refuse an iteration limit below 1."""
+    from ..common.errors import InputError
+
+    if max_iter < 1:
+        raise InputError("--max-iter", "an integer >= 1", max_iter)
+
+
+def _draw(result, report: dict, plot_path, gif_path) -> None:
+    """Write the picture and the animation asked for, and name them in the report."""
+    if plot_path is not None:
+        from ..apps.planning.plot import plot_plan
+
+        plot_plan(result, plot_path)
+        report["plot"] = str(plot_path)
+    if gif_path is not None:
+        from ..apps.planning.plot import animate_plan
+
+        animate_plan(result, gif_path)
+        report["animation"] = str(gif_path)
+
+
+def scenes_command(
+    json_out: bool = typer.Option(False, "--json", help="Print a JSON array."),
+):
+    """List the built-in scenes."""
+    from ..apps.planning import builtin_names, load_scene
+    from .common import print_json
+
+    rows = []
+    for name in builtin_names():
+        s = load_scene(name)
+        rows.append(dict(name=name, system=s.vehicle.name, T=s.T, description=s.description))
+    if json_out:
+        print_json(rows)
+        return
+    for r in rows:
+        typer.echo(f"{r['name']:<18} {r['system']:<12} T={r['T']:<5g} {r['description']}")
 
 
 def _finite(obj):

@@ -93,21 +93,21 @@ def run_solve(
         sol,
         wall,
         settings,
-        q0=q0_user,
-        target=target_user,
-        lam0=lam_start,
-        fourier=fourier,
-        harmonics=harmonics,
+        start=(q0_user, target_user, lam_start),
+        basis=(fourier, harmonics),
         inverse=inverse_name,
     )
     drawn = _drawn_motion(entry, sol, report, target_user, target_solver)
     return SolveRun(report, sol, problem, drawn)
 
 
-def _solve_report(
-    entry, sol, wall, settings: _Settings, *, q0, target, lam0, fourier, harmonics, inverse
-) -> dict:
-    """The report of one solve: the solution's own entries, then the inputs and settings."""
+def _solve_report(entry, sol, wall, settings: _Settings, *, start, basis, inverse) -> dict:
+    """The report of one solve: the solution's own entries, then the inputs and settings.
+
+    ``start`` is ``(q0, target, λ0)`` as the user gave them, ``basis`` ``(fourier, harmonics)``.
+    """
+    q0, target, lam0 = start
+    fourier, harmonics = basis
     return {
         "system": entry.name,
         "source": entry.source,

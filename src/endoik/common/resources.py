@@ -109,6 +109,13 @@ def check_problem(
         (the command line passes ``--system``, ``--basis``, ``--steps``).
     """
     names = {"system": "system", "basis": "basis", "steps": "steps", **(names or {})}
+    _check_caps(n, p, steps, names)
+    _check_memory(n, m, p, steps, batch, names)
+
+
+def _check_caps(n: int, p: int, steps: int | None, names: dict[str, str]) -> None:
+    """Refuse more than :data:`MAX_STATES` states, :data:`MAX_COEFFICIENTS` coefficients or
+    :data:`MAX_STEPS` steps."""
     if n > MAX_STATES:
         raise InputError(
             names["system"],
@@ -130,6 +137,11 @@ def check_problem(
             "and the basis is tabulated on every step)",
             steps,
         )
+
+
+def _check_memory(n: int, m: int, p: int, steps: int | None, batch: int, names: dict) -> None:
+    """Refuse a solve estimated to need more than :data:`MEMORY_FRACTION` of the available
+    memory, naming the argument that contributes most."""
     need = estimate_bytes(n, m, p, steps or 0, batch)
     if need <= _ALWAYS_FITS:
         return
@@ -137,20 +149,25 @@ def check_problem(
     if have is None or need <= MEMORY_FRACTION * have:
         return
     k = steps or 0
-    parts = {
-        "steps": _TABLES * k * (m * p + n + m),
-        "basis": _SQUARE * p * p + _FUSED * batch * (1 + p) * n,
-    }
-    culprit = max(parts, key=parts.get)
-    if culprit == "basis" and n > p:
-        culprit = "system"
     raise InputError(
-        names[culprit],
+        names[_largest_part(n, m, p, k, batch)],
         f"a problem whose solve fits in memory: about {_human(need)} estimated "
         f"(n = {n} states, p = {p} coefficients, {k} RK4 steps, batch {batch}) "
         f"against {_human(have)} available",
         None,
     )
+
+
+def _largest_part(n: int, m: int, p: int, steps: int, batch: int) -> str:
+    """Which size to blame for too much memory: ``steps``, ``basis`` or ``system``."""
+    parts = {
+        "steps": _TABLES * steps * (m * p + n + m),
+        "basis": _SQUARE * p * p + _FUSED * batch * (1 + p) * n,
+    }
+    culprit = max(parts, key=parts.get)
+    if culprit == "basis" and n > p:
+        culprit = "system"
+    return culprit
 
 
 def _human(nbytes: float) -> str:

@@ -92,39 +92,19 @@ class ControlSystem:
         enable_x64()
         n = integer_at_least(n_states, "n_states", 1)
         k = _identity if k is None else k
-        probe = jax.ShapeDtypeStruct((n,), jnp.float64)
-        try:
-            g_shape = jax.eval_shape(G, probe).shape
-        except Exception as exc:  # the user's function failed to trace
-            raise SystemDefinitionError(
-                "G", f"a JAX function of q with shape ({n},) that traces", f"error: {exc}"
-            ) from None
-        if len(g_shape) != 2 or g_shape[0] != n or g_shape[1] < 1:
-            raise SystemDefinitionError("G", f"G(q) of shape ({n}, m) with m >= 1", g_shape)
-        try:
-            k_shape = jax.eval_shape(k, probe).shape
-        except Exception as exc:
-            raise SystemDefinitionError(
-                "k", f"a JAX function of q with shape ({n},) that traces", f"error: {exc}"
-            ) from None
-        if len(k_shape) != 1 or k_shape[0] < 1:
-            raise SystemDefinitionError("k", "k(q) of shape (r,) with r >= 1", k_shape)
-        m, r = g_shape[1], k_shape[0]
+        m, r = _input_and_output_sizes(G, k, n)
         if structure is not None:
             _check_structure(G, n, m, structure)
-        states = _names(state_names, n, "q", "state_names")
-        inputs = _names(input_names, m, "u", "input_names")
-        outputs = _names(output_names, r, "y", "output_names")
         return cls(
             vector_fields=G,
-            output=k,
             n_states=n,
+            state_names=_names(state_names, n, "q", "state_names"),
             n_inputs=m,
+            input_names=_names(input_names, m, "u", "input_names"),
+            output=k,
             n_outputs=r,
+            output_names=_names(output_names, r, "y", "output_names"),
             name=name,
-            state_names=states,
-            input_names=inputs,
-            output_names=outputs,
             default_lam0=None if default_lam0 is None else tuple(float(v) for v in default_lam0),
             default_harmonics=None if default_harmonics is None else tuple(default_harmonics),
             description=description,
@@ -149,6 +129,30 @@ class ControlSystem:
             f"ControlSystem(name={self.name!r}, n_states={self.n_states}, "
             f"n_inputs={self.n_inputs}, n_outputs={self.n_outputs})"
         )
+
+
+def _input_and_output_sizes(G, k, n: int) -> tuple[int, int]:
+    """``m`` and ``r`` of ``G(q) -> (n, m)`` and ``k(q) -> (r,)``, traced with an abstract ``q``."""
+    probe = jax.ShapeDtypeStruct((n,), jnp.float64)
+    g_shape = _traced_shape(G, probe, "G")
+    if len(g_shape) != 2 or g_shape[0] != n or g_shape[1] < 1:
+        raise SystemDefinitionError("G", f"G(q) of shape ({n}, m) with m >= 1", g_shape)
+    k_shape = _traced_shape(k, probe, "k")
+    if len(k_shape) != 1 or k_shape[0] < 1:
+        raise SystemDefinitionError("k", "k(q) of shape (r,) with r >= 1", k_shape)
+    return g_shape[1], k_shape[0]
+
+
+def _traced_shape(fn, probe, argument: str) -> tuple:
+    """The shape of ``fn(probe)``; a function that fails to trace is a definition error."""
+    try:
+        return jax.eval_shape(fn, probe).shape
+    except Exception as exc:  # the user's function failed to trace
+        raise SystemDefinitionError(
+            argument,
+            f"a JAX function of q with shape ({probe.shape[0]},) that traces",
+            f"error: {exc}",
+        ) from None
 
 
 def _names(names, count, prefix, argument):

@@ -161,18 +161,12 @@ def e_matrix_numerical(
     return (E, sigma) if with_sigma else E
 
 
-def det_e_numerical(
-    lam10,
-    lam0=None,
-    eps: float | None = None,
-    basis: Basis | None = None,
-    integrator=None,
-    *,
-    with_sigma: bool = False,
-):
+def det_e_numerical(lam10, lam0=None, eps=None, basis=None, integrator=None, *, with_sigma=False):
     """``det(J F)`` along the family, from the solver's Jacobian and kernel ``F``.
 
-    With ``with_sigma=True`` also return ``σ_min(J)`` in the L² metric (the
+    ``lam0``, ``eps`` (float), ``basis`` (:class:`Basis`) and ``integrator``
+    default to the paper's, as in :func:`e_matrix_numerical`.  With
+    ``with_sigma=True`` also return ``σ_min(J)`` in the L² metric (the
     regularity of the kinematics itself, eq. 4) at the same configurations.
     """
     lam0, eps, basis = _setup(lam0, eps, basis)
@@ -254,39 +248,61 @@ def find_roots(f: Callable, grid: Sequence[float], *, with_parity: bool = False)
     """
     x = np.unique(np.asarray(grid, dtype=float))
     y = _finite(f(x))
-    found: list[tuple[float, bool]] = []
+    found = _sign_change_roots(f, x, y) + _exact_zero_roots(f, x, y) + _close_pair_roots(f, x, y)
+    found.sort()
+    roots = np.array([r for r, _ in found], dtype=float)
+    odd = np.array([c for _, c in found], dtype=bool)
+    return (roots, odd) if with_parity else roots
 
-    def bracket(a, fa, b, fb):
-        if np.sign(fa) * np.sign(fb) < 0.0:  # signs, not products: those can underflow
-            # A root of high multiplicity at 0 makes Brent's method bisect down to
-            # xtol: up to ~2100 halvings across the range of floats.
-            r = brentq(
-                _scalar(f), a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=_MAXITER
-            )
-            found.append((r, True))
 
+def _bracketed_root(f, a, fa, b, fb) -> list[tuple[float, bool]]:
+    """The root of ``f`` in ``[a, b]`` by Brent's method, if ``fa`` and ``fb`` differ in sign."""
+    if np.sign(fa) * np.sign(fb) < 0.0:  # signs, not products: those can underflow
+        # A root of high multiplicity at 0 makes Brent's method bisect down to
+        # xtol: up to ~2100 halvings across the range of floats.
+        r = brentq(_scalar(f), a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=_MAXITER)
+        return [(r, True)]
+    return []
+
+
+def _sign_change_roots(f, x, y) -> list[tuple[float, bool]]:
+    """One root in each grid cell whose ends have opposite signs."""
     sign = np.sign(y)
+    found = []
     for i in np.flatnonzero(sign[:-1] * sign[1:] < 0.0):
-        bracket(x[i], y[i], x[i + 1], y[i + 1])
+        found += _bracketed_root(f, x[i], y[i], x[i + 1], y[i + 1])
+    return found
 
-    # Exact zeros on the grid: probe both sides so neighbouring cells are not masked.
+
+def _exact_zero_roots(f, x, y) -> list[tuple[float, bool]]:
+    """The exact zeros on the grid, and the sign changes in the cells beside them.
+
+    Both sides of a zero are probed a millionth of the cell away, so the
+    neighbouring cells are not masked by the 0.
+    """
     zeros = np.flatnonzero(y == 0.0)
-    if zeros.size:
-        cells = np.diff(x) if x.size > 1 else np.ones(1)
-        below = cells[np.maximum(zeros - 1, 0)]  # at either end: the one cell there
-        above = cells[np.minimum(zeros, cells.size - 1)]
-        left = x[zeros] - 1e-6 * np.where(zeros > 0, below, above)
-        right = x[zeros] + 1e-6 * np.where(zeros < x.size - 1, above, below)
-        probes = _finite(f(np.concatenate([left, right])))
-        p_left, p_right = probes[: zeros.size], probes[zeros.size :]
-        for k, i in enumerate(zeros):
-            if i > 0:
-                bracket(x[i - 1], y[i - 1], left[k], p_left[k])
-            if i < x.size - 1:
-                bracket(right[k], p_right[k], x[i + 1], y[i + 1])
-            found.append((x[i], bool(np.sign(p_left[k]) * np.sign(p_right[k]) < 0.0)))
+    if not zeros.size:
+        return []
+    cells = np.diff(x) if x.size > 1 else np.ones(1)
+    below = cells[np.maximum(zeros - 1, 0)]  # at either end: the one cell there
+    above = cells[np.minimum(zeros, cells.size - 1)]
+    left = x[zeros] - 1e-6 * np.where(zeros > 0, below, above)
+    right = x[zeros] + 1e-6 * np.where(zeros < x.size - 1, above, below)
+    probes = _finite(f(np.concatenate([left, right])))
+    p_left, p_right = probes[: zeros.size], probes[zeros.size :]
+    found = []
+    for k, i in enumerate(zeros):
+        if i > 0:
+            found += _bracketed_root(f, x[i - 1], y[i - 1], left[k], p_left[k])
+        if i < x.size - 1:
+            found += _bracketed_root(f, right[k], p_right[k], x[i + 1], y[i + 1])
+        found.append((x[i], bool(np.sign(p_left[k]) * np.sign(p_right[k]) < 0.0)))
+    return found
 
-    # Close pairs: a dip of |f| towards 0 between grid points of one sign.
+
+def _close_pair_roots(f, x, y) -> list[tuple[float, bool]]:
+    """Pairs of roots around a dip of ``|f|`` towards 0 between grid points of one sign."""
+    sign = np.sign(y)
     a = np.abs(y)
     inner = np.arange(1, x.size - 1)
     dips = inner[
@@ -295,27 +311,32 @@ def find_roots(f: Callable, grid: Sequence[float], *, with_parity: bool = False)
         & (a[inner] < a[inner - 1])
         & (a[inner] <= a[inner + 1])
     ]
+    found = []
     for i in dips:
-        s = np.sign(y[i])
-        lo, hi = x[i - 1], x[i + 1]
-        best = minimize_scalar(
-            lambda v, s=s: s * _scalar(f)(v),
-            bounds=(lo, hi),
-            method="bounded",
-            options=dict(xatol=1e-10 * (hi - lo)),
-        )
-        xm = float(best.x)
-        fm = _scalar(f)(xm)
-        if fm == 0.0:
-            found.append((xm, False))
-        elif s * fm < 0.0:
-            bracket(lo, y[i - 1], xm, fm)
-            bracket(xm, fm, hi, y[i + 1])
+        found += _roots_at_dip(f, x[i - 1], y[i - 1], x[i + 1], y[i + 1], np.sign(y[i]))
+    return found
 
-    found.sort()
-    roots = np.array([r for r, _ in found], dtype=float)
-    odd = np.array([c for _, c in found], dtype=bool)
-    return (roots, odd) if with_parity else roots
+
+def _roots_at_dip(f, lo, f_lo, hi, f_hi, s) -> list[tuple[float, bool]]:
+    """Both roots of a close pair in ``[lo, hi]``, where ``f`` has the sign ``s`` at the ends.
+
+    The extremum of ``f`` between them is located by bounded Brent
+    minimisation (to 1e-10 of the interval): an exact 0 there is one root of
+    even multiplicity, the other sign there gives a root on each side.
+    """
+    best = minimize_scalar(
+        lambda v: s * _scalar(f)(v),
+        bounds=(lo, hi),
+        method="bounded",
+        options=dict(xatol=1e-10 * (hi - lo)),
+    )
+    xm = float(best.x)
+    fm = _scalar(f)(xm)
+    if fm == 0.0:
+        return [(xm, False)]
+    if s * fm < 0.0:
+        return _bracketed_root(f, lo, f_lo, xm, fm) + _bracketed_root(f, xm, fm, hi, f_hi)
+    return []
 
 
 _MAXITER = 4000
@@ -369,17 +390,11 @@ class SingularityAnalysis:
     even: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def to_dict(self) -> dict:
-        return dict(
-            lambda10=[float(r) for r in self.roots],
-            at_zero=[float(r) for r in self.at_zero],
-            algorithmic=[float(r) for r in self.algorithmic],
-            sigma_min=[float(s) for s in self.sigma_min],
-            even=[float(r) for r in self.even],
-            method=self.method,
-            eps=self.eps,
-            T=self.T,
-            lam0=list(self.lam0),
-        )
+        """Plain JSON values: the roots as lists of floats (``lambda10`` for ``roots``)."""
+        named = {"lambda10": "roots", "at_zero": "at_zero", "algorithmic": "algorithmic"}
+        named |= {"sigma_min": "sigma_min", "even": "even"}
+        out = {k: np.asarray(getattr(self, a), dtype=float).tolist() for k, a in named.items()}
+        return out | dict(method=self.method, eps=self.eps, T=self.T, lam0=list(self.lam0))
 
 
 def algorithmic_singularities(

@@ -449,11 +449,11 @@ def _iterate(problem, solver, lam0, aug, h_size) -> dict:
     nan = jnp.nan
     extra = dict(
         min_measure=jnp.asarray(jnp.inf),
-        err_hist=jnp.full((L,), nan).at[:1].set(jnp.linalg.norm(y0 - target)),
-        meas_hist=jnp.full((L,), nan),
-        rcond_hist=jnp.full((L,), nan),
-        lam_hist=jnp.full((L, lam0.shape[0]), nan).at[:1].set(lam0[None]),
-        h_hist=jnp.full((L, h_size), nan),
+        error_history=jnp.full((L,), nan).at[:1].set(jnp.linalg.norm(y0 - target)),
+        measure_history=jnp.full((L,), nan),
+        rcond_history=jnp.full((L,), nan),
+        lam_history=jnp.full((L, lam0.shape[0]), nan).at[:1].set(lam0[None]),
+        augmenting_history=jnp.full((L, h_size), nan),
     )
 
     def direction(lam, y, J, e):
@@ -469,9 +469,9 @@ def _iterate(problem, solver, lam0, aug, h_size) -> dict:
         c = {name: before[name] for name in extra}
         c["min_measure"] = jnp.minimum(c["min_measure"], jnp.abs(res.measure))
         if L:
-            _record(c, k, meas_hist=res.measure, rcond_hist=res.rcond)
-            _record(c, k, **({"h_hist": aug(before["lam"])} if h_size else {}))
-            _record(c, after["k"], err_hist=after["err"], lam_hist=after["lam"])
+            _record(c, k, measure_history=res.measure, rcond_history=res.rcond)
+            _record(c, k, **({"augmenting_history": aug(before["lam"])} if h_size else {}))
+            _record(c, after["k"], error_history=after["err"], lam_history=after["lam"])
         return c
 
     return continuation(
@@ -501,8 +501,8 @@ def _outputs(problem, solver, c: dict, aug, h_size) -> dict:
     lam, target = c["lam"], problem.target
     final = solver.inverse(problem, lam, c["J"])
     if solver.history_length:
-        _record(c, c["k"], meas_hist=final.measure, rcond_hist=final.rcond)
-        _record(c, c["k"], **({"h_hist": aug(lam)} if h_size else {}))
+        _record(c, c["k"], measure_history=final.measure, rcond_history=final.rcond)
+        _record(c, c["k"], **({"augmenting_history": aug(lam)} if h_size else {}))
     y_check = verified_endpoint(problem, lam)
     verified_error = jnp.linalg.norm(y_check - target)
     integration_error = jnp.linalg.norm(y_check - c["y"])
@@ -522,11 +522,7 @@ def _outputs(problem, solver, c: dict, aug, h_size) -> dict:
         function_evaluations=c["evals"],
         verified_error=verified_error,
         integration_error=integration_error,
-        error_history=c["err_hist"],
-        measure_history=c["meas_hist"],
-        rcond_history=c["rcond_hist"],
-        lam_history=c["lam_hist"],
-        augmenting_history=c["h_hist"],
+        **{name: c[name] for name in HISTORIES},
     )
     if solver.record:
         t, q, u = trajectory(problem, lam)

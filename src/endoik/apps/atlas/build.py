@@ -178,22 +178,11 @@ def make_spec(
     ``car-chained``).
     """
     entry = system_entry(system)
-    integrator = str(integrator).strip().lower()
-    if integrator == "exact":
-        from ...model.exact import check_system
-
-        check_system(entry.system, "--integrator")
+    integrator = _integrator_name(entry, integrator)
     names = tuple(entry.state_names)
-    target = np.zeros(len(entry.output_names)) if target is None else target
-    target = as_vector(target, "target", len(entry.output_names))
-    if center is None:
-        center = target if len(target) == len(names) else np.zeros(len(names))
-    center = as_vector(center, "center", len(names))
-    if axes is None:
-        chained = entry.transform is None and entry.system.name.startswith("chained")
-        axes = (names[0], names[-1]) if chained else names[:2]
+    target, center = _target_and_center(entry, target, center)
     grid = Grid(
-        axes=tuple(axes),
+        axes=tuple(_default_axes(entry) if axes is None else axes),
         resolution=integer_at_least(resolution, "resolution", 1),
         extent=positive(extent, "extent"),
         center=tuple(float(v) for v in center),
@@ -210,12 +199,45 @@ def make_spec(
         chunk=chunk,
         integrator=integrator,
     )
-    if entry.transform is not None:  # every grid state must map to the solver's coordinates
-        n = grid.resolution
-        corners = spec.states(slice(0, n, max(1, n - 1)), slice(0, n, max(1, n - 1)))
-        to_solver(spec, corners.reshape(-1, len(names)), "center")
-        to_solver(spec, np.asarray(spec.target), "target")
+    if entry.transform is not None:
+        _check_transformable(spec)
     return spec
+
+
+def _integrator_name(entry, integrator) -> str:
+    """The integrator's name in lower case; ``exact`` only for a system it evaluates exactly."""
+    integrator = str(integrator).strip().lower()
+    if integrator == "exact":
+        from ...model.exact import check_system
+
+        check_system(entry.system, "--integrator")
+    return integrator
+
+
+def _target_and_center(entry, target, center) -> tuple[np.ndarray, np.ndarray]:
+    """The target (default: the origin) and the grid's centre (default: the target when the
+    output is the state, else the origin), checked against the system's sizes."""
+    n_states, n_outputs = len(entry.state_names), len(entry.output_names)
+    target = np.zeros(n_outputs) if target is None else target
+    target = as_vector(target, "target", n_outputs)
+    if center is None:
+        center = target if len(target) == n_states else np.zeros(n_states)
+    return target, as_vector(center, "center", n_states)
+
+
+def _default_axes(entry) -> tuple[str, str]:
+    """``q1``, ``q4`` (first and last state) of a chained form, else the first two states."""
+    names = tuple(entry.state_names)
+    chained = entry.transform is None and entry.system.name.startswith("chained")
+    return (names[0], names[-1]) if chained else names[:2]
+
+
+def _check_transformable(spec: AtlasSpec) -> None:
+    """Every grid state and the target must map to the solver's coordinates."""
+    n = spec.grid.resolution
+    corners = spec.states(slice(0, n, max(1, n - 1)), slice(0, n, max(1, n - 1)))
+    to_solver(spec, corners.reshape(-1, len(spec.state_names)), "center")
+    to_solver(spec, np.asarray(spec.target), "target")
 
 
 def to_solver(spec: AtlasSpec, states, name: str = "q0") -> np.ndarray:

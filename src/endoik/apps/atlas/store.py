@@ -252,19 +252,66 @@ def open_atlas(path):
 
 def _create(path: Path, spec: AtlasSpec) -> None:
     """Write the empty store into a temporary directory, then rename it into place."""
-    import dask.array as da
-    import xarray as xr
-
     from .build import basis_from_spec
 
     path.parent.mkdir(parents=True, exist_ok=True)
     temporary = path.with_name(f".{path.name}.{uuid.uuid4().hex}.partial")
+    bases = [basis_from_spec(s.basis) for s in spec.settings]
+    dataset, encoding = _empty_dataset(spec, bases)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # zarr warns that consolidated metadata is an extension
+            dataset.to_zarr(
+                str(temporary), mode="w-", compute=False, encoding=encoding, consolidated=True
+            )
+        os.rename(temporary, path)
+    except OSError as exc:
+        shutil.rmtree(temporary, ignore_errors=True)
+        if path.exists():  # another run created it first
+            return
+        raise InputError("out", "a writable path", f"{path} ({exc})") from None
+    finally:
+        shutil.rmtree(temporary, ignore_errors=True)
+
+
+def _empty_dataset(spec: AtlasSpec, bases) -> tuple:
+    """The dataset of an atlas with no point computed, and the zarr encoding of its variables."""
+    import xarray as xr
+
+    data, encoding = _empty_variables(spec, max(b.size for b in bases))
+    dataset = xr.Dataset(
+        data,
+        coords=_coordinates(spec, bases),
+        attrs={
+            "title": f"endoik convergence atlas of {spec.system}",
+            "endoik_atlas": spec.to_json(),
+            "endoik_atlas_format": spec.format,
+        },
+    )
+    _describe(dataset)
+    return dataset, encoding
+
+
+_FILLS = {
+    "status": (np.int8, NOT_COMPUTED),
+    "iterations": (np.int32, -1),
+    "function_evaluations": (np.int32, -1),
+    "refinements": (np.int8, -1),
+}
+"""Type and fill value of the integer quantities (the others: float, NaN)."""
+
+
+def _empty_variables(spec: AtlasSpec, p: int) -> tuple[dict, dict]:
+    """The data variables, lazy and filled with their "not computed" value, and their encoding.
+
+    Each variable is chunked by tiles; ``p`` is the largest number of coefficients.
+    """
+    import dask.array as da
+
     n = spec.grid.resolution
     n_set = len(spec.settings)
     tr, tc = spec.tile_shape
     tile_rows, tile_cols = spec.tiles_per_setting
-    bases = [basis_from_spec(s.basis) for s in spec.settings]
-    p = max(b.size for b in bases)
     x_name, y_name = spec.grid.axes
     grid_dims = ("setting", y_name, x_name)
 
@@ -273,12 +320,7 @@ def _create(path: Path, spec: AtlasSpec) -> None:
 
     data, encoding = {}, {}
     for name in QUANTITIES:
-        dtype, fill = {
-            "status": (np.int8, NOT_COMPUTED),
-            "iterations": (np.int32, -1),
-            "function_evaluations": (np.int32, -1),
-            "refinements": (np.int8, -1),
-        }.get(name, (np.float64, np.nan))
+        dtype, fill = _FILLS.get(name, (np.float64, np.nan))
         data[name] = (grid_dims, lazy((n_set, n, n), (1, tr, tc), dtype, fill))
         encoding[name] = {"fill_value": fill, **_codecs()}
     data["lam"] = (
@@ -291,7 +333,14 @@ def _create(path: Path, spec: AtlasSpec) -> None:
         lazy((n_set, tile_rows, tile_cols), (1, 1, 1), np.uint8, 0),
     )
     encoding["completed"] = {"fill_value": 0, **_codecs()}
+    return data, encoding
 
+
+def _coordinates(spec: AtlasSpec, bases) -> dict:
+    """The grid values of both axes and, per setting, its settings, λ0 and coefficient labels."""
+    n_set = len(spec.settings)
+    p = max(b.size for b in bases)
+    x_name, y_name = spec.grid.axes
     labels = np.full((n_set, p), "", dtype=object)
     lam0 = np.full((n_set, p), np.nan)
     for i, (s, b) in enumerate(zip(spec.settings, bases, strict=True)):
@@ -301,47 +350,29 @@ def _create(path: Path, spec: AtlasSpec) -> None:
     def per_setting(values):
         return ("setting", np.array(values, dtype=object if isinstance(values[0], str) else None))
 
-    ds = xr.Dataset(
-        data,
-        coords={
-            "setting": np.arange(n_set),
-            x_name: spec.axis_values(0),
-            y_name: spec.axis_values(1),
-            "coefficient": np.arange(p),
-            "inverse": per_setting([s.inverse for s in spec.settings]),
-            "gamma": per_setting([s.gamma for s in spec.settings]),
-            "eps": per_setting([s.eps for s in spec.settings]),
-            "basis": per_setting([s.basis for s in spec.settings]),
-            "step": per_setting([s.step for s in spec.settings]),
-            "measure_name": per_setting([measure_name(spec, i) for i in range(n_set)]),
-            "lam0": (("setting", "coefficient"), lam0),
-            "coefficient_label": (("setting", "coefficient"), labels),
-        },
-        attrs={
-            "title": f"endoik convergence atlas of {spec.system}",
-            "endoik_atlas": spec.to_json(),
-            "endoik_atlas_format": spec.format,
-        },
-    )
+    return {
+        "setting": np.arange(n_set),
+        x_name: spec.axis_values(0),
+        y_name: spec.axis_values(1),
+        "coefficient": np.arange(p),
+        "inverse": per_setting([s.inverse for s in spec.settings]),
+        "gamma": per_setting([s.gamma for s in spec.settings]),
+        "eps": per_setting([s.eps for s in spec.settings]),
+        "basis": per_setting([s.basis for s in spec.settings]),
+        "step": per_setting([s.step for s in spec.settings]),
+        "measure_name": per_setting([measure_name(spec, i) for i in range(n_set)]),
+        "lam0": (("setting", "coefficient"), lam0),
+        "coefficient_label": (("setting", "coefficient"), labels),
+    }
+
+
+def _describe(dataset) -> None:
+    """Attach the description of every variable and the meaning of the status codes."""
     for name, text in _DESCRIPTIONS.items():
-        ds[name].attrs["description"] = text
-    ds["status"].attrs["flag_values"] = [NOT_COMPUTED] + [
+        dataset[name].attrs["description"] = text
+    dataset["status"].attrs["flag_values"] = [NOT_COMPUTED] + [
         int(v) for v in Status if v.label != "running"
     ]
-    ds["status"].attrs["flag_meanings"] = "not_computed " + " ".join(
+    dataset["status"].attrs["flag_meanings"] = "not_computed " + " ".join(
         v.label for v in Status if v.label != "running"
     )
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # zarr warns that consolidated metadata is an extension
-            ds.to_zarr(
-                str(temporary), mode="w-", compute=False, encoding=encoding, consolidated=True
-            )
-        os.rename(temporary, path)
-    except OSError as exc:
-        shutil.rmtree(temporary, ignore_errors=True)
-        if path.exists():  # another run created it first
-            return
-        raise InputError("out", "a writable path", f"{path} ({exc})") from None
-    finally:
-        shutil.rmtree(temporary, ignore_errors=True)

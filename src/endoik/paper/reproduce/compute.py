@@ -95,76 +95,98 @@ def compute(steps: int = 100, *, run_study: bool = True, progress=None) -> Repro
     progress : callable, optional
         ``progress(stage, start=bool)`` at the start and end of each stage.
     """
-    from .. import singularities as sing
-    from .. import symbolic
+    from .. import singularities, symbolic  # noqa: F401  (loaded before any stage is timed)
 
     timings: dict = {}
     with _timed(timings, STAGES[0], progress):
         rows = run_experiment(steps=steps, solver=paper_solver())
-
     with _timed(timings, STAGES[1], progress):
-        derivation = symbolic.derive()
-        printed = symbolic.printed_entries_check()
-        sym_vs_num = _symbolic_vs_numerical(steps)
-        exact = _symbolic_residuals(derivation)
-
+        derived = _derivation(steps)
     with _timed(timings, STAGES[2], progress):
-        integrator = _rk4(steps)
-        formula = sing.algorithmic_singularities(method="formula", integrator=integrator)
-        numerical = sing.algorithmic_singularities(method="numerical", integrator=integrator)
-        interval = sing.small_determinant_interval(1e-6)
-        region = np.linspace(-0.05, 0.05, 2001)
-        coarse = np.linspace(-0.05, 0.05, 101)
-        max_region = dict(
-            formula=float(np.max(np.abs(sing.det_e_formula(region)))),
-            numerical=float(np.max(np.abs(sing.det_e_numerical(coarse, integrator=integrator)))),
-        )
-        family = _family_curves(formula.roots, integrator)
-        fine = sing.algorithmic_singularities(method="numerical", integrator=_rk4(2 * steps))
-        roots = _root_checks(formula, numerical, fine)
-
+        singular = _singularity_analysis(steps)
     with _timed(timings, STAGES[3], progress):
         pointwise = _pointwise_checks(steps)
-
     readings, cases, near, loops = (), [], [], []
     if run_study:
         with _timed(timings, STAGES[4], progress):
-            readings = study.readings(steps)
-            paper_runs = [c for r in readings for c in study.paper_cases(r)]
-            near_cases = [
-                study.Case(readings[0], f"{side} q01={d:g}", (d, 0.0, 0.0, q04))
-                for side, q04 in (("C", 10.0), ("G", -10.0))
-                for d in NEAR_OFFSETS
-            ]
-            loop_cases = [
-                study.Case(
-                    r, "A loop", initial_state("A"), (*LOOP_VIA, LOOP_VIA[0]), home_last=True
-                )
-                for r in _loop_readings(steps)
-            ]
-            results = study.run_cases(paper_runs + near_cases + loop_cases)
-            n1, n2 = len(paper_runs), len(paper_runs) + len(near_cases)
-            cases, near, loops = results[:n1], results[n1:n2], results[n2:]
-
+            readings, cases, near, loops = _iteration_study(steps)
     return Reproduction(
         steps=steps,
         rows=rows,
-        derivation=derivation,
-        printed_entries=printed,
-        symbolic_vs_numerical=sym_vs_num,
-        singular_formula=formula,
-        singular_numerical=numerical,
-        small_interval=interval,
-        max_det_region=max_region,
-        family=family,
+        derivation=derived["derivation"],
+        printed_entries=derived["printed"],
+        symbolic_vs_numerical=derived["sym_vs_num"],
+        singular_formula=singular["formula"],
+        singular_numerical=singular["numerical"],
+        small_interval=singular["interval"],
+        max_det_region=singular["max_region"],
+        family=singular["family"],
         pointwise=pointwise,
         study_cases=cases,
         study_readings=readings,
         near_points=near,
         loops=loops,
-        checks=dict(symbolic_residuals=exact, roots=roots),
+        checks=dict(symbolic_residuals=derived["exact"], roots=singular["roots"]),
         timings=timings,
     )
+
+
+def _derivation(steps: int) -> dict:
+    """The symbolic derivation, its printed entries, and its checks against the solver."""
+    from .. import symbolic
+
+    derivation = symbolic.derive()
+    return dict(
+        derivation=derivation,
+        printed=symbolic.printed_entries_check(),
+        sym_vs_num=_symbolic_vs_numerical(steps),
+        exact=_symbolic_residuals(derivation),
+    )
+
+
+def _singularity_analysis(steps: int) -> dict:
+    """The zeros of det E by the formula and from the solver, and det E near and along them."""
+    from .. import singularities as sing
+
+    integrator = _rk4(steps)
+    formula = sing.algorithmic_singularities(method="formula", integrator=integrator)
+    numerical = sing.algorithmic_singularities(method="numerical", integrator=integrator)
+    interval = sing.small_determinant_interval(1e-6)
+    region = np.linspace(-0.05, 0.05, 2001)
+    coarse = np.linspace(-0.05, 0.05, 101)
+    max_region = dict(
+        formula=float(np.max(np.abs(sing.det_e_formula(region)))),
+        numerical=float(np.max(np.abs(sing.det_e_numerical(coarse, integrator=integrator)))),
+    )
+    family = _family_curves(formula.roots, integrator)
+    fine = sing.algorithmic_singularities(method="numerical", integrator=_rk4(2 * steps))
+    return dict(
+        formula=formula,
+        numerical=numerical,
+        interval=interval,
+        max_region=max_region,
+        family=family,
+        roots=_root_checks(formula, numerical, fine),
+    )
+
+
+def _iteration_study(steps: int) -> tuple:
+    """``(readings, cases, near, loops)``: the paper's points under every reading, the points
+    near C and G, and the repeatability loops from A."""
+    readings = study.readings(steps)
+    paper_runs = [c for r in readings for c in study.paper_cases(r)]
+    near_cases = [
+        study.Case(readings[0], f"{side} q01={d:g}", (d, 0.0, 0.0, q04))
+        for side, q04 in (("C", 10.0), ("G", -10.0))
+        for d in NEAR_OFFSETS
+    ]
+    loop_cases = [
+        study.Case(r, "A loop", initial_state("A"), (*LOOP_VIA, LOOP_VIA[0]), home_last=True)
+        for r in _loop_readings(steps)
+    ]
+    results = study.run_cases(paper_runs + near_cases + loop_cases)
+    n1, n2 = len(paper_runs), len(paper_runs) + len(near_cases)
+    return readings, results[:n1], results[n1:n2], results[n2:]
 
 
 def _rk4(steps):
@@ -300,27 +322,64 @@ def _pointwise_checks(steps: int) -> dict:
     norms and condition numbers, and the differences ``‖J_N − J_2N‖₂``,
     ``‖E_N − E_2N‖₂`` between RK4 with ``N`` and ``2N`` steps.
     """
-    import jax
     import jax.numpy as jnp
 
     from ...inverses.augmenting import CoefficientScaling
-    from ...inverses.right import ClosedFormExtendedInverse, ExtendedInverse, Pseudoinverse
     from ...model.bases import FourierBasis
-    from ...model.kinematics import endpoint_and_jacobian
     from ...solving.problem import Problem
-    from ..singularities import _chained, h_invariant_family
+    from ..singularities import _chained
 
     basis = FourierBasis((1, 2), 1.0)
     H = CoefficientScaling.paper(basis, 4, PAPER_EPS)
     problem = Problem.create(_chained(), initial_state("A"), basis=basis, integrator=_rk4(steps))
     finer = Problem.create(_chained(), initial_state("A"), basis=basis, integrator=_rk4(2 * steps))
+    lams = _pointwise_configurations()
+    checks = _pointwise_measures(problem, finer, H)
+    raw = [checks(jnp.asarray(l)) for l in lams]
+    paper_route = [
+        _paper_route(
+            problem,
+            lams[i],
+            np.asarray(raw[i]["J"]),
+            np.asarray(raw[i]["F"]),
+            np.asarray(raw[i]["J_fine"]),
+            steps,
+        )
+        for i in (0, *range(3, len(lams)))
+    ]
+    out = [{k: float(v) for k, v in x.items() if k not in ("J", "F", "J_fine")} for x in raw]
+    return dict(
+        lam0=out[0],
+        u1_zero=out[1],
+        lam10_zero_on_family=out[2],
+        random=out[3:],
+        paper_route={
+            k: max(x[k] for x in paper_route)
+            for k in ("max_rel_E", "max_rel_J", "error_E", "error_J")
+        },
+    )
+
+
+def _pointwise_configurations() -> np.ndarray:
+    """The paper's λ0, λ0 with ``u1 = 0``, the family's point at ``λ10 = 0``, five random λ."""
+    from ..singularities import h_invariant_family
+
     lam0 = np.array(PAPER_LAM0)
     u1_zero = lam0.copy()
     u1_zero[:3] = 0.0
     at_zero = h_invariant_family([0.0])[0]
     rng = np.random.default_rng(1)
     random = rng.normal(size=(5, 8))
-    lams = np.vstack([lam0, u1_zero, at_zero, random])
+    return np.vstack([lam0, u1_zero, at_zero, random])
+
+
+def _pointwise_measures(problem, finer, H):
+    """The compiled ``λ -> {name: value}`` of the pointwise checks (``finer``: 2N RK4 steps)."""
+    import jax
+    import jax.numpy as jnp
+
+    from ...inverses.right import ClosedFormExtendedInverse, ExtendedInverse, Pseudoinverse
+    from ...model.kinematics import endpoint_and_jacobian
 
     def norm(A):
         return jnp.linalg.norm(A, 2)
@@ -357,29 +416,7 @@ def _pointwise_checks(steps: int) -> dict:
             dE=norm((J - J2) @ F),
         )
 
-    raw = [checks(jnp.asarray(l)) for l in lams]
-    paper_route = [
-        _paper_route(
-            problem,
-            lams[i],
-            np.asarray(raw[i]["J"]),
-            np.asarray(raw[i]["F"]),
-            np.asarray(raw[i]["J_fine"]),
-            steps,
-        )
-        for i in (0, *range(3, len(lams)))
-    ]
-    out = [{k: float(v) for k, v in x.items() if k not in ("J", "F", "J_fine")} for x in raw]
-    return dict(
-        lam0=out[0],
-        u1_zero=out[1],
-        lam10_zero_on_family=out[2],
-        random=out[3:],
-        paper_route={
-            k: max(x[k] for x in paper_route)
-            for k in ("max_rel_E", "max_rel_J", "error_E", "error_J")
-        },
-    )
+    return checks
 
 
 def _paper_route(problem, lam, J, F, J_fine, steps) -> dict:
