@@ -45,8 +45,9 @@ bench-peers: $(STAMP)
 bench-atlas: $(STAMP)
 	$(PY) benchmarks/bench_atlas.py
 
-## Constrained planning: the six scenes, perturbed starts, the parking-slot study.
+## Constrained planning: the six scenes, perturbed starts, the parking-slot study, the peers.
 bench-plan: $(STAMP)
+	$(PY) -m pip install --quiet -e ".[planning,peers]"
 	$(PY) benchmarks/bench_plan.py
 
 clean:

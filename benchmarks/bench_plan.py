@@ -1,7 +1,8 @@
 """Planning benchmark (``make bench-plan``): the six built-in scenes, perturbed starts, tight slots.
 
-    python benchmarks/bench_plan.py [--starts 20] [--out benchmarks]
-        [--methods stacked,penalty,priority] [--peers casadi] [--slots 1.6,1.5,...]
+    python benchmarks/bench_plan.py [--starts 20] [--out benchmarks] [--scenes a,b]
+        [--methods stacked,penalty,priority] [--peers casadi,ompl] [--ompl-time 20]
+        [--slots 1.6,1.5,...] [--no-picture]
 
 For every built-in scene:
 
@@ -18,10 +19,17 @@ the shortest slot parked in is reported as a multiple of the car length.
 
 Success is always the independent checker's verdict (``converged``:
 re-integrated with DOP853, every bound within 1e-6, no penetration, goal
-within the scene's tolerance).  ``--peers casadi`` (the default) adds CasADi + IPOPT
-(``benchmarks/plan_peers.py``) from the nominal start, judged by the same checker.
+within the scene's tolerance).  ``--peers`` (default ``casadi,ompl``) adds, from
+the nominal start and judged by the same checker:
 
-Writes ``plan_results.json`` and ``plan.png`` into ``--out``.
+* ``casadi-ipopt``: CasADi + IPOPT, direct multiple shooting (``benchmarks/plan_peers.py``);
+* ``ompl-RRT``: OMPL's kinodynamic RRT on the scene's ODE with a goal region
+  shrunk towards the scene's tolerance, ``--ompl-time`` seconds per scene;
+* ``ompl-AORRTC+ReedsShepp`` (car scenes only): OMPL's AORRTC on Reeds–Shepp
+  curves, turned into the car's controls (``benchmarks/plan_ompl.py``).
+
+An empty ``--methods`` or ``--peers`` runs none of them.  Writes
+``plan_results.json`` and (unless ``--no-picture``) ``plan.png`` into ``--out``.
 """
 
 from __future__ import annotations
@@ -135,7 +143,9 @@ def main(argv=None):
     ap.add_argument("--methods", default="stacked,penalty,priority")
     ap.add_argument("--scenes", default="")
     ap.add_argument("--slots", default="1.6,1.5,1.4,1.35,1.3,1.25,1.2,1.15,1.1")
-    ap.add_argument("--peers", default="casadi", help="casadi, or empty for none")
+    ap.add_argument("--peers", default="casadi,ompl", help="casadi, ompl, or empty for none")
+    ap.add_argument("--ompl-time", type=float, default=20.0, help="OMPL's seconds per scene")
+    ap.add_argument("--no-picture", action="store_true")
     args = ap.parse_args(argv)
 
     from endoik.apps.planning import DEFAULT_METHOD, builtin_names, load_scene, plan
@@ -143,13 +153,20 @@ def main(argv=None):
 
     enable_x64()
     names = args.scenes.split(",") if args.scenes else list(builtin_names())
-    methods = args.methods.split(",")
+    methods = [m for m in args.methods.split(",") if m]
     results = dict(machine=machine(), default_method=DEFAULT_METHOD, scenes={})
     peers = []
-    if "casadi" in args.peers:
+    chosen = args.peers.split(",")
+    if "casadi" in chosen:
         from plan_peers import casadi_plan
 
         peers.append(("casadi-ipopt", casadi_plan))
+    if "ompl" in chosen:
+        from plan_ompl import ompl_control_plan, ompl_reeds_shepp_plan
+
+        t = args.ompl_time
+        peers.append(("ompl-RRT", lambda s: ompl_control_plan(s, "RRT", t)))
+        peers.append(("ompl-AORRTC+ReedsShepp", lambda s: ompl_reeds_shepp_plan(s, "AORRTC", t)))
     for name in names:
         scene = load_scene(name)
         entry = dict(methods={}, perturbed={}, peers={})
@@ -174,8 +191,10 @@ def main(argv=None):
         )
         print(name, "perturbed", {k: v for k, v in entry["perturbed"].items()}, flush=True)
         for label, fn in peers:
-            entry["peers"][label] = fn(scene)
-            print(name, label, entry["peers"][label], flush=True)
+            row = fn(scene)
+            if row is not None:  # None: the peer does not model this vehicle
+                entry["peers"][label] = row
+                print(name, label, row, flush=True)
         results["scenes"][name] = entry
     if "parallel-parking" in names and args.slots:
         ratios = [float(r) for r in args.slots.split(",")]
@@ -183,8 +202,10 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "plan_results.json").write_text(json.dumps(results, indent=2))
-    picture(results, out / "plan.png")
-    print(f"wrote {out / 'plan_results.json'} and {out / 'plan.png'}")
+    print(f"wrote {out / 'plan_results.json'}")
+    if not args.no_picture:
+        picture(results, out / "plan.png")
+        print(f"wrote {out / 'plan.png'}")
 
 
 if __name__ == "__main__":

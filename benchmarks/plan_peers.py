@@ -38,6 +38,11 @@ class PiecewiseConstant(Basis):
     def function_norms_squared(self, count):
         return np.full(count, self.T / self.N)
 
+    @property
+    def breakpoints(self):
+        """Where the controls switch: the checker integrates between them."""
+        return self.T * np.arange(1, self.N) / self.N
+
 
 def _discs(vehicle):
     """Per body: (local centres, radius) of three covering discs (or the disc itself)."""

@@ -301,3 +301,122 @@ def test_plan_writes_its_picture_and_animation(tmp_path, capsys):
     assert png.read_bytes()[:4] == b"\x89PNG" and gif.read_bytes()[:3] == b"GIF"
     code, _, err = run(["plan", "corridor", "--plot", str(tmp_path / "plan.txt")], capsys)
     assert code == 2 and "--plot" in err
+
+
+# -- the planner's numerics ---------------------------------------------------------------
+
+
+def _problem(tmp_path, text=None):
+    from endoik.apps.planning import planner
+
+    scene = load_scene(_write(tmp_path, _valid(SCENE) if text is None else text))
+    basis = planner.make_basis(scene)
+    return scene, basis, planner.make_problem(scene, basis), planner.constraints_of(scene)
+
+
+def test_the_clearance_jacobian_through_the_states_is_plain_autodiff(tmp_path):
+    import jax
+
+    from endoik.apps.planning.constraints import Constraints
+
+    scene, basis, problem, cons = _problem(tmp_path)
+    lam = jnp.asarray(np.random.default_rng(1).normal(0.0, 0.1, basis.size))
+    fast = jax.jacfwd(lambda x: cons.stacked_error(problem, x, 10.0, 0.5, 0.3))(lam)
+    plain = Constraints._clearances_jvp
+    try:
+        Constraints._clearances_jvp = Constraints._clearances
+        slow = jax.jacfwd(lambda x: cons.stacked_error(problem, x, 10.0, 0.5, 0.3))(lam)
+    finally:
+        Constraints._clearances_jvp = plain
+    assert np.any(np.asarray(fast) != 0)
+    np.testing.assert_allclose(np.asarray(fast), np.asarray(slow), rtol=1e-12, atol=1e-12)
+
+
+def test_shrinking_scales_polygons_and_discs_not_half_planes():
+    rect = geo.Rectangle(2.0, 1.0, 0.0)  # spans [0, 2] x [-0.5, 0.5] at the origin
+    box = geo.box((4.0, 0.0), (2.0, 2.0))  # its near edge at x = 3
+    circle = geo.Circle((0.0, 3.0), 1.0)
+    half = geo.HalfPlane((0.0, 1.0), -2.0)
+    pose = jnp.zeros(3)
+    assert float(geo.clearance(rect, pose, box, 0.5)[0]) == pytest.approx(1.5)
+    assert float(geo.clearance(rect, pose, circle, 0.5)[0]) == pytest.approx(2.0)
+    assert float(geo.clearance(rect, pose, half, 0.5)[0]) == pytest.approx(1.5)
+    discs = geo.Discs(0.5)
+    assert float(geo.clearance(discs, pose, box, 0.5)[0]) == pytest.approx(3.0)
+
+
+def test_a_batch_stops_at_the_first_start_that_reaches(tmp_path):
+    from endoik.apps.planning import planner
+    from endoik.apps.planning.methods import REACHED, RUNNING, iterate
+
+    scene, basis, problem, cons = _problem(tmp_path)
+    guesses = planner.initial_guesses(scene, basis, 3)
+    assert np.array_equal(guesses[0], planner.initial_guess(scene, basis))
+    assert np.array_equal(guesses, planner.initial_guesses(scene, basis, 3))  # seeded
+    lam, code, k, _, _ = iterate(problem, cons, guesses, "stacked", 1e-4, 300, relax=2.0)
+    assert lam.shape == guesses.shape and np.all(code == REACHED)
+    lam, code, k, _, _ = iterate(
+        problem, cons, guesses, "stacked", 1e-4, 300, relax=2.0, first=True
+    )
+    assert np.any(code == REACHED) and np.all((code == REACHED) | (code == RUNNING))
+    assert np.all(k == k.max())  # one loop: every start made the same number of steps
+
+
+def test_the_planner_keys_of_a_scene(tmp_path):
+    scene = load_scene(_write(tmp_path, "weight = 2.5\nstarts = 4\n" + _valid(SCENE)))
+    assert (scene.weight, scene.starts) == (2.5, 4)
+    assert load_scene(_write(tmp_path, _valid(SCENE))).starts == 1
+    for bad in ("weight = 0.0", "starts = 0", "starts = 1.5"):
+        with pytest.raises(InputError):
+            load_scene(_write(tmp_path, bad + "\n" + _valid(SCENE)))
+
+
+# -- the checker on piecewise-constant controls and headings ---------------------------------
+
+
+class _Pieces(FourierBasis.__mro__[1]):
+    """Controls held on intervals of the given durations (as a peer's zero-order hold)."""
+
+    def __init__(self, n_inputs, durations):
+        d = np.asarray(durations, dtype=float)
+        object.__setattr__(self, "sizes", (len(d),) * n_inputs)
+        object.__setattr__(self, "T", float(d.sum()))
+        object.__setattr__(self, "edges", np.concatenate([[0.0], np.cumsum(d)]))
+        self.__post_init__()
+
+    def functions(self, t, count):
+        k = np.clip(
+            np.searchsorted(self.edges, np.asarray(t, float), side="right") - 1, 0, count - 1
+        )
+        return (k[..., None] == np.arange(count)).astype(float)
+
+    def function_norms_squared(self, count):
+        return np.diff(self.edges)[:count]
+
+    @property
+    def breakpoints(self):
+        return self.edges[1:-1]
+
+
+def test_a_short_control_piece_is_not_stepped_over_and_headings_wrap(tmp_path):
+    # A unicycle stands still, then drives 200 m/s for 5 ms: exactly 1 m; then turns by 2π.
+    text = """
+system = "unicycle"
+T = 2.0
+start = [0.0, 0.0, 0.0]
+goal = [1.0, 0.0, 0.0]
+[footprint]
+radius = 0.3
+"""
+    scene = load_scene(_write(tmp_path, text))
+    basis = _Pieces(2, [0.995, 0.005, 1.0])
+    assert basis.T == scene.T
+    v, w = [0.0, 200.0, 0.0], [0.0, 0.0, 2.0 * np.pi]
+    result = check(scene, basis, np.array(v + w), 100)
+    # Piece by piece the jumps cost nothing (integrated across them: errors near 1e-9).
+    assert result.q[-1] == pytest.approx([1.0, 0.0, 2.0 * np.pi], abs=1e-12)
+    assert result.goal_error < 1e-12  # the end heading 2π is the goal's, 0, modulo 2π
+    assert result.verdict == "converged"
+    turned = text.replace("[1.0, 0.0, 0.0]", "[1.0, 0.0, 3.0]")
+    moved = load_scene(_write(tmp_path, turned, "b.toml"))
+    assert check(moved, basis, np.array(v + w), 100).goal_error == pytest.approx(3.0, rel=1e-8)

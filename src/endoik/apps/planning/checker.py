@@ -2,8 +2,10 @@
 
 Nothing here shares code with the planner's integration or geometry: the
 state equations are integrated again from ``λ`` with SciPy's DOP853
-(``rtol = atol = 1e-10``), sampled at ``max(1000, 10 × steps + 1)`` instants,
-and every sample is checked against
+(``rtol = atol = 1e-10``; piece by piece between the ``breakpoints`` of a
+basis whose functions jump, such as the peers' piecewise-constant controls),
+sampled at ``max(1000, 10 × steps + 1)`` instants, and every sample is
+checked against
 
 * every bound, in the bound's units (inputs from ``u(t) = P(t) λ`` directly);
 * the exact footprint–obstacle geometry with shapely: the clearance is the
@@ -13,7 +15,8 @@ and every sample is checked against
   half-planes).
 
 :func:`check` returns a :class:`Check` whose ``verdict`` is ``converged``
-(goal within ``tol``, every bound within ``BOUND_TOL``, no penetration),
+(goal within ``tol``, headings compared modulo 2π, every bound within
+``BOUND_TOL``, no penetration),
 ``infeasible`` (goal reached, a constraint broken: ``worst`` names it) or
 ``not_reached``.
 """
@@ -83,29 +86,42 @@ def integrate(system, basis, q0, lam, samples: int):
     lam = np.asarray(lam, dtype=float)
     G = jax.jit(system.vector_fields)
 
-    def rhs(t, q):
-        u = basis.matrix(np.array(t, dtype=float)) @ lam
+    def rhs(t, q, last):
+        # Within a piece [a, b), the controls of the piece: at b, those just before it.
+        u = basis.matrix(np.array(min(t, last), dtype=float)) @ lam
         return np.asarray(G(q)) @ u
 
     t = np.linspace(0.0, basis.T, samples)
+    nan = np.full((samples, len(q0)), np.nan)
     if not np.all(np.isfinite(lam)):
-        return t, np.full((samples, len(q0)), np.nan), np.full((samples, basis.n_inputs), np.nan)
-    with np.errstate(all="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # a blow-up ends as NaN samples
-        sol = solve_ivp(
-            rhs,
-            (0.0, basis.T),
-            np.asarray(q0, dtype=float),
-            method="DOP853",
-            t_eval=t,
-            rtol=1e-10,
-            atol=1e-10,
-        )
-    if not sol.success or sol.y.shape[1] != samples:
-        q = np.full((samples, len(q0)), np.nan)
-    else:
-        q = sol.y.T
-    return t, q, basis.matrix(t) @ lam
+        return t, nan, np.full((samples, basis.n_inputs), np.nan)
+    # A basis whose functions jump (piecewise-constant controls) is integrated one
+    # piece at a time, so that no short piece is stepped over.
+    breaks = np.clip(np.asarray(getattr(basis, "breakpoints", ()), dtype=float), 0.0, basis.T)
+    edges = np.unique(np.concatenate([[0.0], breaks, [basis.T]]))
+    q, rows = np.asarray(q0, dtype=float), []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        inside = t[(t >= a) & ((t < b) | (b == basis.T))]
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a blow-up ends as NaN samples
+            last = np.nextafter(b, a) if b < basis.T else b
+            sol = solve_ivp(rhs, (a, b), q, method="DOP853", rtol=1e-10, atol=1e-10,
+                            t_eval=inside, dense_output=True, args=(last,))  # fmt: skip
+        if not sol.success or sol.y.shape[1] != inside.size:
+            return t, nan, basis.matrix(t) @ lam
+        rows.append(sol.y.T)
+        q = sol.sol(b)
+    return t, np.concatenate(rows), basis.matrix(t) @ lam
+
+
+def goal_offset(system, q, goal) -> np.ndarray:
+    """``k(q) − y_d`` with the headings (outputs named ``theta…``) wrapped to ``[−π, π)``:
+    a pose reached with a heading 2π away is reached."""
+    d = np.asarray(system.output(q), dtype=float) - np.asarray(goal, dtype=float)
+    for i, name in enumerate(system.output_names):
+        if name.startswith("theta"):
+            d[i] = (d[i] + np.pi) % (2.0 * np.pi) - np.pi
+    return d
 
 
 def path_length(q) -> float:
@@ -183,7 +199,7 @@ def check(scene, basis, lam, steps: int, tol: float | None = None) -> Check:
     t, q, u = integrate(s, basis, scene.start, lam, samples)
     if not np.all(np.isfinite(q)):
         return Check("not_reached", float("inf"), {}, float("nan"), "integration", t, q, u, 0.0, 0)
-    goal_error = float(np.linalg.norm(np.asarray(s.output(q[-1])) - scene.goal))
+    goal_error = float(np.linalg.norm(goal_offset(s, q[-1], scene.goal)))
     derived = np.asarray(vehicle.derived(q)) if vehicle.derived_names else np.zeros((samples, 0))
     viol = {}
     for name, (lo, hi) in scene.bounds.items():

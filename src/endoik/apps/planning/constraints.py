@@ -99,10 +99,12 @@ class Constraints:
         x = values[:, idx]
         return jnp.concatenate([jnp.maximum(lo - x, 0.0), jnp.maximum(x - hi, 0.0)], axis=1)
 
-    def violations(self, problem, lam, relax=0.0):
+    def violations(self, problem, lam, relax=0.0, shrink=0.0):
         """Violations on the grid: ``(inputs, states, collision)``, each ``(points, k)``, ≥ 0.
 
-        Also returns the grid ``t`` and the states ``q`` on it.
+        Also returns the grid ``t`` and the states ``q`` on it.  ``shrink`` in
+        ``[0, 1)`` is a second relaxation: every polygon and disc obstacle is
+        scaled by ``1 − shrink`` about its centre (half-planes are not).
         """
         integ = problem.integrator
         t, q, _ = integ.trajectory(problem.system, problem.basis, problem.q0, lam)
@@ -118,27 +120,50 @@ class Constraints:
             axis=1,
         )
         margin = self.margin - relax * self.relax_length
-        v_col = jax.vmap(lambda x: self._collision(x, margin))(q)
+        scale = 1.0 - jnp.asarray(shrink, dtype=jnp.float64)
+        v_col = jnp.maximum(margin - jax.vmap(self._clearances_jvp, (0, None))(q, scale), 0.0)
         return t, q, (v_in, v_st, v_col)
 
-    def _collision(self, q, margin):
+    def _clearances(self, q, scale=1.0):
+        """Every body's clearance from every obstacle (scaled by ``scale``) at one state ``q``."""
         poses = self.vehicle.poses(q)
         parts = [
-            margin - clearance(body, poses[b], obs)
+            clearance(body, poses[b], obs, scale)
             for b, body in enumerate(self.vehicle.bodies)
             for obs in self.obstacles
         ]
         if not parts:
             return jnp.zeros(0)
-        return jnp.maximum(jnp.concatenate(parts), 0.0)
+        return jnp.concatenate(parts)
+
+    def _clearances_jvp(self, q, scale):
+        """:meth:`_clearances` whose derivative is taken with respect to ``q`` once.
+
+        The planner differentiates the residual in the direction of every
+        coefficient of ``λ`` (one tangent each); here the clearances' Jacobian
+        with respect to the few states is formed once per grid point and the
+        tangents only multiply it, which is the same derivative at a fraction
+        of the cost (the clearances dominate the cost of a step otherwise).
+        """
+
+        @jax.custom_jvp
+        def f(x, s):
+            return self._clearances(x, s)
+
+        @f.defjvp
+        def f_jvp(primals, tangents):  # the scale is never differentiated
+            (x, s), (dx, _) = primals, tangents
+            return self._clearances(x, s), jax.jacfwd(self._clearances)(x, s) @ dx
+
+        return f(q, scale)
 
     def goal_error(self, problem, q_final):
         return problem.system.output(q_final) - problem.target
 
-    def stacked_error(self, problem, lam, weight=None, relax=0.0):
+    def stacked_error(self, problem, lam, weight=None, relax=0.0, shrink=0.0):
         """The goal error stacked with ``√(w h)``-weighted violations on the grid."""
         weight = self.weight if weight is None else weight
-        t, q, (v_in, v_st, v_col) = self.violations(problem, lam, relax)
+        t, q, (v_in, v_st, v_col) = self.violations(problem, lam, relax, shrink)
         h = problem.basis.T / (t.shape[0] - 1)
         w = jnp.sqrt(weight * h)
         win = jnp.sqrt(weight * h / self.input_refine)
@@ -151,10 +176,10 @@ class Constraints:
             ]
         )
 
-    def extended_error(self, problem, lam, weight=None, relax=0.0):
+    def extended_error(self, problem, lam, weight=None, relax=0.0, shrink=0.0):
         """``K̃(λ) − (y_d, 0)`` with ``z_c(T) = w ∫ Σ max(0, g_c)² dt`` (Janiak & Tchoń)."""
         weight = self.weight if weight is None else weight
-        t, q, parts = self.violations(problem, lam, relax)
+        t, q, parts = self.violations(problem, lam, relax, shrink)
         z = []
         for part in parts:
             pen = jnp.sum(part**2, axis=1)

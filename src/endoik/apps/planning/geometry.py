@@ -170,18 +170,26 @@ def _point_rect_sdf(p_local, rect: Rectangle):
     return outside + jnp.minimum(jnp.max(d), 0.0)
 
 
-def clearance(body, pose, obstacle):
+def _scaled(points: np.ndarray, scale):
+    """The polygon's vertices scaled by ``scale`` about their mean."""
+    c = points.mean(axis=0)
+    return jnp.asarray(c) + scale * jnp.asarray(points - c)
+
+
+def clearance(body, pose, obstacle, scale=1.0):
     """Signed clearance of ``body`` (Rectangle or Discs) at ``pose = (x, y, θ)`` from ``obstacle``.
 
-    Returns an array: one value for a rectangle, one per disc for discs.
+    ``scale`` shrinks a polygon (about its vertices' mean) or a disc (its
+    radius); a half-plane is not scaled.  Returns an array: one value for a
+    rectangle, one per disc for discs.
     """
     if isinstance(body, Rectangle):
         if isinstance(obstacle, Polygon):
-            return _sat_clearance(_rect_corners(body, pose), jnp.asarray(obstacle.array))[None]
+            return _sat_clearance(_rect_corners(body, pose), _scaled(obstacle.array, scale))[None]
         if isinstance(obstacle, Circle):
             R = rotation(pose[2])
             local = R.T @ (jnp.asarray(obstacle.center) - pose[:2])
-            return (_point_rect_sdf(local, body) - obstacle.radius)[None]
+            return (_point_rect_sdf(local, body) - scale * obstacle.radius)[None]
         if isinstance(obstacle, HalfPlane):
             corners = _rect_corners(body, pose)
             return jnp.min(corners @ jnp.asarray(obstacle.normal) - obstacle.offset)[None]
@@ -189,10 +197,12 @@ def clearance(body, pose, obstacle):
         c = _disc_centers(body, pose)
         if isinstance(obstacle, Polygon):
             N, b = polygon_halfplanes(obstacle.array)
-            return jnp.max(c @ jnp.asarray(N).T - jnp.asarray(b), axis=1) - body.radius
+            m = N @ obstacle.array.mean(axis=0)  # the normals keep; the offsets scale about m
+            b = jnp.asarray(m) + scale * jnp.asarray(b - m)
+            return jnp.max(c @ jnp.asarray(N).T - b, axis=1) - body.radius
         if isinstance(obstacle, Circle):
             gap = jnp.sqrt(jnp.sum((c - jnp.asarray(obstacle.center)) ** 2, axis=1) + 1e-18)
-            return gap - obstacle.radius - body.radius
+            return gap - scale * obstacle.radius - body.radius
         if isinstance(obstacle, HalfPlane):
             return c @ jnp.asarray(obstacle.normal) - obstacle.offset - body.radius
     raise TypeError(f"no clearance for {type(body).__name__} and {type(obstacle).__name__}")

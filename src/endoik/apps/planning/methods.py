@@ -42,47 +42,77 @@ LABELS = {
 
 
 def iterate(
-    problem, constraints, lam0, method: str, tol: float, max_iter: int, weight=None, relax=0.0
+    problem,
+    constraints,
+    lam0,
+    method: str,
+    tol: float,
+    max_iter: int,
+    weight=None,
+    relax=0.0,
+    shrink=0.0,
+    first: bool = False,
 ):
     """Run one method from ``lam0``: ``(λ, code, iterations, goal error, violation sum)``.
 
-    ``lam0`` may carry a leading batch axis (several starts at once, ``vmap``).
+    ``relax`` and ``shrink`` are the relaxations of :meth:`Constraints.violations`.
+    ``lam0`` may carry a leading batch axis (several starts at once, ``vmap``ed
+    steps in one loop); with ``first`` the loop stops as soon as one of them
+    reaches, leaving the others ``running``.
     """
     weight = jnp.asarray(constraints.weight if weight is None else weight, dtype=jnp.float64)
     relax = jnp.asarray(relax, dtype=jnp.float64)
+    shrink = jnp.asarray(shrink, dtype=jnp.float64)
     lam0 = jnp.asarray(lam0, dtype=jnp.float64)
     if lam0.ndim == 2:
-        out = _iterate_batch(problem, constraints, lam0, method, tol, max_iter, weight, relax)
+        out = _iterate_batch(
+            problem, constraints, lam0, method, tol, max_iter, weight, relax, shrink, bool(first)
+        )
     else:
-        out = _iterate(problem, constraints, lam0, method, tol, max_iter, weight, relax)
+        out = _iterate(problem, constraints, lam0, method, tol, max_iter, weight, relax, shrink)
     return jax.tree_util.tree_map(np.asarray, out)
 
 
-@functools.partial(jax.jit, static_argnums=(1, 3))
-def _iterate_batch(problem, constraints, lam0, method, tol, max_iter, weight, relax):
-    return jax.vmap(
-        lambda lam: _run(problem, constraints, lam, method, tol, max_iter, weight, relax)
-    )(lam0)
+@functools.partial(jax.jit, static_argnums=(1, 3, 9))
+def _iterate_batch(problem, constraints, lam0, method, tol, max_iter, weight, relax, shrink, first):
+    init, body = _loop(problem, constraints, method, tol, max_iter, weight, relax, shrink)
+
+    def cond(c):
+        running = jnp.any(c["code"] == RUNNING)
+        return running & ~jnp.any(c["code"] == REACHED) if first else running
+
+    def step(c):  # every start steps; those that have stopped keep their state
+        new = jax.vmap(body)(c)
+        keep = c["code"] == RUNNING
+        return jax.tree_util.tree_map(
+            lambda a, b: jnp.where(keep.reshape(keep.shape + (1,) * (a.ndim - 1)), a, b), new, c
+        )
+
+    c = jax.lax.while_loop(cond, step, jax.vmap(init)(lam0))
+    return c["lam"], c["code"], c["k"], c["goal"], c["viol"]
 
 
 @functools.partial(jax.jit, static_argnums=(1, 3))
-def _iterate(problem, constraints, lam0, method, tol, max_iter, weight, relax):
-    return _run(problem, constraints, lam0, method, tol, max_iter, weight, relax)
+def _iterate(problem, constraints, lam0, method, tol, max_iter, weight, relax, shrink):
+    init, body = _loop(problem, constraints, method, tol, max_iter, weight, relax, shrink)
+    c = jax.lax.while_loop(lambda c: c["code"] == RUNNING, body, init(lam0))
+    return c["lam"], c["code"], c["k"], c["goal"], c["viol"]
 
 
-def _run(problem, constraints, lam0, method, tol, max_iter, weight, relax):
+def _loop(problem, constraints, method, tol, max_iter, weight, relax, shrink):
+    """The loop's ``init(λ0) → carry`` and ``body(carry) → carry`` for one start."""
     r = problem.system.n_outputs
     M = jnp.asarray(problem.basis.gram())
     p = M.shape[0]
     residual = (
-        (lambda lam: constraints.extended_error(problem, lam, weight, relax))
+        (lambda lam: constraints.extended_error(problem, lam, weight, relax, shrink))
         if method == "penalty"
-        else (lambda lam: constraints.stacked_error(problem, lam, weight, relax))
+        else (lambda lam: constraints.stacked_error(problem, lam, weight, relax, shrink))
     )
 
     def lin(lam):
-        e, J = jax.linearize(residual, lam)
-        return e, jax.vmap(J, out_axes=1)(jnp.eye(p))
+        J, e = jax.jacfwd(lambda x: (residual(x),) * 2, has_aux=True)(lam)
+        return e, J
 
     def state(lam):
         e = residual(lam)
@@ -107,16 +137,17 @@ def _run(problem, constraints, lam0, method, tol, max_iter, weight, relax):
     def done(goal, viol):
         return (goal < tol) & (viol < 1e-9)
 
-    e0, c0, g0, v0 = state(lam0)
-    carry = dict(
-        lam=lam0,
-        cost=c0,
-        goal=g0,
-        viol=v0,
-        mu=jnp.asarray(1e-3),
-        k=jnp.asarray(0),
-        code=jnp.where(done(g0, v0), REACHED, RUNNING),
-    )
+    def init(lam0):
+        e0, c0, g0, v0 = state(lam0)
+        return dict(
+            lam=lam0,
+            cost=c0,
+            goal=g0,
+            viol=v0,
+            mu=jnp.asarray(1e-3),
+            k=jnp.asarray(0),
+            code=jnp.where(done(g0, v0), REACHED, RUNNING),
+        )
 
     def body(c):
         c = dict(c)
@@ -145,5 +176,4 @@ def _run(problem, constraints, lam0, method, tol, max_iter, weight, relax):
         )
         return c
 
-    c = jax.lax.while_loop(lambda c: c["code"] == RUNNING, body, carry)
-    return c["lam"], c["code"], c["k"], c["goal"], c["viol"]
+    return init, body

@@ -11,6 +11,8 @@ Keys (``[...]`` tables, ``[[...]]`` arrays of tables)::
     harmonics = [3, 4]          # optional: Fourier harmonics per input
     steps = 200                 # optional: RK4 steps on [0, T]
     margin = 0.02               # optional: clearance kept from obstacles in the plan
+    weight = 10.0               # optional: the penalty weight w of the planner
+    starts = 1                  # optional: initial guesses tried at once by the first run
     name, description           # optional
     [parameters]                # wheelbase; hitch_length for car-trailer
     [footprint]                 # length, width, rear_overhang (or radius for the unicycle)
@@ -49,6 +51,8 @@ OPTIONAL = (
     "harmonics",
     "steps",
     "margin",
+    "weight",
+    "starts",
     "name",
     "description",
     "lam0",
@@ -77,6 +81,8 @@ class Scene:
     harmonics: tuple[int, ...] = (3, 4)
     steps: int = 200
     margin: float = 0.02
+    weight: float = 10.0
+    starts: int = 1
     description: str = ""
     lam0: tuple[float, ...] | None = None
     source: str = ""
@@ -182,6 +188,12 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
         raise InputError("tol", "a number > 0", tol)
     if margin < 0:
         raise InputError("margin", "a number >= 0", margin)
+    weight = _number(data.get("weight", 10.0), "weight")
+    if weight <= 0:
+        raise InputError("weight", "a number > 0", weight)
+    starts = data.get("starts", 1)
+    if not isinstance(starts, int) or isinstance(starts, bool) or starts < 1:
+        raise InputError("starts", "an integer >= 1", repr(starts))
     lam0 = data.get("lam0")
     if lam0 is not None:
         lam0 = tuple(float(v) for v in _vector(lam0, "lam0", None, None))
@@ -198,6 +210,8 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
         harmonics=tuple(harmonics),
         steps=steps,
         margin=margin,
+        weight=weight,
+        starts=starts,
         description=str(data.get("description", "")),
         lam0=lam0,
         source=source,

@@ -37,11 +37,13 @@ PARAMETERS = {
 
 @dataclass(frozen=True, eq=False)
 class Vehicle:
-    """A system with its bodies.
+    """A system with its bodies: what a scene's footprint and bounds refer to,
+    and the bounds a driver accepts by default.
 
     Attributes
     ----------
     name : str
+        ``car``, ``car-trailer`` or ``unicycle``.
     system : ControlSystem
     bodies : tuple
         One footprint per rigid body (:class:`Rectangle` or :class:`Discs`).
@@ -53,7 +55,7 @@ class Vehicle:
     name: str
     system: object
     bodies: tuple
-    parameters: dict = field(default_factory=dict)
+    parameters: dict
     default_bounds: dict = field(default_factory=dict)
 
     @property
