@@ -399,7 +399,8 @@ class _Pieces(FourierBasis.__mro__[1]):
 
 
 def test_a_short_control_piece_is_not_stepped_over_and_headings_wrap(tmp_path):
-    # A unicycle stands still, then drives 200 m/s for 5 ms: exactly 1 m; then turns by 2π.
+    # A unicycle stands still, then drives 2000 m/s for 0.5 ms (between two of the
+    # checker's samples): exactly 1 m; then it turns by 2π.
     text = """
 system = "unicycle"
 T = 2.0
@@ -409,9 +410,9 @@ goal = [1.0, 0.0, 0.0]
 radius = 0.3
 """
     scene = load_scene(_write(tmp_path, text))
-    basis = _Pieces(2, [0.995, 0.005, 1.0])
-    assert basis.T == scene.T
-    v, w = [0.0, 200.0, 0.0], [0.0, 0.0, 2.0 * np.pi]
+    basis = _Pieces(2, [0.9951, 0.0005, 1.0044])
+    assert basis.T == pytest.approx(scene.T, abs=1e-15)
+    v, w = [0.0, 2000.0, 0.0], [0.0, 0.0, 2.0 * np.pi / 1.0044]
     result = check(scene, basis, np.array(v + w), 100)
     # Piece by piece the jumps cost nothing (integrated across them: errors near 1e-9).
     assert result.q[-1] == pytest.approx([1.0, 0.0, 2.0 * np.pi], abs=1e-12)

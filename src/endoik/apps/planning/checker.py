@@ -107,9 +107,10 @@ def integrate(system, basis, q0, lam, samples: int):
             last = np.nextafter(b, a) if b < basis.T else b
             sol = solve_ivp(rhs, (a, b), q, method="DOP853", rtol=1e-10, atol=1e-10,
                             t_eval=inside, dense_output=True, args=(last,))  # fmt: skip
-        if not sol.success or sol.y.shape[1] != inside.size:
+        y = np.asarray(sol.y, dtype=float).reshape(len(q), -1)  # a piece may hold no sample
+        if not sol.success or y.shape[1] != inside.size:
             return t, nan, basis.matrix(t) @ lam
-        rows.append(sol.y.T)
+        rows.append(y.T)
         q = sol.sol(b)
     return t, np.concatenate(rows), basis.matrix(t) @ lam
 
