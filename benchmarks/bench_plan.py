@@ -26,7 +26,10 @@ the nominal start and judged by the same checker:
 * ``ompl-RRT``: OMPL's kinodynamic RRT on the scene's ODE with a goal region
   shrunk towards the scene's tolerance, ``--ompl-time`` seconds per scene;
 * ``ompl-AORRTC+ReedsShepp`` (car scenes only): OMPL's AORRTC on Reeds–Shepp
-  curves, turned into the car's controls (``benchmarks/plan_ompl.py``).
+  curves, turned into the car's controls (``benchmarks/plan_ompl.py``), for
+  ``--ompl-time`` seconds; ``ompl-AORRTC+ReedsShepp-first``: the same,
+  stopped at its first exact solution (OMPL's time to a plan that ends
+  exactly at the goal).
 
 An empty ``--methods`` or ``--peers`` runs none of them.  Writes
 ``plan_results.json`` and (unless ``--no-picture``) ``plan.png`` into ``--out``.
@@ -167,6 +170,12 @@ def main(argv=None):
         t = args.ompl_time
         peers.append(("ompl-RRT", lambda s: ompl_control_plan(s, "RRT", t)))
         peers.append(("ompl-AORRTC+ReedsShepp", lambda s: ompl_reeds_shepp_plan(s, "AORRTC", t)))
+        peers.append(
+            (
+                "ompl-AORRTC+ReedsShepp-first",
+                lambda s: ompl_reeds_shepp_plan(s, "AORRTC", t, first=True),
+            )
+        )
     for name in names:
         scene = load_scene(name)
         entry = dict(methods={}, perturbed={}, peers={})

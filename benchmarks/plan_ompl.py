@@ -527,6 +527,7 @@ def ompl_reeds_shepp_plan(
     time_limit: float = 20.0,
     resolution: float = 0.01,
     seed: int = 1,
+    first: bool = False,
 ) -> dict | None:
     """Plan a car scene with a geometric OMPL planner on Reeds–Shepp curves (``None`` otherwise).
 
@@ -538,8 +539,9 @@ def ompl_reeds_shepp_plan(
     has ``time_limit`` seconds; an exact path found early is simplified by OMPL
     in the time left.  Its Reeds–Shepp curves are turned into the car's
     controls by :func:`car_controls` and judged like the control planner's;
-    the checker compares unwrapped headings, so a path that turns the other
-    way round ends ``2π`` from the goal.  Returns the fields of
+    the checker compares headings modulo 2π.  With ``first`` the planner stops
+    at its first exact solution, unsimplified: ``seconds`` is then OMPL's time
+    to a path that ends exactly at the goal.  Returns the fields of
     :func:`ompl_control_plan` (no goal region: ``exact`` is OMPL's), with
     ``turning_radius`` and ``segment_fit`` (the largest distance left by
     :func:`rs_segments`).
@@ -575,13 +577,17 @@ def ompl_reeds_shepp_plan(
     ss.setStartAndGoalStates(start, goal)
     ss.setPlanner(getattr(og, planner)(si))
     t0 = time.perf_counter()
-    ss.solve(time_limit)
+    stop = ob.timedPlannerTerminationCondition(time_limit)
+    if first:
+        found = ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition())
+        stop = ob.plannerOrTerminationCondition(stop, found)
+    ss.solve(stop)
     exact = ss.haveExactSolutionPath()
-    if exact and time.perf_counter() - t0 < 0.9 * time_limit:
+    if exact and not first and time.perf_counter() - t0 < 0.9 * time_limit:
         ss.simplifySolution(time_limit - (time.perf_counter() - t0))
     seconds = time.perf_counter() - t0
     info = dict(
-        planner=f"{planner}+ReedsShepp",
+        planner=f"{planner}+ReedsShepp" + (" (first solution)" if first else ""),
         time_limit=time_limit,
         turning_radius=rho,
         seconds=seconds,
