@@ -14,7 +14,8 @@ For every built-in scene:
   and reversals;
 
 then the parallel-parking slot study: the slot between the two parked cars is
-shortened (the goal stays in its middle) until the planner no longer parks;
+shortened (the goal stays in its middle) until the planner no longer parks,
+with the scene's resolution and with finer steering (``SLOT_RESOLUTIONS``);
 the shortest slot parked in is reported as a multiple of the car length.
 
 Success is always the independent checker's verdict (``converged``:
@@ -76,16 +77,8 @@ def run_plan(scene, method):
     from endoik.apps.planning import plan
 
     p = plan(scene, method)
-    c = p.check
-    return dict(
-        status=p.status,
-        worst=c.worst,
-        iterations=p.iterations,
-        seconds=p.wall_seconds,
-        path_length=c.path_length,
-        reversals=c.reversals,
-        min_clearance=c.min_clearance,
-        error=c.goal_error,
+    return p.check.summary() | dict(
+        status=p.status, iterations=p.iterations, seconds=p.wall_seconds
     )
 
 
@@ -105,18 +98,25 @@ def slot_scene(base, ratio):
     return replace(base, obstacles=(behind, front_car, *rest), goal=goal, start=start)
 
 
-def slot_study(ratios, method):
+SLOT_RESOLUTIONS = {"scene": {}, "harmonics 4, 6": {"harmonics": (4, 6)}}
+"""The slot study runs with the scene's own resolution and with finer steering."""
+
+
+def slot_study(ratios, method, changes=None):
+    """Park in ever shorter slots; ``changes`` are scene fields replaced (the resolution)."""
     from endoik.apps.planning import load_scene
 
     base = load_scene("parallel-parking")
     rows = []
     for r in ratios:
-        scene = slot_scene(base, r)
+        scene = replace(slot_scene(base, r), **(changes or {}))
         row = dict(ratio=r, **run_plan(scene, method))
         rows.append(row)
-        print(f"slot {r:.3f} L: {row['status']} ({row['seconds']:.2f} s)", flush=True)
+        print(
+            f"slot {r:.3f} L {changes or ''}: {row['status']} ({row['seconds']:.2f} s)", flush=True
+        )
     parked = [r["ratio"] for r in rows if r["status"] == "converged"]
-    return dict(rows=rows, shortest=min(parked) if parked else None)
+    return dict(rows=rows, shortest=min(parked) if parked else None, changes=changes or {})
 
 
 def picture(results, path):
@@ -207,7 +207,9 @@ def main(argv=None):
         results["scenes"][name] = entry
     if "parallel-parking" in names and args.slots:
         ratios = [float(r) for r in args.slots.split(",")]
-        results["slot_study"] = slot_study(ratios, DEFAULT_METHOD)
+        studies = {k: slot_study(ratios, DEFAULT_METHOD, c) for k, c in SLOT_RESOLUTIONS.items()}
+        results["slot_study"] = studies["scene"]
+        results["slot_study_resolutions"] = studies
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "plan_results.json").write_text(json.dumps(results, indent=2))

@@ -110,15 +110,8 @@ def judge(scene, durations, controls, steps: int) -> dict:
     d = float(durations.sum())
     scale = d / scene.T
     c = check(scene, Intervals(m, durations / scale), (controls * scale).T.reshape(-1), steps)
-    out = dict(
-        status=c.verdict,
-        worst=c.worst,
-        error=c.goal_error,
-        path_length=c.path_length,
-        reversals=c.reversals,
-        min_clearance=c.min_clearance,
-        duration=d,
-        error_piecewise=piecewise_error(scene, durations, controls),
+    out = c.summary() | dict(
+        duration=d, error_piecewise=piecewise_error(scene, durations, controls)
     )
     if d > scene.T and c.verdict == "infeasible":
         native = check(scene, Intervals(m, durations), controls.T.reshape(-1), steps)
@@ -398,13 +391,8 @@ def ompl_control_plan(
         r = max(r * shrink, scene.tol)
         pdef.clearSolutionPaths()
     seconds = time.perf_counter() - t0
-    info = dict(
-        planner=planner,
-        time_limit=time_limit,
-        goal_radius=solved,
-        goal_radius_tried=r,
-        seconds=seconds,
-    )
+    info = dict(planner=planner, time_limit=time_limit, seconds=seconds)
+    info.update(goal_radius=solved, goal_radius_tried=r)
     if best is None:
         return dict(status="not_reached", worst=None, error=float("inf"), exact=False, **info)
     dist, durations, controls, exact = best
@@ -521,14 +509,8 @@ def car_controls(scene, segments):
     return durations, controls
 
 
-def ompl_reeds_shepp_plan(
-    scene,
-    planner: str = "AORRTC",
-    time_limit: float = 20.0,
-    resolution: float = 0.01,
-    seed: int = 1,
-    first: bool = False,
-) -> dict | None:
+def ompl_reeds_shepp_plan(scene, planner="AORRTC", time_limit=20.0, resolution=0.01, seed=1,
+                          first=False) -> dict | None:  # fmt: skip
     """Plan a car scene with a geometric OMPL planner on Reeds–Shepp curves (``None`` otherwise).
 
     The turning radius is the steering bound's, ``ρ = l / tan φ_max``; a state

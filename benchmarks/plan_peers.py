@@ -155,13 +155,4 @@ def casadi_plan(scene, N: int = 80, kappa: float = 20.0, max_iter: int = 1000) -
     seconds = time.perf_counter() - t0
     basis = PiecewiseConstant(m, N, scene.T)
     c = check(scene, basis, Uv.reshape(-1), N)
-    return dict(
-        status=c.verdict,
-        ipopt_success=solved,
-        worst=c.worst,
-        seconds=seconds,
-        error=c.goal_error,
-        path_length=c.path_length,
-        reversals=c.reversals,
-        min_clearance=c.min_clearance,
-    )
+    return c.summary() | dict(ipopt_success=solved, seconds=seconds)

@@ -74,6 +74,13 @@ class Check:
     path_length: float
     reversals: int
 
+    def summary(self) -> dict:
+        """The verdict and the measures of a plan as plain values (a benchmark row)."""
+        keys = ("worst", "path_length", "reversals", "min_clearance")
+        return dict(status=self.verdict, error=self.goal_error) | {
+            k: getattr(self, k) for k in keys
+        }
+
 
 def integrate(system, basis, q0, lam, samples: int):
     """``(t, q, u)`` at ``samples`` instants on ``[0, T]`` by DOP853 from ``λ``."""
