@@ -139,8 +139,9 @@ def continuation(
 
     def body(c):
         target = targets[c["leg"]]
-        d = direction(c["lam"], c["y"], c["J"], c["y"] - target)
-        move = step(c["lam"], d, c["y"] - target, target)
+        e = c["y"] - target
+        d = direction(c["lam"], c["y"], c["J"], e)
+        move = step(c["lam"], d, e, target)
         y_new, J_new = evaluate(move.lam)
         after = _advance(c, d, move, y_new, J_new, error_norm(y_new - target, order), stop)
         if monitor is not None:

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ...common.errors import InputError
+from ...common.validate import integer_at_least
 from .geometry import Circle, HalfPlane, Polygon, box, check_convex_ccw
 from .vehicles import Vehicle, make_vehicle
 
@@ -176,9 +177,7 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
         or not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in harmonics)
     ):
         raise InputError("harmonics", f"{sysm.n_inputs} integers >= 1", repr(harmonics))
-    steps = data.get("steps", 200)
-    if not isinstance(steps, int) or isinstance(steps, bool) or steps < 10:
-        raise InputError("steps", "an integer >= 10", repr(steps))
+    steps = integer_at_least(data.get("steps", 200), "steps", 10)
     rest = data.get("rest", False)
     if not isinstance(rest, bool):
         raise InputError("rest", "true or false", repr(rest))
@@ -191,9 +190,7 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
     weight = _number(data.get("weight", 10.0), "weight")
     if weight <= 0:
         raise InputError("weight", "a number > 0", weight)
-    starts = data.get("starts", 1)
-    if not isinstance(starts, int) or isinstance(starts, bool) or starts < 1:
-        raise InputError("starts", "an integer >= 1", repr(starts))
+    starts = integer_at_least(data.get("starts", 1), "starts", 1)
     lam0 = data.get("lam0")
     if lam0 is not None:
         lam0 = tuple(float(v) for v in _vector(lam0, "lam0", None, None))
