@@ -10,6 +10,7 @@ Importing endoik has no side effects; float64 is switched on in JAX by the
 first call that needs it.
 """
 
+from .apps.planning import Plan, PlannerSettings, PlanningError, Scene, plan
 from .common.affinity import pin_to_one_core
 from .common.errors import EndoikError, InputError, SolveError, SystemDefinitionError
 from .common.version import __version__ as __version__
@@ -58,9 +59,13 @@ __all__ = [
     "JacobianIK",
     "LegendreBasis",
     "NoDerivativeError",
+    "Plan",
+    "PlannerSettings",
+    "PlanningError",
     "Problem",
     "Pseudoinverse",
     "RightInverse",
+    "Scene",
     "Solution",
     "SolveError",
     "Status",
@@ -72,6 +77,7 @@ __all__ = [
     "endpoint_and_jacobian",
     "jacobian",
     "pin_to_one_core",
+    "plan",
     "power_form",
     "solve",
     "trajectory",

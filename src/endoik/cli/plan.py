@@ -1,8 +1,9 @@
 """``endoik plan`` (a constrained motion plan for a scene) and ``endoik scenes`` (the built-ins).
 
 Exit code 0 when the plan is ``converged`` (goal reached, every bound held,
-no collision, all checked independently), 1 otherwise (``infeasible`` names
-the worst constraint), 2 for bad input (one line on stderr).
+no collision, all checked independently), 1 otherwise (the status and a
+one-line reason on stderr: ``infeasible`` names the worst constraint,
+``no_path`` says that none exists), 2 for bad input (one line on stderr).
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ import typer
 _INVERSE_HELP = (
     "How the extended end-point error is driven to zero: stacked (Levenberg–Marquardt on one "
     "residual per violation, the default), penalty (Janiak & Tchoń's extended end point with "
-    "its damped right inverse) or priority (the goal first, the constraints in the kernel of J)."
+    "its damped right inverse), priority (the goal first, the constraints in the kernel of J) "
+    "or local (no front end: the local planner from a forward-and-back guess, needs T)."
 )
 
 
@@ -23,15 +25,20 @@ def register(app) -> None:
 
 
 def plan_command(
-    scene: str = typer.Argument(..., help="A scene file (.toml) or a built-in scene name."),
+    scene: str = typer.Argument(
+        ..., help="A scene file (.toml), a TPCAP case (.csv) or a built-in scene name."
+    ),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
     plot: str | None = typer.Option(None, "--plot", help="Write a picture to FILE."),
     animate: str | None = typer.Option(None, "--animate", help="Write a GIF to FILE.gif."),
     inverse: str | None = typer.Option(None, "--inverse", help=_INVERSE_HELP),
     max_iter: int = typer.Option(300, "--max-iter", help="Iteration limit per stage."),
+    time_limit: float = typer.Option(
+        60.0, "--time-limit", help="Seconds for the whole plan (search, refinement, checks)."
+    ),
 ):
     """Plan a motion that reaches the scene's goal within its bounds and clear of obstacles."""
-    from ..apps.planning import load_scene, plan
+    from ..apps.planning import PlannerSettings, load_scene, plan
     from ..plotting.drawing import check_output_path
     from .common import print_json
 
@@ -39,14 +46,40 @@ def plan_command(
     gif_path = None if animate is None else check_output_path(animate, "--animate", (".gif",))
     method = _method(inverse)
     _check_max_iter(max_iter)
-    result = plan(load_scene(scene), method, max_iter)
+    _check_time_limit(time_limit)
+    settings = PlannerSettings(time_limit=time_limit, method=method or "stacked", max_iter=max_iter)
+    loaded = load_scene(scene)
+    result = _with_progress(lambda: plan(loaded, settings), loaded.name, json_out)
     report = result.to_dict()
     _draw(result, report, plot_path, gif_path)
     if json_out:
         print_json(_finite(report))
     else:
         _print(report)
+    if not result.success:
+        typer.echo(f"endoik: {report['status']}: {report['message']}", err=True)
     raise typer.Exit(result.exit_code)
+
+
+def _with_progress(work, name: str, quiet: bool):
+    """Run ``work()`` with a spinner and the elapsed time on stderr (when it is a terminal)."""
+    import sys
+
+    if quiet or not sys.stderr.isatty():
+        return work()
+    from rich.console import Console
+
+    with Console(stderr=True).status(f"planning {name} (search, refinement, check)…"):
+        return work()
+
+
+def _check_time_limit(time_limit: float) -> None:
+    import math
+
+    from ..common.errors import InputError
+
+    if not math.isfinite(time_limit) or not 0.1 <= time_limit <= 86_400:
+        raise InputError("--time-limit", "seconds within [0.1, 86400]", time_limit)
 
 
 def _method(inverse: str | None) -> str | None:
@@ -55,8 +88,8 @@ def _method(inverse: str | None) -> str | None:
     from ..common.errors import InputError
 
     method = None if inverse is None else inverse.strip().lower()
-    if method is not None and method not in METHODS:
-        raise InputError("--inverse", f"one of {', '.join(METHODS)}", repr(inverse))
+    if method is not None and method not in METHODS + ("local",):
+        raise InputError("--inverse", f"one of {', '.join(METHODS + ('local',))}", repr(inverse))
     return method
 
 
@@ -97,7 +130,8 @@ def scenes_command(
         print_json(rows)
         return
     for r in rows:
-        typer.echo(f"{r['name']:<18} {r['system']:<12} T={r['T']:<5g} {r['description']}")
+        T = "free" if r["T"] is None else f"{r['T']:g}"
+        typer.echo(f"{r['name']:<18} {r['system']:<12} T={T:<5} {r['description']}")
 
 
 def _finite(obj):
@@ -118,12 +152,26 @@ def _print(report: dict) -> None:
         f"status       {report['status']}"
         + (f" (worst: {report['worst_constraint']})" if report["worst_constraint"] else ""),
         f"iterations   {report['iterations']} ({report['method']})",
-        f"goal error   {report['error']:.3e} (tol {report['tol']:g}, re-integrated)",
-        f"clearance    {report['min_clearance']:.4f} m",
-        f"path         {report['path_length']:.2f} m, {report['reversals']} reversals",
-        "violations   " + ", ".join(f"{k} {v:.2e}" for k, v in report["max_violation"].items()),
-        f"wall time    {report['wall_seconds']:.2f} s (compilation included)",
     ]
+    fe = report.get("front_end") or {}
+    if fe:
+        found = fe.get("path_length")
+        lines.append(
+            f"front end    {fe['outcome']}, {fe['expansions']} expansions, {fe['seconds']:.2f} s"
+            + (f", {found:.2f} m" if found is not None else "")
+        )
+    if report["error"] is not None:
+        lines += [
+            f"goal error   {report['error']:.3e} (tol {report['tol']:g}, re-integrated)",
+            f"clearance    {report['min_clearance']:.4f} m",
+            f"path         {report['path_length']:.2f} m, {report['reversals']} reversals, "
+            f"T = {report['T']:.2f} s",
+            "violations   "
+            + ", ".join(f"{k} {v:.2e}" for k, v in report["max_violation"].items()),
+        ]
+    lines.append(
+        f"wall time    {report['wall_seconds']:.2f} s ({report['compile_seconds']:.2f} s compiling)"
+    )
     for key in ("plot", "animation"):
         if key in report:
             lines.append(f"{key:<12} {report[key]}")

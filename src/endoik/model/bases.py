@@ -169,3 +169,89 @@ class LegendreBasis(Basis):
 
     def __repr__(self):
         return f"LegendreBasis(degrees={self.degrees}, T={self.T})"
+
+
+@dataclass(frozen=True)
+class SegmentBasis(Basis):
+    """Controls that rest at the joints of consecutive time segments: one block per segment.
+
+    The horizon ``[0, T]`` is cut into segments of the given ``durations``
+    (for a car, one per forward or reverse part of a path); on segment ``j``,
+    of duration ``Δ_j`` starting at ``t_j``, input ``i`` gets the sines
+    ``sin(k π (t − t_j)/Δ_j)``, ``k = 1..h_i``, and vanishes elsewhere.  Every
+    control is continuous and zero at every joint and at both ends: the car
+    stops at each change of gear and the plan is rest to rest.  The functions
+    are orthogonal with ``∫ φ² = Δ_j/2``, so the metric is diagonal.
+
+    Time scaling is exact segment by segment: the controls ``α u(α (t − t_j))``
+    on a segment shortened to ``Δ_j/α`` drive the same path (a driftless
+    system), so a plan's coefficients on segment ``j`` times ``α_j``, on the
+    basis with durations ``Δ_j/α_j``, is the same manoeuvre, faster or slower.
+
+    Coefficients are ordered input by input, and within an input segment by
+    segment: ``λ_i = (segment 0: k = 1..h_i, segment 1: …)``.
+    """
+
+    durations: tuple[float, ...] = (1.0,)
+    harmonics: tuple[int, ...] = (3, 3)
+
+    def __init__(self, durations, harmonics=(3, 3)):
+        d = tuple(positive(float(x), "durations") for x in durations)
+        if not d:
+            from ..common.errors import InputError
+
+            raise InputError("durations", "at least one segment")
+        harmonics = int_tuple(harmonics, "harmonics", 1)
+        object.__setattr__(self, "durations", d)
+        object.__setattr__(self, "harmonics", harmonics)
+        object.__setattr__(self, "sizes", tuple(len(d) * h for h in harmonics))
+        object.__setattr__(self, "T", float(sum(d)))
+        self.__post_init__()
+
+    @property
+    def edges(self) -> np.ndarray:
+        return np.concatenate([[0.0], np.cumsum(self.durations)])
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """The joints, where the controls' derivatives jump (the checker integrates between)."""
+        return self.edges[1:-1]
+
+    def functions(self, t, count):
+        xp = _array_module(t)
+        t = xp.asarray(t, dtype=xp.float64)
+        h = count // len(self.durations)
+        cols = []
+        for a, d in zip(self.edges[:-1], self.durations, strict=True):
+            tau = (t - a) / d
+            inside = (tau >= 0.0) & (tau <= 1.0)
+            for k in range(1, h + 1):
+                cols.append(xp.where(inside, xp.sin(k * math.pi * xp.clip(tau, 0.0, 1.0)), 0.0))
+        return xp.stack(cols, axis=-1)
+
+    def function_norms_squared(self, count):
+        h = count // len(self.durations)
+        return np.repeat(np.asarray(self.durations) / 2.0, h)
+
+    def segment_index(self, i: int, j: int) -> slice:
+        """The coefficients of input ``i`` on segment ``j``."""
+        h = self.harmonics[i]
+        o = self.offset(i) + j * h
+        return slice(o, o + h)
+
+    def scaled(self, factors):
+        """The basis with segment ``j`` shortened ``factors[j]`` times (see the class notes)."""
+        f = np.asarray(factors, dtype=float)
+        return SegmentBasis(tuple(np.asarray(self.durations) / f), self.harmonics)
+
+    def scale_coefficients(self, lam, factors):
+        """``λ`` of the same manoeuvre on :meth:`scaled` ``(factors)``."""
+        lam = np.array(lam, dtype=float)
+        for i in range(self.n_inputs):
+            for j, a in enumerate(np.asarray(factors, dtype=float)):
+                lam[self.segment_index(i, j)] *= a
+        return lam
+
+    def __repr__(self):
+        d = ", ".join(f"{x:.4g}" for x in self.durations)
+        return f"SegmentBasis(durations=({d}), harmonics={self.harmonics})"

@@ -15,6 +15,14 @@ class Status(enum.IntEnum):
     NON_FINITE = 4
     RUNNING = 5  # internal: never returned
     INACCURATE = 6
+    INFEASIBLE = 7
+    NOT_REACHED = 8
+    STALLED = 9
+    NO_PATH = 10
+    TIME_LIMIT = 11
+
+    def __str__(self) -> str:
+        return self.label
 
     @property
     def label(self) -> str:
@@ -39,4 +47,13 @@ _MESSAGES = {
     Status.INACCURATE: "the discrete problem converged, but the end point re-integrated by the "
     "refined integrator misses the target by more than the tolerance: the integration is too "
     "coarse for this configuration, even after refining it",
+    Status.INFEASIBLE: "the plan reaches the goal, but the independent check finds a bound "
+    "broken or a collision (the worst constraint is named)",
+    Status.NOT_REACHED: "the independent re-integration of the plan misses the goal by more "
+    "than the tolerance",
+    Status.STALLED: "the iteration stopped making progress (its damping grew past its limit) "
+    "before reaching the goal within the constraints",
+    Status.NO_PATH: "no path exists: the start and the goal are not connected even in a "
+    "relaxation of the free space (the reference point's grid with the inscribed disc clear)",
+    Status.TIME_LIMIT: "the time limit ran out before a plan passed the independent check",
 }

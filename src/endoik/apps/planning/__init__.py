@@ -8,12 +8,13 @@ exact geometry.  See ``docs/planning.md``.
 """
 
 from .checker import Check, check
-from .planner import DEFAULT_METHOD, Plan, plan
+from .planner import Plan, PlannerSettings, PlanningError, plan
 from .scene import Scene, builtin_names, load_scene
 
 __all__ = [
     "Check",
-    "DEFAULT_METHOD",
+    "PlannerSettings",
+    "PlanningError",
     "Plan",
     "Scene",
     "builtin_names",

@@ -198,46 +198,167 @@ def obstacle_clearance(body, obstacle) -> float:
     return -_sat_depth(np.asarray(body.exterior.coords)[:-1], obstacle.array)
 
 
+def sample_count(steps: int) -> int:
+    """Samples of a check (and of a motion report): ``max(1000, 10 × steps + 1)``."""
+    return max(1000, 10 * int(steps) + 1)
+
+
+def _bound_values(vehicle, name, t, q, u):
+    s = vehicle.system
+    if name in s.input_names:
+        return u[:, s.input_names.index(name)]
+    if name in s.state_names:
+        return q[:, s.state_names.index(name)]
+    if name in vehicle.derived_names:
+        return np.asarray(vehicle.derived(q))[:, vehicle.derived_names.index(name)]
+    h = float(t[1] - t[0])
+    return np.asarray(vehicle.motion(q, u, h))[:, vehicle.motion_names.index(name)]
+
+
+def sample_clearances(vehicle, q, obstacles):
+    """``(clearance (samples,), obstacle index (samples,))``: each sample's smallest signed
+    clearance over bodies and obstacles (shapely distances, vectorised; penetration depths
+    by separating axes where a body overlaps a polygon)."""
+    n = len(q)
+    best = np.full(n, np.inf)
+    which = np.zeros(n, dtype=int)
+    for k in range(len(vehicle.bodies)):
+        bodies = _body_column(vehicle, q, k)
+        for j, obs in enumerate(obstacles):
+            c = _clearance_column(bodies, obs)
+            better = c < best
+            best[better], which[better] = c[better], j
+    return best, which
+
+
+def _body_column(vehicle, q, k):
+    """Body ``k`` at every sample: shapely polygons (rectangles) or ``(centres, r)`` (discs)."""
+    poses = np.stack([np.asarray(vehicle.poses(qk))[k] for qk in q]) if vehicle.name == "car-trailer" \
+        else q[:, :3]  # fmt: skip
+    body = vehicle.bodies[k]
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (n, 2, 2)
+    if isinstance(body, Rectangle):
+        corners = poses[:, None, :2] + np.einsum("nij,cj->nci", R, body.corners_local())
+        return ("rect", corners, shapely.polygons(corners))
+    centers = poses[:, None, :2] + np.einsum("nij,cj->nci", R, np.asarray(body.centers, dtype=float))
+    return ("discs", centers, body.radius)
+
+
+def _clearance_column(bodies, obs) -> np.ndarray:
+    kind, pts, extra = bodies
+    if isinstance(obs, HalfPlane):
+        d = pts @ np.asarray(obs.normal) - obs.offset
+        return d.min(1) - (extra if kind == "discs" else 0.0)
+    if isinstance(obs, Circle):
+        if kind == "discs":
+            return np.min(np.linalg.norm(pts - np.asarray(obs.center), axis=-1), axis=1) - obs.radius - extra
+        center = shapely.Point(obs.center)
+        d = shapely.distance(extra, center)
+        inside = d == 0.0
+        out = d - obs.radius
+        out[inside] = -(obs.radius + shapely.distance(shapely.boundary(extra[inside]), center))
+        return out
+    poly = shapely.Polygon(obs.points)
+    if kind == "discs":
+        flat = shapely.points(pts.reshape(-1, 2))
+        d = shapely.distance(flat, poly).reshape(pts.shape[:2])
+        inside = shapely.contains(poly, flat).reshape(pts.shape[:2])
+        depth = shapely.distance(flat, poly.exterior).reshape(pts.shape[:2])
+        return np.min(np.where(inside, -depth, d) - extra, axis=1)
+    d = shapely.distance(extra, poly)
+    for i in np.flatnonzero(d == 0.0):
+        d[i] = -_sat_depth(pts[i], obs.array)
+    return d
+
+
+def swept_collisions(vehicle, q, obstacles):
+    """``(area, obstacle name)``: the largest overlap of the region a body sweeps between two
+    consecutive samples with an obstacle (0 when none meets one).
+
+    The region is the convex hull of the body at both samples (it holds the body moved
+    linearly between them), widened by how far the body's corners leave that linear motion:
+    a corner's deviation from its chord is at most ``h²/8 max‖p''‖``, here a quarter of the
+    larger second difference of its sampled positions (a factor 2 of room).  A rigid body's
+    deviation is affine in the body point, so its corners bound it.  Discs sweep capsules.
+    """
+    worst, name = 0.0, None
+    for k in range(len(vehicle.bodies)):
+        kind, pts, extra = _body_column(vehicle, q, k)
+        d2 = np.zeros(pts.shape[:2])
+        d2[1:-1] = np.linalg.norm(pts[2:] - 2 * pts[1:-1] + pts[:-2], axis=-1)
+        eps = 0.25 * np.maximum(d2[:-1], d2[1:]).max(1) + 1e-12
+        if kind == "rect":
+            hulls = shapely.convex_hull(shapely.multipoints(np.concatenate([pts[:-1], pts[1:]], 1)))
+            regions = shapely.buffer(hulls, eps, quad_segs=2)
+        else:
+            segs = shapely.linestrings(np.stack([pts[:-1, 0], pts[1:, 0]], 1))
+            regions = shapely.buffer(segs, extra + eps, quad_segs=4)
+        for obs in obstacles:
+            area = _overlap_areas(regions, obs)
+            if area.size and area.max() > worst:
+                worst, name = float(area.max()), obs.name
+    return worst, name
+
+
+def _overlap_areas(regions, obs) -> np.ndarray:
+    if isinstance(obs, HalfPlane):
+        n = np.asarray(obs.normal)
+        far = 1e6
+        t = np.array([-n[1], n[0]])
+        p0 = n * obs.offset
+        shape = shapely.Polygon([p0 - far * t, p0 + far * t, p0 + far * t - far * n, p0 - far * t - far * n])
+    elif isinstance(obs, Circle):
+        shape = shapely.Point(obs.center).buffer(obs.radius, quad_segs=64)
+    else:
+        shape = shapely.Polygon(obs.points)
+    tree = shapely.STRtree(regions)
+    hit = tree.query(shape, predicate="intersects")
+    out = np.zeros(len(regions))
+    if len(hit):
+        out[hit] = shapely.area(shapely.intersection(regions[hit], shape))
+    return out
+
+
+SWEPT_AREA_TOL = 1e-10
+"""A swept region meets an obstacle when they overlap by more than this (m²; round-off)."""
+
+
 def check(scene, basis, lam, steps: int, tol: float | None = None) -> Check:
     """Check the plan ``λ`` of ``scene`` (on ``basis``) independently of the planner."""
     vehicle = scene.vehicle
     s = vehicle.system
     tol = scene.tol if tol is None else tol
-    samples = max(1000, 10 * steps + 1)
+    samples = sample_count(steps)
     t, q, u = integrate(s, basis, scene.start, lam, samples)
     if not np.all(np.isfinite(q)):
         return Check("not_reached", float("inf"), {}, float("nan"), "integration", t, q, u, 0.0, 0)
     goal_error = float(np.linalg.norm(goal_offset(s, q[-1], scene.goal)))
-    derived = np.asarray(vehicle.derived(q)) if vehicle.derived_names else np.zeros((samples, 0))
     viol = {}
     for name, (lo, hi) in scene.bounds.items():
-        if name in s.input_names:
-            x = u[:, s.input_names.index(name)]
-        elif name in s.state_names:
-            x = q[:, s.state_names.index(name)]
-        else:
-            x = derived[:, vehicle.derived_names.index(name)]
+        x = _bound_values(vehicle, name, t, q, u)
         viol[name] = float(max(0.0, np.max(lo - x), np.max(x - hi)))
-    clearance, worst_obstacle = np.inf, None
-    for k in range(samples):
-        for body in body_polygons(vehicle, q[k]):
-            for obs in scene.obstacles:
-                c = obstacle_clearance(body, obs)
-                if c < clearance:
-                    clearance, worst_obstacle = c, obs.name
-    if not scene.obstacles:
-        clearance = float("inf")
+    clearance, worst_obstacle = float("inf"), None
+    if scene.obstacles:
+        c, which = sample_clearances(vehicle, q, scene.obstacles)
+        i = int(np.argmin(c))
+        clearance, worst_obstacle = float(c[i]), scene.obstacles[which[i]].name
     viol["collision"] = float(max(0.0, -clearance))
+    swept, swept_obstacle = swept_collisions(vehicle, q, scene.obstacles) if scene.obstacles \
+        else (0.0, None)  # fmt: skip
+    viol["swept_collision"] = swept
     broken = {
-        name: v / (PENETRATION_TOL if name == "collision" else BOUND_TOL)
+        name: v / _tolerance(name)
         for name, v in viol.items()
-        if v > (PENETRATION_TOL if name == "collision" else BOUND_TOL)
+        if v > _tolerance(name)
     }
     worst = None
     if broken:
         worst = max(broken, key=broken.get)
         if worst == "collision":
             worst = f"collision with {worst_obstacle}"
+        elif worst == "swept_collision":
+            worst = f"collision with {swept_obstacle} between samples"
     if goal_error >= tol:
         verdict = "not_reached"
     elif broken:
@@ -256,3 +377,11 @@ def check(scene, basis, lam, steps: int, tol: float | None = None) -> Check:
         path_length(q),
         reversals(u[:, 0]),
     )
+
+
+def _tolerance(name: str) -> float:
+    if name == "collision":
+        return PENETRATION_TOL
+    if name == "swept_collision":
+        return SWEPT_AREA_TOL
+    return BOUND_TOL

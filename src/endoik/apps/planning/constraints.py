@@ -77,16 +77,18 @@ class Constraints:
 
     def _split(self):
         s = self.vehicle.system
-        inputs, states, derived = [], [], []
+        inputs, states, derived, motion = [], [], [], []
         for name, (lo, hi) in self.bounds:
             mu = self.bound_margin * (hi - lo)
-            if name in s.input_names:
+            if name in self.vehicle.motion_names:
+                motion.append((self.vehicle.motion_names.index(name), lo + mu, hi - mu))
+            elif name in s.input_names:
                 inputs.append((s.input_names.index(name), lo + mu, hi - mu))
             elif name in s.state_names:
                 states.append((s.state_names.index(name), lo + mu, hi - mu))
             else:
                 derived.append((self.vehicle.derived_names.index(name), lo + mu, hi - mu))
-        return inputs, states, derived
+        return inputs, states, derived, motion
 
     @staticmethod
     def _bound_violation(values, rows, relax):
@@ -110,12 +112,13 @@ class Constraints:
         t, q, _ = integ.trajectory(problem.system, problem.basis, problem.q0, lam)
         fine = np.linspace(0.0, problem.basis.T, self.input_refine * (t.shape[0] - 1) + 1)
         u = problem.basis.matrix(fine) @ lam
-        inputs, states, derived = self._split()
+        inputs, states, derived, motion = self._split()
         v_in = self._bound_violation(u, inputs, relax)
         v_st = jnp.concatenate(
             [
                 self._bound_violation(q, states, relax),
                 self._bound_violation(self.vehicle.derived(q), derived, relax),
+                self._motion_violation(q, u[:: self.input_refine], motion, relax, problem.basis.T),
             ],
             axis=1,
         )
@@ -123,6 +126,13 @@ class Constraints:
         scale = 1.0 - jnp.asarray(shrink, dtype=jnp.float64)
         v_col = jnp.maximum(margin - jax.vmap(self._clearances_jvp, (0, None))(q, scale), 0.0)
         return t, q, (v_in, v_st, v_col)
+
+    def _motion_violation(self, q, u, rows, relax, T):
+        """Violations of the bounds on :attr:`Vehicle.motion_names` quantities on the grid."""
+        if not rows:
+            return jnp.zeros(q.shape[:1] + (0,))
+        h = T / (q.shape[0] - 1)
+        return self._bound_violation(self.vehicle.motion(q, u, h), rows, relax)
 
     def _clearances(self, q, scale=1.0):
         """Every body's clearance from every obstacle (scaled by ``scale``) at one state ``q``."""
@@ -160,21 +170,28 @@ class Constraints:
     def goal_error(self, problem, q_final):
         return problem.system.output(q_final) - problem.target
 
-    def stacked_error(self, problem, lam, weight=None, relax=0.0, shrink=0.0):
-        """The goal error stacked with ``√(w h)``-weighted violations on the grid."""
+    def stacked_error(self, problem, lam, weight=None, relax=0.0, shrink=0.0, reference=None,
+                      track=0.0):  # fmt: skip
+        """The goal error stacked with ``√(w h)``-weighted violations on the grid.
+
+        With a ``reference`` ``(points, n)`` on the grid, the rows
+        ``√(track h) (q(t_j) − q_ref(t_j))`` follow (a path to stay near while
+        the weight ``track`` is not 0).
+        """
         weight = self.weight if weight is None else weight
         t, q, (v_in, v_st, v_col) = self.violations(problem, lam, relax, shrink)
         h = problem.basis.T / (t.shape[0] - 1)
         w = jnp.sqrt(weight * h)
         win = jnp.sqrt(weight * h / self.input_refine)
-        return jnp.concatenate(
-            [
-                self.goal_error(problem, q[-1]),
-                win * v_in.ravel(),
-                w * v_st.ravel(),
-                w * v_col.ravel(),
-            ]
-        )
+        rows = [
+            self.goal_error(problem, q[-1]),
+            win * v_in.ravel(),
+            w * v_st.ravel(),
+            w * v_col.ravel(),
+        ]
+        if reference is not None:
+            rows.append(jnp.sqrt(track * h) * (q - reference).ravel())
+        return jnp.concatenate(rows)
 
     def extended_error(self, problem, lam, weight=None, relax=0.0, shrink=0.0):
         """``K̃(λ) − (y_d, 0)`` with ``z_c(T) = w ∫ Σ max(0, g_c)² dt`` (Janiak & Tchoń)."""

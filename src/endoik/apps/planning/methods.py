@@ -52,6 +52,8 @@ def iterate(
     relax=0.0,
     shrink=0.0,
     first: bool = False,
+    reference=None,
+    track=0.0,
 ):
     """Run one method from ``lam0``: ``(λ, code, iterations, goal error, violation sum)``.
 
@@ -64,6 +66,11 @@ def iterate(
     relax = jnp.asarray(relax, dtype=jnp.float64)
     shrink = jnp.asarray(shrink, dtype=jnp.float64)
     lam0 = jnp.asarray(lam0, dtype=jnp.float64)
+    if reference is not None:
+        ref = jnp.asarray(reference, dtype=jnp.float64)
+        out = _iterate_tracking(problem, constraints, lam0, method, tol, max_iter, weight, relax,
+                                ref, jnp.asarray(track, dtype=jnp.float64))  # fmt: skip
+        return jax.tree_util.tree_map(np.asarray, out)
     if lam0.ndim == 2:
         out = _iterate_batch(
             problem, constraints, lam0, method, tol, max_iter, weight, relax, shrink, bool(first)
@@ -99,15 +106,27 @@ def _iterate(problem, constraints, lam0, method, tol, max_iter, weight, relax, s
     return c["lam"], c["code"], c["k"], c["goal"], c["viol"]
 
 
-def _loop(problem, constraints, method, tol, max_iter, weight, relax, shrink):
-    """The loop's ``init(λ0) → carry`` and ``body(carry) → carry`` for one start."""
+@functools.partial(jax.jit, static_argnums=(1, 3))
+def _iterate_tracking(problem, constraints, lam0, method, tol, max_iter, weight, relax, ref, track):
+    init, body = _loop(problem, constraints, method, tol, max_iter, weight, relax, 0.0, (ref, track))
+    c = jax.lax.while_loop(lambda c: c["code"] == RUNNING, body, init(lam0))
+    return c["lam"], c["code"], c["k"], c["goal"], c["viol"]
+
+
+def _loop(problem, constraints, method, tol, max_iter, weight, relax, shrink, tracking=None):
+    """The loop's ``init(λ0) → carry`` and ``body(carry) → carry`` for one start.
+
+    ``tracking = (reference, weight)`` adds the reference rows of
+    :meth:`Constraints.stacked_error` (the stacked method only).
+    """
     r = problem.system.n_outputs
     M = jnp.asarray(problem.basis.gram())
     p = M.shape[0]
+    ref, track = (None, 0.0) if tracking is None else tracking
     residual = (
         (lambda lam: constraints.extended_error(problem, lam, weight, relax, shrink))
         if method == "penalty"
-        else (lambda lam: constraints.stacked_error(problem, lam, weight, relax, shrink))
+        else (lambda lam: constraints.stacked_error(problem, lam, weight, relax, shrink, ref, track))
     )
 
     def lin(lam):

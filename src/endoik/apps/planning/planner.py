@@ -1,256 +1,352 @@
-"""Plan a motion for a scene: build the extended problem, iterate, check independently.
+"""Plan a motion for a scene: a global search seeds the endogenous refinement.
 
-:func:`plan` returns a :class:`Plan`.  Its ``status`` is the independent
-checker's verdict when the iteration reached the goal with no violation on
-its own grid (``converged`` or ``infeasible``), otherwise how the iteration
-ended (``max_iterations``, ``stalled``, ``non_finite``).  These labels are
-the planning vocabulary; they are not :class:`endoik.solving.status.Status` codes.
+The pipeline of :func:`plan`, as hybrid A* + OBCA planners do it:
+
+1. **Front end** (:mod:`~endoik.apps.planning.search`): hybrid A* with
+   Reeds–Shepp shots finds a collision-free path of the scene's footprint with
+   the gear changes a driver would use, or proves that none exists
+   (``no_path``).
+2. **Seed** (:mod:`~endoik.apps.planning.seeding`): the path becomes an
+   endogenous configuration, one block of controls per forward or reverse
+   part, at rest at every change of gear; ``λ0`` is fitted to it.
+3. **Refinement**: the stacked Levenberg–Marquardt iteration of the
+   constrained end-point map (Janiak & Tchoń's penalty, one residual per
+   violation, :mod:`~endoik.apps.planning.methods`) from the seed to the exact
+   goal, with every state bound and obstacle, and rest to rest.  It first
+   stays near the path (tracking rows with weights :data:`TRACKING`), then
+   drops it.
+4. **Timing** (:mod:`~endoik.apps.planning.timing`): each part is run as fast
+   as the speed, steering-rate and acceleration bounds allow (exact for a
+   driftless system), or slowed to the scene's ``T``.
+5. **Check** (:mod:`~endoik.apps.planning.checker`): an independent
+   re-integration and a swept-footprint geometry check decide the status.
+
+When a candidate fails, the next one comes from the front end with more
+clearance.  The car with a trailer is not searched yet: it is planned by the
+local planner (:mod:`~endoik.apps.planning.local`), which needs ``T``.
 """
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ...solving.status import Status
 from .checker import Check, check
-from .constraints import Constraints
-from .methods import LABELS, METHODS, REACHED, iterate
+from .collision import Collider
+from .search import SearchOutcome, SearchSettings, search
+from .seeding import Seed, seed_from_path
 
-DEFAULT_METHOD = "stacked"
-"""The default iteration (chosen by measurement, see docs/planning.md)."""
+TRACKING = (1.0, 0.03, 0.0)
+"""Weights of the path's rows in the refinement's stages: fitted to the path, then free."""
 
-PLAN_STATUSES = (
-    "converged",
-    "infeasible",
-    "not_reached",
-    "max_iterations",
-    "stalled",
-    "non_finite",
-)
-"""Every status a plan can end with."""
+REFINE = -0.02
+"""Relaxation of the last refinement of a plan whose corner cuts an obstacle between two
+grid points: 2 cm more clearance and bounds tightened by 1 % of their half-width."""
+
+CANDIDATE_MARGINS = (1.0, 3.0, 0.4)
+"""The front end's clearance for each candidate, in multiples of its default margin."""
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Everything the planner may be told; ``None`` fields are derived from the scene.
+
+    Attributes
+    ----------
+    time_limit : float
+        Seconds for the whole plan (search, refinement, checks).
+    method : str
+        ``"stacked"`` (the default), ``"penalty"`` or ``"priority"``; ``"local"``
+        skips the front end (the local planner, which needs ``T``).
+    max_iter : int
+        Iterations per refinement stage.
+    candidates : int
+        Front-end paths tried in turn (:data:`CANDIDATE_MARGINS`).
+    weight : float or None
+        Penalty weight of the violations (default 10, or the scene's ``weight``).
+    search : SearchSettings or None
+        The front end's settings (default :meth:`SearchSettings.for_scene`).
+    """
+
+    time_limit: float = 60.0
+    method: str = "stacked"
+    max_iter: int = 300
+    candidates: int = 3
+    weight: float | None = None
+    search: SearchSettings | None = None
+
+    def __post_init__(self):
+        from ...common.errors import InputError
+        from .methods import METHODS
+
+        if self.method not in METHODS + ("local",):
+            raise InputError("method", f"one of {', '.join(METHODS + ('local',))}", repr(self.method))
+        for name, lo, hi in (("time_limit", 0.1, 86_400.0), ("max_iter", 1, 100_000),
+                             ("candidates", 1, len(CANDIDATE_MARGINS))):  # fmt: skip
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not lo <= v <= hi:
+                raise InputError(name, f"a number within [{lo:g}, {hi:g}]", repr(v))
+        if self.weight is not None and not 1e-6 <= self.weight <= 1e6:
+            raise InputError("weight", "a number within [1e-6, 1e6]", self.weight)
 
 
 @dataclass(frozen=True)
 class Plan:
-    """A plan and what was measured about it."""
+    """A plan and what was measured about it (the scene's local frame; :meth:`to_dict` gives
+    world coordinates).
 
-    status: str
+    Attributes
+    ----------
+    status : Status
+        ``converged`` only when the independent check passed.
+    message : str
+    lam, basis
+        The plan's coefficients and basis (``basis.T`` is the horizon used).
+    check : Check or None
+        The independent check (None when no plan was made).
+    path : SearchPath or None
+        The front end's path.
+    seed : ndarray or None
+        ``λ0`` fitted to the path.
+    """
+
+    status: Status
+    message: str
     scene: object
     method: str
-    lam: np.ndarray
+    lam: np.ndarray | None
+    basis: object
     iterations: int
     wall_seconds: float
-    check: Check
-    basis: object
-    planner_goal_error: float
-    planner_violation: float
+    compile_seconds: float
+    check: Check | None
+    path: object = None
+    seed: np.ndarray | None = None
+    search: dict = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
-        return self.status == "converged"
+        return self.status == Status.CONVERGED
 
     @property
     def exit_code(self) -> int:
         return 0 if self.success else 1
 
+    @property
+    def T(self) -> float | None:
+        return None if self.basis is None else float(self.basis.T)
+
     def to_dict(self, samples: bool = True) -> dict:
-        c = self.check
-        out = {
-            "scene": self.scene.name,
-            "system": self.scene.vehicle.name,
-            "status": self.status,
-            "worst_constraint": c.worst,
-            "method": self.method,
-            "iterations": self.iterations,
-            "error": c.goal_error,
-            "tol": self.scene.tol,
-            "wall_seconds": self.wall_seconds,
-            "max_violation": c.max_violation,
-            "min_clearance": c.min_clearance,
-            "path_length": c.path_length,
-            "reversals": c.reversals,
-            "bounds": {k: list(v) for k, v in self.scene.bounds.items()},
-            "T": self.scene.T,
-            "rest": self.scene.rest,
-            "harmonics": list(self.scene.harmonics),
-            "steps": self.scene.steps,
-            "lam": self.lam.tolist(),
-            "state_names": list(self.scene.vehicle.system.state_names),
-            "input_names": list(self.scene.vehicle.system.input_names),
-            "start": self.scene.start.tolist(),
-            "goal": self.scene.goal.tolist(),
-        }
-        if samples:
-            out["trajectory"] = {"t": c.t.tolist(), "q": c.q.tolist(), "u": c.u.tolist()}
-        return out
+        from .report import plan_dict
+
+        return plan_dict(self, samples)
 
 
-def make_basis(scene):
-    """The scene's Fourier basis on ``[0, T]``, restricted to rest-to-rest when asked."""
-    from ...model.bases import FourierBasis
-    from .rest import RestBasis
+class _CompileClock:
+    """Seconds JAX spends tracing and compiling while it is installed (jax.monitoring)."""
 
-    base = FourierBasis(scene.harmonics, scene.T)
-    return RestBasis(base) if scene.rest else base
+    total = 0.0
+    _installed = False
 
+    @classmethod
+    def install(cls):
+        if not cls._installed:
+            import jax.monitoring
 
-def make_problem(scene, basis):
-    from ...model.integrators import RK4
-    from ...solving.problem import Problem
+            def listen(name, seconds, **_):
+                if name.startswith("/jax/core/compile/"):
+                    cls.total += seconds
 
-    return Problem.create(
-        scene.vehicle.system, scene.start, scene.goal, basis=basis, integrator=RK4(scene.steps)
-    )
-
-
-def initial_guess(scene, basis) -> np.ndarray:
-    """A small forward-and-back speed and no steering: a regular configuration."""
-    if scene.lam0 is not None:
-        lam = np.asarray(scene.lam0, dtype=float)
-        if lam.shape != (basis.size,):
-            from ...common.errors import InputError
-
-            raise InputError("lam0", f"{basis.size} coefficients", lam.size)
-        return lam
-    lam = np.zeros(basis.size)
-    lam[basis.offset(0)] = 0.1
-    lam[basis.offset(1)] = 0.01
-    return lam
+            jax.monitoring.register_event_duration_secs_listener(listen)
+            cls._installed = True
+        return cls.total
 
 
-def initial_guesses(scene, basis, count: int) -> np.ndarray:
-    """``count`` initial guesses ``(count, p)``: :func:`initial_guess` first, then copies of it
-    with random coefficients (normal, :data:`GUESS_SPREAD`, seed :data:`GUESS_SEED`) added
-    to every input but the first (the steering of a car)."""
-    lam = initial_guess(scene, basis)
-    out = np.tile(lam, (count, 1))
-    o = basis.offset(1) if len(basis.sizes) > 1 else 0
-    rng = np.random.default_rng(GUESS_SEED)
-    out[1:, o:] += GUESS_SPREAD * rng.standard_normal((count - 1, basis.size - o))
+def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) -> Plan:
+    """Plan ``scene`` (a :class:`~endoik.apps.planning.scene.Scene`); a :class:`Plan`.
+
+    ``throw=True`` raises :class:`PlanningError` when the plan is not ``converged``.
+    """
+    from ...common.errors import InputError
+    from .scene import Scene
+
+    if not isinstance(scene, Scene):
+        raise InputError("scene", "a Scene (Scene.from_toml, from_dict or from_tpcap)",
+                         type(scene).__name__)  # fmt: skip
+    settings = PlannerSettings() if settings is None else settings
+    if not isinstance(settings, PlannerSettings):
+        raise InputError("settings", "a PlannerSettings", type(settings).__name__)
+    compile0 = _CompileClock.install()
+    t0 = time.perf_counter()
+    if settings.method == "local" or scene.vehicle.name == "car-trailer":
+        result = _plan_local(scene, settings)
+    else:
+        result = _plan_global(scene, settings, t0 + settings.time_limit)
+    result = replace(result, wall_seconds=time.perf_counter() - t0,
+                     compile_seconds=_CompileClock.total - compile0)  # fmt: skip
+    if throw and not result.success:
+        raise PlanningError(result)
+    return result
+
+
+class PlanningError(RuntimeError):
+    """Raised by ``plan(..., throw=True)`` when the plan is not converged; ``.plan`` holds it."""
+
+    def __init__(self, result: Plan):
+        super().__init__(f"{result.status.label}: {result.message}")
+        self.plan = result
+
+
+def _plan_local(scene, settings) -> Plan:
+    from .local import plan_local
+
+    method = "stacked" if settings.method == "local" else settings.method
+    label, lam, basis, result, k, _, _ = plan_local(scene, method, settings.max_iter)
+    status = Status[label.upper()] if label != "reached" else Status.INFEASIBLE
+    return Plan(status, status.message, scene, "local", lam, basis, k, 0.0, 0.0, result)
+
+
+def search_settings(scene, settings: PlannerSettings) -> tuple[SearchSettings, float]:
+    """The front end's settings for ``scene`` and the largest curvature its arcs use."""
+    v = scene.vehicle
+    body = v.bodies[0]
+    if v.name == "unicycle":
+        size = 2.0 * body.radius
+        curvature = 1.0 / max(body.radius, 0.25)
+        length = size
+    else:
+        L = v.parameters["wheelbase"]
+        phi = min(abs(x) for x in scene.bounds.get("phi", (-0.6, 0.6)))
+        curvature = math.tan(0.9 * min(phi, 1.4)) / L
+        size, length = body.width, body.length
+    if settings.search is not None:
+        return settings.search, curvature
+    return SearchSettings.for_scene(size, length, 1.0 / curvature, margin=scene.margin + 0.03), curvature
+
+
+def search_box(scene, pad: float):
+    """The region the front end searches: the start, the goal and the obstacles' extent
+    (padded), cut by axis-aligned half-planes."""
+    from .geometry import Circle, HalfPlane
+
+    pts = [scene.start[:2], scene.goal[:2]]
+    for o in scene.obstacles:
+        if isinstance(o, Circle):
+            pts += [np.asarray(o.center) - o.radius, np.asarray(o.center) + o.radius]
+        elif not isinstance(o, HalfPlane):
+            pts += list(o.array)
+    pts = np.asarray(pts, dtype=float)
+    lo, hi = pts.min(0) - pad, pts.max(0) + pad
+    ends = np.stack([scene.start[:2], scene.goal[:2]])
+    lo = np.maximum(lo, ends.min(0) - 4 * pad)  # far-off obstacles do not widen the search
+    hi = np.minimum(hi, ends.max(0) + 4 * pad)
+    for o in scene.obstacles:
+        if isinstance(o, HalfPlane):
+            for i in range(2):
+                if abs(o.normal[i]) == 1.0 and o.normal[1 - i] == 0.0:
+                    if o.normal[i] > 0:
+                        lo[i] = max(lo[i], o.offset)
+                    else:
+                        hi[i] = min(hi[i], -o.offset)
+    return lo, hi
+
+
+def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
+    base, curvature = search_settings(scene, settings)
+    body = scene.vehicle.bodies[0]
+    pad = 2.0 * (body.length if hasattr(body, "length") else 2 * body.radius) + 2.0 / curvature
+    box = search_box(scene, pad)
+    total, last, info = 0, None, {}
+    for c in range(int(settings.candidates)):
+        S = replace(base, margin=base.margin * CANDIDATE_MARGINS[c])
+        collider = Collider(body, scene.obstacles, S.margin)
+        found = search(scene.start[:3], scene.goal[:3], collider, box, curvature, S, deadline)
+        info = _search_info(found, S)
+        if found.path is None:
+            if found.reason == "no_path" or c == int(settings.candidates) - 1 or last is None:
+                if last is not None:
+                    break
+                status = Status.NO_PATH if found.reason == "no_path" else Status.TIME_LIMIT \
+                    if found.reason == "time_limit" else Status.NOT_REACHED  # fmt: skip
+                msg = status.message if status != Status.NOT_REACHED else (
+                    f"the front end found no path ({found.reason})")  # fmt: skip
+                return Plan(status, msg, scene, settings.method, None, None, 0, 0.0, 0.0, None,
+                            search=info)  # fmt: skip
+            continue
+        seed = seed_from_path(found.path, scene.vehicle, scene.start, scene.goal)
+        result, k = _refine(scene, settings, seed, deadline)
+        total += k
+        last = replace(result, iterations=total, path=found.path, seed=seed.lam, search=info)
+        if last.success or time.perf_counter() > deadline:
+            break
+    if not last.success and time.perf_counter() > deadline:
+        last = replace(last, status=Status.TIME_LIMIT,
+                       message=f"{Status.TIME_LIMIT.message}; the last plan: {last.message}")  # fmt: skip
+    return last
+
+
+def _search_info(found: SearchOutcome, S: SearchSettings) -> dict:
+    p = found.path
+    out = dict(outcome=found.reason, expansions=found.expansions, seconds=found.seconds,
+               margin=S.margin, resolution=S.resolution)  # fmt: skip
+    if p is not None:
+        out |= dict(path_length=p.length, reversals=p.reversals)
     return out
 
 
-def constraints_of(scene, weight: float | None = None) -> Constraints:
-    bounds = tuple((k, tuple(v)) for k, v in scene.bounds.items())
-    weight = scene.weight if weight is None else weight
-    return Constraints(scene.vehicle, scene.obstacles, bounds, margin=scene.margin, weight=weight)
+def _refine(scene, settings, seed: Seed, deadline: float):
+    """Refine ``seed`` to the exact goal within the constraints, retime it, check it."""
+    from .local import constraints_of, make_problem
+    from .methods import LABELS, REACHED, iterate
+    from .timing import retime, scalable_bounds, shortest_factors
 
-
-RELAXATION = (2.0, 1.0, 0.5, 0.3, 0.2, 0.12, 0.06, 0.03, 0.0)
-"""The continuation schedule of the relaxation ``ρ`` (:class:`Constraints`): each stage
-starts from the last one's plan; ``ρ = 0`` is the scene itself."""
-
-GUESS_SPREAD = 0.1
-"""Spread of the random steering coefficients of the extra initial guesses."""
-
-GUESS_SEED = 0
-"""Seed of the extra initial guesses (plans are deterministic)."""
-
-REFINE = -0.02
-"""The relaxation of the refinement of a plan that the checker finds infeasible: a
-negative ``ρ`` keeps 2 cm more clearance and tightens the bounds by 1 % of their
-half-width, which closes a corner cut between two grid points."""
-
-
-def _attempts(weight: float):
-    """The continuation attempts in turn: ``(initial guess, weight)``.
-
-    The first is the default guess with the scene's weight; if its plan fails
-    the check, the second random guess, then the default guess with a weight
-    ten times smaller (or larger, when the scene's is at most 1).
-    """
-    other = weight / 10.0 if weight > 1.0 else weight * 10.0
-    return ((0, weight), (1, weight), (0, other))
-
-
-def plan(scene, method: str | None = None, max_iter: int = 300, continuation: bool = True) -> Plan:
-    """Plan ``scene`` with ``method`` (one of :data:`~endoik.apps.planning.methods.METHODS`).
-
-    A first run works on the scene itself, from ``scene.starts`` initial
-    guesses at once (:func:`initial_guesses`, one batched loop that stops when
-    one of them reaches the goal).  If none gives a plan that passes the
-    check, and ``continuation`` is on, the constraints are relaxed (bounds
-    widened, obstacles shrunk) and tightened stage by stage along
-    :data:`RELAXATION`, each stage at most ``max_iter`` iterations; if that
-    plan fails the check, the continuation is tried again from another
-    guess and with another weight (:func:`_attempts`); the first plan that
-    passes is kept.  A plan the checker finds ``infeasible`` (a corner cut
-    between grid points) is refined once with more clearance (:data:`REFINE`).
-    ``iterations`` counts every iteration of every loop.
-    """
-    from ...common.errors import InputError
-    from ...common.validate import integer_at_least
-
-    method = DEFAULT_METHOD if method is None else method
-    if method not in METHODS:
-        raise InputError("method", f"one of {', '.join(METHODS)}", repr(method))
-    max_iter = integer_at_least(max_iter, "max_iter", 1)
-    basis = make_basis(scene)
-    problem = make_problem(scene, basis)
-    cons = constraints_of(scene)
-    guesses = initial_guesses(scene, basis, max(scene.starts, 2))
-    start = time.perf_counter()
+    v = scene.vehicle
+    scalable = scalable_bounds(v, scene.bounds)
+    keep = [k for k in scene.bounds if k not in scalable]
+    cons = constraints_of(scene, settings.weight, names=keep)
+    problem = make_problem(scene, seed.basis, seed.steps, seed.goal)
     tol = 0.1 * scene.tol
-    total = 0
-    checked = []  # when each check began: the time excludes the last one, as a plan's own
-
-    def verdict(lam):
-        checked.append(time.perf_counter())
-        return check(scene, basis, lam, scene.steps)
-
-    def finish(lam, code, goal, viol, weight):
-        """The check of one plan, refined once if it is infeasible."""
-        nonlocal total
-        result = verdict(lam)
-        if int(code) == REACHED and result.verdict == "infeasible":
-            lam2, code2, k, goal2, viol2 = iterate(
-                problem, cons, lam, method, tol, max_iter, weight, relax=REFINE
-            )
-            total += int(k)
-            result2 = verdict(lam2)
-            if result2.verdict == "converged":
-                return result2, lam2, code2, goal2, viol2
-        return result, lam, code, goal, viol
-
-    if scene.starts == 1:
-        out = iterate(problem, cons, guesses[0], method, tol, max_iter)
-        total += int(out[2])
-        runs = [out]
-    else:
-        lams, codes, ks, goals, viols = iterate(
-            problem, cons, guesses[: scene.starts], method, tol, max_iter, first=True
-        )
-        total += int(np.max(ks))
-        order = [j for j in range(scene.starts) if codes[j] == REACHED] or [0]
-        runs = [(lams[j], codes[j], ks[j], goals[j], viols[j]) for j in order]
-    result = None
-    for lam, code, _, goal, viol in runs:
-        if int(code) != REACHED and continuation:
-            break  # not checked: the continuation follows
-        result, lam, code, goal, viol = finish(lam, code, goal, viol, cons.weight)
-        if result.verdict == "converged":
+    lam, k_total, code = seed.lam, 0, None
+    for track in TRACKING:
+        lam, code, k, goal, viol = iterate(problem, cons, lam, settings.method, tol,
+                                           settings.max_iter, reference=seed.reference,
+                                           track=track)  # fmt: skip
+        k_total += int(k)
+        if int(code) == REACHED or time.perf_counter() > deadline:
             break
-    if continuation and (result is None or result.verdict != "converged"):
-        for guess, weight in _attempts(cons.weight):
-            lam = guesses[guess]
-            for relax in RELAXATION:
-                lam, code, k, goal, viol = iterate(
-                    problem, cons, lam, method, tol, max_iter, weight, relax=relax
-                )
-                total += int(k)
-            result, lam, code, goal, viol = finish(lam, code, goal, viol, weight)
-            if result.verdict == "converged":
-                break
-    if result is None:
-        result = verdict(lam)
-    wall = checked[-1] - start
-    code = int(code)
-    if code == REACHED or result.verdict == "converged":
-        status = result.verdict  # the checker found it feasible after all, or not
-    else:
-        status = LABELS[code]
-    return Plan(
-        status, scene, method, np.asarray(lam), total, wall, result, basis, float(goal), float(viol)
-    )
+    if int(code) != REACHED:
+        status = Status[LABELS[int(code)].upper()]
+        result = check(scene, seed.basis, lam, seed.steps)
+        return Plan(status, status.message, scene, settings.method, lam, seed.basis, k_total,
+                    0.0, 0.0, result), k_total  # fmt: skip
+    basis, lam_t, result = _retime_and_check(scene, seed, problem, lam, scalable)
+    if result.verdict == "infeasible" and time.perf_counter() < deadline:
+        lam2, code2, k, _, _ = iterate(problem, cons, lam, settings.method, tol, settings.max_iter,
+                                       relax=REFINE)  # fmt: skip
+        k_total += int(k)
+        if int(code2) == REACHED:
+            b2, l2, r2 = _retime_and_check(scene, seed, problem, lam2, scalable)
+            if r2.verdict == "converged" or result.verdict != "converged":
+                basis, lam_t, result = b2, l2, r2
+    status = Status[result.verdict.upper()]
+    msg = status.message if result.worst is None else f"{status.message}: {result.worst}"
+    return Plan(status, msg, scene, settings.method, lam_t, basis, k_total, 0.0, 0.0,
+                result), k_total  # fmt: skip
+
+
+def _retime_and_check(scene, seed, problem, lam, scalable):
+    from .timing import retime, shortest_factors
+
+    t, q, _ = problem.integrator.trajectory(problem.system, seed.basis, problem.q0, lam)
+    t, q = np.asarray(t), np.asarray(q)
+
+    def q_of_t(s):
+        return np.stack([np.interp(s, t, q[:, i]) for i in range(q.shape[1])], axis=1)
+
+    alpha = shortest_factors(scene.vehicle, seed.basis, q_of_t, lam, scalable)
+    basis, lam_t = retime(seed.basis, lam, alpha, scene.T)
+    return basis, lam_t, check(scene, basis, lam_t, seed.steps)

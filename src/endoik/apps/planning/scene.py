@@ -3,26 +3,29 @@
 Keys (``[...]`` tables, ``[[...]]`` arrays of tables)::
 
     system = "car"              # car, car-trailer or unicycle
-    T = 8.0                     # horizon (s)
+    T = 8.0                     # optional horizon (s); absent: the shortest within the bounds
     start = [x, y, θ, φ]        # the state at t = 0
     goal = [x, y, θ, φ]         # the task-space point k(q(T)) (the whole state)
     rest = false                # optional: u(0) = u(T) = 0
     tol = 1e-3                  # optional: goal tolerance
-    harmonics = [3, 4]          # optional: Fourier harmonics per input
-    steps = 200                 # optional: RK4 steps on [0, T]
     margin = 0.02               # optional: clearance kept from obstacles in the plan
-    weight = 10.0               # optional: the penalty weight w of the planner
-    starts = 1                  # optional: initial guesses tried at once by the first run
+    harmonics, steps, weight, starts   # optional overrides of the planner's settings
     name, description           # optional
     [parameters]                # wheelbase; hitch_length for car-trailer
     [footprint]                 # length, width, rear_overhang (or radius for the unicycle)
     [[footprint.trailers]]      # the trailer's length, width, rear_overhang
-    [bounds]                    # inputs, states, hitch angles by name: [low, high]
+    [bounds]                    # inputs, states, hitch angles, a, rear_speed,
+                                # rear_acceleration by name: [low, high]
     [[obstacles]]               # type = circle | box | polygon | halfplane
 
+Polygons are simple, in either orientation, convex or not (split into convex
+pieces).  Coordinates are world coordinates (up to :data:`MAX_WORLD` in
+magnitude): the scene is planned in a local frame whose origin is the start's
+position, and reported back in world coordinates.
+
 Every problem in a file raises :class:`~endoik.common.errors.InputError` naming the
-key: a missing key, a bound with low > high or an unknown name, a clockwise
-or non-convex polygon, a start outside a bound, a start or goal whose
+key: a missing key, a bound with low > high or an unknown name, a
+self-intersecting polygon, a start outside a bound, a start or goal whose
 footprint overlaps an obstacle (named).
 """
 
@@ -38,11 +41,19 @@ import numpy as np
 
 from ...common.errors import InputError
 from ...common.validate import integer_at_least
-from .geometry import Circle, HalfPlane, Polygon, box, check_convex_ccw
+from .geometry import Circle, HalfPlane, Polygon, box
+from .polygons import convex_pieces, simple_polygon
 from .vehicles import Vehicle, make_vehicle
 
-REQUIRED = ("system", "T", "start", "goal")
+MAX_WORLD = 1e10
+"""Largest world coordinate (metres): the float64 spacing there is 2e-6 m."""
+
+MAX_EXTENT = 1e5
+"""Largest distance of anything in a scene from its start (metres)."""
+
+REQUIRED = ("system", "start", "goal")
 OPTIONAL = (
+    "T",
     "parameters",
     "footprint",
     "bounds",
@@ -72,22 +83,46 @@ class Scene:
 
     name: str
     vehicle: Vehicle
-    T: float
+    T: float | None
     start: np.ndarray
     goal: np.ndarray
     bounds: dict
     obstacles: tuple
     rest: bool = False
     tol: float = 1e-3
-    harmonics: tuple[int, ...] = (3, 4)
-    steps: int = 200
+    harmonics: tuple[int, ...] | None = None
+    steps: int | None = None
     margin: float = 0.02
-    weight: float = 10.0
-    starts: int = 1
+    weight: float | None = None
+    starts: int | None = None
     description: str = ""
     lam0: tuple[float, ...] | None = None
     source: str = ""
     overridden: tuple[str, ...] = field(default_factory=tuple)
+    origin: tuple[float, float] = (0.0, 0.0)
+
+    @classmethod
+    def from_toml(cls, path) -> Scene:
+        """A scene file (TOML) by path, or a built-in scene by name."""
+        return load_scene(path)
+
+    @classmethod
+    def from_dict(cls, data: dict, name: str = "scene") -> Scene:
+        """A scene from its table (the TOML file's keys)."""
+        return scene_from_dict(data, name, "dict")
+
+    @classmethod
+    def from_tpcap(cls, path) -> Scene:
+        """A case file of the TPCAP parking benchmark (:mod:`~endoik.apps.planning.tpcap`)."""
+        from .tpcap import read_tpcap
+
+        return scene_from_dict(read_tpcap(path), Path(path).stem, str(path))
+
+    def to_world(self, q) -> np.ndarray:
+        """States ``(..., n)`` of the local frame in world coordinates."""
+        q = np.array(q, dtype=float)
+        q[..., :2] += np.asarray(self.origin)
+        return q
 
     def with_start(self, start) -> Scene:
         """The same scene from another start (checked like a scene's own)."""
@@ -105,8 +140,10 @@ def builtin_names() -> tuple[str, ...]:
 
 
 def load_scene(spec: str) -> Scene:
-    """A built-in scene by name, or a scene file by path."""
+    """A built-in scene by name, a scene file by path, or a TPCAP case (``.csv``)."""
     text_spec = str(spec)
+    if text_spec.lower().endswith(".csv"):
+        return Scene.from_tpcap(text_spec)
     if text_spec in builtin_names():
         text = (resources.files(__package__) / "scenes" / f"{text_spec}.toml").read_text()
         source = f"built-in:{text_spec}"
@@ -142,12 +179,19 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
     parameters = _table(data.get("parameters", {}), "parameters")
     footprint = _table(data.get("footprint", {}), "footprint")
     vehicle = make_vehicle(system, parameters, footprint)
-    T = _number(data["T"], "T")
-    if T <= 0:
-        raise InputError("T", "a horizon > 0", T)
+    T = None
+    if "T" in data:
+        T = _number(data["T"], "T")
+        if not 1e-3 <= T <= 1e5:
+            raise InputError("T", "a horizon within [1e-3, 1e5] s (or no T: the shortest)", T)
     sysm = vehicle.system
-    start = _vector(data["start"], "start", sysm.n_states, sysm.state_names)
-    goal = _vector(data["goal"], "goal", sysm.n_outputs, sysm.output_names)
+    start = _vector(data["start"], "start", sysm.n_states, sysm.state_names, MAX_WORLD)
+    goal = _vector(data["goal"], "goal", sysm.n_outputs, sysm.output_names, MAX_WORLD)
+    origin = np.array([start[0], start[1]])
+    start[:2] -= origin
+    goal[:2] -= origin
+    if np.max(np.abs(goal[:2])) > MAX_EXTENT:
+        raise InputError("goal", f"a position within {MAX_EXTENT:g} m of the start", goal[:2].tolist())
 
     bounds = dict(vehicle.default_bounds)
     overridden = []
@@ -168,29 +212,41 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
     raw = data.get("obstacles", [])
     if not isinstance(raw, list):
         raise InputError("obstacles", "an array of tables [[obstacles]]", type(raw).__name__)
-    obstacles = tuple(_obstacle(o, i) for i, o in enumerate(raw))
+    if len(raw) > MAX_OBSTACLES:
+        raise InputError("obstacles", f"at most {MAX_OBSTACLES} obstacles", len(raw))
+    obstacles = tuple(p for i, o in enumerate(raw) for p in _obstacle(o, i, origin))
 
-    harmonics = data.get("harmonics", [3, 4] if system != "unicycle" else [3, 3])
-    if (
+    harmonics = data.get("harmonics")
+    if harmonics is not None and (
         not isinstance(harmonics, list)
         or len(harmonics) != sysm.n_inputs
-        or not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in harmonics)
+        or not all(isinstance(h, int) and not isinstance(h, bool) and 1 <= h <= 50 for h in harmonics)
     ):
-        raise InputError("harmonics", f"{sysm.n_inputs} integers >= 1", repr(harmonics))
-    steps = integer_at_least(data.get("steps", 200), "steps", 10)
+        raise InputError("harmonics", f"{sysm.n_inputs} integers within 1..50", repr(harmonics))
+    steps = data.get("steps")
+    if steps is not None:
+        steps = integer_at_least(steps, "steps", 10)
+        if steps > 20_000:
+            raise InputError("steps", "an integer within 10..20000", steps)
     rest = data.get("rest", False)
     if not isinstance(rest, bool):
         raise InputError("rest", "true or false", repr(rest))
     tol = _number(data.get("tol", 1e-3), "tol")
     margin = _number(data.get("margin", 0.02), "margin")
-    if tol <= 0:
-        raise InputError("tol", "a number > 0", tol)
-    if margin < 0:
-        raise InputError("margin", "a number >= 0", margin)
-    weight = _number(data.get("weight", 10.0), "weight")
-    if weight <= 0:
-        raise InputError("weight", "a number > 0", weight)
-    starts = integer_at_least(data.get("starts", 1), "starts", 1)
+    if not 1e-9 <= tol <= 0.1:
+        raise InputError("tol", "a goal tolerance within [1e-9, 0.1]", tol)
+    if not 0 <= margin <= 10:
+        raise InputError("margin", "a clearance within [0, 10] m", margin)
+    weight = data.get("weight")
+    if weight is not None:
+        weight = _number(weight, "weight")
+        if not 1e-6 <= weight <= 1e6:
+            raise InputError("weight", "a number within [1e-6, 1e6]", weight)
+    starts = data.get("starts")
+    if starts is not None:
+        starts = integer_at_least(starts, "starts", 1)
+        if starts > 64:
+            raise InputError("starts", "an integer within 1..64", starts)
     lam0 = data.get("lam0")
     if lam0 is not None:
         lam0 = tuple(float(v) for v in _vector(lam0, "lam0", None, None))
@@ -204,7 +260,7 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
         obstacles=obstacles,
         rest=rest,
         tol=tol,
-        harmonics=tuple(harmonics),
+        harmonics=None if harmonics is None else tuple(harmonics),
         steps=steps,
         margin=margin,
         weight=weight,
@@ -213,6 +269,7 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
         lam0=lam0,
         source=source,
         overridden=tuple(overridden),
+        origin=(float(origin[0]), float(origin[1])),
     )
     _check_start_goal(scene)
     return scene
@@ -223,6 +280,8 @@ def _check_start_goal(scene: Scene):
 
     s = scene.vehicle.system
     for name, (lo, hi) in scene.bounds.items():
+        if name in scene.vehicle.motion_names:
+            continue
         if name in s.state_names:
             value = scene.start[s.state_names.index(name)]
         elif name in scene.vehicle.derived_names:
@@ -248,7 +307,12 @@ def _check_start_goal(scene: Scene):
                 )
 
 
-def _obstacle(entry, i: int):
+MAX_OBSTACLES = 1000
+"""Most obstacles in a scene."""
+
+
+def _obstacle(entry, i: int, origin) -> list:
+    """The obstacle ``entry`` in the local frame: one or more convex pieces."""
     where = f"obstacles[{i}]"
     if not isinstance(entry, dict):
         raise InputError(where, "a table", type(entry).__name__)
@@ -264,27 +328,39 @@ def _obstacle(entry, i: int):
         if key not in entry and key != "angle":
             raise InputError(f"{where}.{key}", f"the key {key!r} of a {kind}")
     if kind == "circle":
-        c = _vector(entry["center"], f"{where}.center", 2, None)
+        c = _vector(entry["center"], f"{where}.center", 2, None, MAX_WORLD) - origin
         r = _number(entry["radius"], f"{where}.radius")
-        if r <= 0:
-            raise InputError(f"{where}.radius", "a radius > 0", r)
-        return Circle(tuple(c.tolist()), r, name)
+        if not 0 < r <= MAX_EXTENT:
+            raise InputError(f"{where}.radius", f"a radius within (0, {MAX_EXTENT:g}] m", r)
+        return [Circle(tuple(c.tolist()), r, name)]
     if kind == "box":
-        c = _vector(entry["center"], f"{where}.center", 2, None)
+        c = _vector(entry["center"], f"{where}.center", 2, None, MAX_WORLD) - origin
         size = _vector(entry["size"], f"{where}.size", 2, ("length", "width"))
-        if np.any(size <= 0):
-            raise InputError(f"{where}.size", "a length and width > 0", size.tolist())
+        if np.any(size <= 0) or np.any(size > MAX_EXTENT):
+            raise InputError(f"{where}.size", f"a length and width within (0, {MAX_EXTENT:g}] m",
+                             size.tolist())  # fmt: skip
         angle = _number(entry.get("angle", 0.0), f"{where}.angle")
-        return box(c, size, angle, name)
+        return [box(c, size, angle, name)]
     if kind == "polygon":
-        pts = check_convex_ccw(entry["points"], f"{where}.points")
-        return Polygon(tuple(map(tuple, pts.tolist())), name)
+        raw = entry["points"]
+        if not isinstance(raw, list) or len(raw) > 10_000:
+            raise InputError(f"{where}.points", "a list of at most 10000 points [x, y]")
+        for p in raw:
+            _vector(p, f"{where}.points", 2, ("x", "y"), MAX_WORLD)
+        local = (np.asarray(raw, dtype=float) - origin).tolist()
+        poly = simple_polygon(local, f"{where}.points")
+        return [Polygon(tuple(map(tuple, piece.tolist())), name) for piece in convex_pieces(poly)]
     n = _vector(entry["normal"], f"{where}.normal", 2, None)
-    norm = float(np.linalg.norm(n))
-    if norm == 0:
+    scale = float(np.max(np.abs(n)))
+    if scale == 0:
         raise InputError(f"{where}.normal", "a non-zero normal")
-    offset = _number(entry["offset"], f"{where}.offset")
-    return HalfPlane(tuple((n / norm).tolist()), offset / norm, name)
+    n = n / scale  # no overflow in the norm
+    norm = float(np.linalg.norm(n))
+    offset = _number(entry["offset"], f"{where}.offset") / scale
+    if abs(offset / norm) > MAX_WORLD:
+        raise InputError(f"{where}.offset", f"a line within {MAX_WORLD:g} m of the origin", offset)
+    offset = offset / norm - float((n / norm) @ origin)
+    return [HalfPlane(tuple((n / norm).tolist()), offset, name)]
 
 
 def _table(value, where):
@@ -299,7 +375,7 @@ def _number(value, where):
     return float(value)
 
 
-def _vector(value, where, length, names):
+def _vector(value, where, length, names, limit=None):
     if not isinstance(value, list) or not all(
         isinstance(v, int | float) and not isinstance(v, bool) for v in value
     ):
@@ -310,4 +386,6 @@ def _vector(value, where, length, names):
         raise InputError(where, f"{length} numbers{spelled}", len(value))
     if not np.all(np.isfinite(arr)):
         raise InputError(where, "finite numbers", repr(value))
+    if limit is not None and np.any(np.abs(arr) > limit):
+        raise InputError(where, f"numbers with |x| <= {limit:g}", repr(value)[:80])
     return arr

@@ -65,9 +65,37 @@ class Vehicle:
         return tuple(f"hitch{i + 1}" for i in range(n))
 
     @property
+    def motion_names(self) -> tuple[str, ...]:
+        """Quantities of the motion a bound may name: ``a = dv/dt`` (the first input's rate)
+        and, for cars, the rear-axle speed ``v cos φ`` and its rate ``rear_acceleration``."""
+        return ("a",) if self.name == "unicycle" else ("rear_speed", "a", "rear_acceleration")
+
+    @property
     def bound_names(self) -> tuple[str, ...]:
         s = self.system
-        return tuple(s.input_names) + tuple(s.state_names) + self.derived_names
+        return (
+            tuple(s.input_names) + tuple(s.state_names) + self.derived_names + self.motion_names
+        )
+
+    def time_exponent(self, name: str) -> int:
+        """How a bounded quantity scales when the plan runs ``α`` times faster: ``α^e``
+        (inputs and speeds 1, accelerations 2, states and hitch angles 0)."""
+        if name in self.system.input_names or name == "rear_speed":
+            return 1
+        if name in ("a", "rear_acceleration"):
+            return 2
+        return 0
+
+    def motion(self, q, u, h):
+        """The :attr:`motion_names` quantities on a uniform grid of spacing ``h``: ``(N, k)``
+        from states ``q (N, n)`` and inputs ``u (N, m)`` at the same instants (rates by
+        central differences, one-sided at the ends)."""
+        xp = jnp if not isinstance(q, np.ndarray) else np
+        v = u[:, 0]
+        if self.name == "unicycle":
+            return xp.gradient(v, h)[:, None]
+        rear = v * xp.cos(q[:, 3])
+        return xp.stack([rear, xp.gradient(v, h), xp.gradient(rear, h)], axis=1)
 
     def derived(self, q):
         """The derived quantities of a state (or of states, ``(..., n)``), last axis."""

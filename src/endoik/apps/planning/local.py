@@ -1,0 +1,189 @@
+"""The local planner: a Fourier basis on a fixed horizon from a forward-and-back guess.
+
+This was endoik's planner before the global front end
+(:mod:`~endoik.apps.planning.planner`); it is kept for the vehicles the front
+end does not search (the car with a trailer) and as ``method="local"``.  It
+needs a horizon ``T``.  :func:`plan_local` returns ``(status label, λ, basis,
+check, iterations, goal error, violation)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .checker import Check, check
+from .constraints import Constraints
+from .methods import LABELS, REACHED, iterate
+
+def make_basis(scene):
+    """The scene's Fourier basis on ``[0, T]``, restricted to rest-to-rest when asked."""
+    from ...model.bases import FourierBasis
+    from .rest import RestBasis
+
+    harmonics = scene.harmonics or ((3, 3) if scene.vehicle.name == "unicycle" else (3, 4))
+    base = FourierBasis(harmonics, scene.T)
+    return RestBasis(base) if scene.rest else base
+
+
+def make_problem(scene, basis, steps=None, goal=None):
+    from ...model.integrators import RK4
+    from ...solving.problem import Problem
+
+    steps = steps or scene.steps or DEFAULT_STEPS
+    goal = scene.goal if goal is None else goal
+    return Problem.create(
+        scene.vehicle.system, scene.start, goal, basis=basis, integrator=RK4(int(steps))
+    )
+
+
+DEFAULT_STEPS = 200
+"""RK4 steps of the local planner's horizon."""
+
+DEFAULT_WEIGHT = 10.0
+"""The local planner's penalty weight."""
+
+
+def initial_guess(scene, basis) -> np.ndarray:
+    """A small forward-and-back speed and no steering: a regular configuration."""
+    if scene.lam0 is not None:
+        lam = np.asarray(scene.lam0, dtype=float)
+        if lam.shape != (basis.size,):
+            from ...common.errors import InputError
+
+            raise InputError("lam0", f"{basis.size} coefficients", lam.size)
+        return lam
+    lam = np.zeros(basis.size)
+    lam[basis.offset(0)] = 0.1
+    lam[basis.offset(1)] = 0.01
+    return lam
+
+
+def initial_guesses(scene, basis, count: int) -> np.ndarray:
+    """``count`` initial guesses ``(count, p)``: :func:`initial_guess` first, then copies of it
+    with random coefficients (normal, :data:`GUESS_SPREAD`, seed :data:`GUESS_SEED`) added
+    to every input but the first (the steering of a car)."""
+    lam = initial_guess(scene, basis)
+    out = np.tile(lam, (count, 1))
+    o = basis.offset(1) if len(basis.sizes) > 1 else 0
+    rng = np.random.default_rng(GUESS_SEED)
+    out[1:, o:] += GUESS_SPREAD * rng.standard_normal((count - 1, basis.size - o))
+    return out
+
+
+def constraints_of(scene, weight: float | None = None, names=None) -> Constraints:
+    """The scene's constraints (only the bounds in ``names``, when given)."""
+    bounds = tuple(
+        (k, tuple(v)) for k, v in scene.bounds.items() if names is None or k in names
+    )
+    weight = (scene.weight or DEFAULT_WEIGHT) if weight is None else weight
+    return Constraints(scene.vehicle, scene.obstacles, bounds, margin=scene.margin, weight=weight)
+
+
+RELAXATION = (2.0, 1.0, 0.5, 0.3, 0.2, 0.12, 0.06, 0.03, 0.0)
+"""The continuation schedule of the relaxation ``ρ`` (:class:`Constraints`): each stage
+starts from the last one's plan; ``ρ = 0`` is the scene itself."""
+
+GUESS_SPREAD = 0.1
+"""Spread of the random steering coefficients of the extra initial guesses."""
+
+GUESS_SEED = 0
+"""Seed of the extra initial guesses (plans are deterministic)."""
+
+REFINE = -0.02
+"""The relaxation of the refinement of a plan that the checker finds infeasible: a
+negative ``ρ`` keeps 2 cm more clearance and tightens the bounds by 1 % of their
+half-width, which closes a corner cut between two grid points."""
+
+
+def _attempts(weight: float):
+    """The continuation attempts in turn: ``(initial guess, weight)``.
+
+    The first is the default guess with the scene's weight; if its plan fails
+    the check, the second random guess, then the default guess with a weight
+    ten times smaller (or larger, when the scene's is at most 1).
+    """
+    other = weight / 10.0 if weight > 1.0 else weight * 10.0
+    return ((0, weight), (1, weight), (0, other))
+
+
+def plan_local(scene, method: str = "stacked", max_iter: int = 300, continuation: bool = True):
+    """Plan ``scene`` with ``method`` (one of :data:`~endoik.apps.planning.methods.METHODS`).
+
+    A first run works on the scene itself, from ``scene.starts`` initial
+    guesses at once (:func:`initial_guesses`, one batched loop that stops when
+    one of them reaches the goal).  If none gives a plan that passes the
+    check, and ``continuation`` is on, the constraints are relaxed (bounds
+    widened, obstacles shrunk) and tightened stage by stage along
+    :data:`RELAXATION`, each stage at most ``max_iter`` iterations; if that
+    plan fails the check, the continuation is tried again from another
+    guess and with another weight (:func:`_attempts`); the first plan that
+    passes is kept.  A plan the checker finds ``infeasible`` (a corner cut
+    between grid points) is refined once with more clearance (:data:`REFINE`).
+    ``iterations`` counts every iteration of every loop.
+    """
+    from ...common.errors import InputError
+
+    if scene.T is None:
+        raise InputError("T", f"a horizon for the local planner of {scene.vehicle.name}")
+    steps = scene.steps or DEFAULT_STEPS
+    starts = scene.starts or 1
+    basis = make_basis(scene)
+    problem = make_problem(scene, basis)
+    cons = constraints_of(scene)
+    guesses = initial_guesses(scene, basis, max(starts, 2))
+    tol = 0.1 * scene.tol
+    total = 0
+    def verdict(lam):
+        return check(scene, basis, lam, steps)
+
+    def finish(lam, code, goal, viol, weight):
+        """The check of one plan, refined once if it is infeasible."""
+        nonlocal total
+        result = verdict(lam)
+        if int(code) == REACHED and result.verdict == "infeasible":
+            lam2, code2, k, goal2, viol2 = iterate(
+                problem, cons, lam, method, tol, max_iter, weight, relax=REFINE
+            )
+            total += int(k)
+            result2 = verdict(lam2)
+            if result2.verdict == "converged":
+                return result2, lam2, code2, goal2, viol2
+        return result, lam, code, goal, viol
+
+    if starts == 1:
+        out = iterate(problem, cons, guesses[0], method, tol, max_iter)
+        total += int(out[2])
+        runs = [out]
+    else:
+        lams, codes, ks, goals, viols = iterate(
+            problem, cons, guesses[:starts], method, tol, max_iter, first=True
+        )
+        total += int(np.max(ks))
+        order = [j for j in range(starts) if codes[j] == REACHED] or [0]
+        runs = [(lams[j], codes[j], ks[j], goals[j], viols[j]) for j in order]
+    result = None
+    for lam, code, _, goal, viol in runs:
+        if int(code) != REACHED and continuation:
+            break  # not checked: the continuation follows
+        result, lam, code, goal, viol = finish(lam, code, goal, viol, cons.weight)
+        if result.verdict == "converged":
+            break
+    if continuation and (result is None or result.verdict != "converged"):
+        for guess, weight in _attempts(cons.weight):
+            lam = guesses[guess]
+            for relax in RELAXATION:
+                lam, code, k, goal, viol = iterate(
+                    problem, cons, lam, method, tol, max_iter, weight, relax=relax
+                )
+                total += int(k)
+            result, lam, code, goal, viol = finish(lam, code, goal, viol, weight)
+            if result.verdict == "converged":
+                break
+    if result is None:
+        result = verdict(lam)
+    code = int(code)
+    if code == REACHED or result.verdict == "converged":
+        status = result.verdict  # the checker found it feasible after all, or not
+    else:
+        status = LABELS[code]
+    return status, np.asarray(lam), basis, result, total, float(goal), float(viol)

@@ -1,0 +1,46 @@
+"""A plan as plain values: the JSON of ``endoik plan`` (world coordinates)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def plan_dict(plan, samples: bool = True) -> dict:
+    """The keys of ``endoik plan --json`` (see the README's planning section)."""
+    scene, c = plan.scene, plan.check
+    s = scene.vehicle.system
+    out = {
+        "scene": scene.name,
+        "system": scene.vehicle.name,
+        "status": plan.status.label,
+        "message": plan.message,
+        "worst_constraint": None if c is None else c.worst,
+        "method": plan.method,
+        "iterations": plan.iterations,
+        "error": None if c is None else c.goal_error,
+        "tol": scene.tol,
+        "wall_seconds": plan.wall_seconds,
+        "compile_seconds": plan.compile_seconds,
+        "max_violation": {} if c is None else c.max_violation,
+        "min_clearance": None if c is None else c.min_clearance,
+        "path_length": None if c is None else c.path_length,
+        "reversals": None if c is None else c.reversals,
+        "bounds": {k: list(v) for k, v in scene.bounds.items()},
+        "T": plan.T,
+        "T_requested": scene.T,
+        "rest": scene.rest,
+        "basis": None if plan.basis is None else repr(plan.basis),
+        "lam": None if plan.lam is None else np.asarray(plan.lam).tolist(),
+        "seed": None if plan.seed is None else np.asarray(plan.seed).tolist(),
+        "front_end": plan.search,
+        "state_names": list(s.state_names),
+        "input_names": list(s.input_names),
+        "origin": list(scene.origin),
+        "start": scene.to_world(scene.start).tolist(),
+        "goal": scene.to_world(scene.goal).tolist(),
+    }
+    if samples and c is not None:
+        out["trajectory"] = {"t": c.t.tolist(), "q": scene.to_world(c.q).tolist(), "u": c.u.tolist()}
+    if samples and plan.path is not None:
+        out["front_end_path"] = scene.to_world(plan.path.poses).tolist()
+    return out

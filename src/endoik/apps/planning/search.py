@@ -1,0 +1,397 @@
+"""The front end: hybrid A* over ``(x, y, θ)`` with Reeds–Shepp shots to the goal.
+
+Dolgov, Thrun, Montemerlo & Diebel's hybrid A*: nodes are continuous poses of
+the rear-axle midpoint, binned on a grid of ``(x, y, θ)`` cells for the closed
+set; a node expands by arcs of constant curvature (steering at a few fractions
+of the bound, forward and in reverse) that keep the scene's footprint clear of
+every obstacle (:class:`~endoik.apps.planning.collision.Collider`).  The cost
+charges length (reverse dearer), each change of gear and each change of
+steering.  The heuristic is the larger of the Reeds–Shepp distance without
+obstacles (OMPL's ``ReedsSheppStateSpace``) and the length of the shortest
+8-connected grid path of the reference point around the obstacles.  From a node
+whose heuristic is short, OMPL's Reeds–Shepp curve to the exact goal is tried
+(the analytic expansion) and taken when it is collision-free.
+
+The grid path is also a proof: its free cells over-approximate where the
+reference point can be (every cell within half a diagonal of a pose with the
+inscribed disc clear), so when the goal's cell is not connected to the
+start's, no path exists (``no_path``).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .collision import Collider, inscribed_radius
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """The front end's settings; :meth:`for_scene` derives them from the scene's scale.
+
+    Attributes
+    ----------
+    resolution : float
+        Side of an ``(x, y)`` cell (metres).
+    heading_bins : int
+        Cells of the heading.
+    step : float
+        Arc length of one expansion (metres).
+    steering : tuple of float
+        Fractions of the largest curvature the arcs use.
+    reverse_cost, switch_cost, steer_cost, steer_change_cost : float
+        Factor on reverse length; metres charged per change of gear, per unit
+        of curvature fraction and metre, and per change of curvature fraction.
+    margin : float
+        Clearance the searched path keeps (metres).
+    heuristic_weight : float
+        Factor on the heuristic (weighted A*: paths within this factor of the
+        cheapest, found with far fewer expansions).
+    short_steps : int
+        Halvings of the step tried where a full step hits something (in a tight slot);
+        poses reached by them are binned on a grid finer by the same factor.
+    max_nodes : int
+        Expansions before the search gives up.
+    """
+
+    resolution: float = 0.5
+    heading_bins: int = 72
+    step: float = 1.0
+    steering: tuple[float, ...] = (-1.0, -0.5, 0.0, 0.5, 1.0)
+    reverse_cost: float = 1.5
+    switch_cost: float = 4.0
+    steer_cost: float = 0.2
+    steer_change_cost: float = 0.5
+    margin: float = 0.05
+    heuristic_weight: float = 1.5
+    short_steps: int = 3
+    max_nodes: int = 60_000
+
+    @classmethod
+    def for_scene(cls, body_width: float, length: float, turning_radius: float, **over):
+        """Settings scaled to the body: cells a quarter of its width, steps about a
+        sixth of the turning radius, gear changes charged one body length."""
+        res = max(0.05, min(0.5, body_width / 4.0))
+        step = max(1.5 * res * math.sqrt(2.0), min(turning_radius / 6.0, 2.0 * res * 2))
+        base = dict(resolution=res, step=step, switch_cost=length)
+        return cls(**(base | over))
+
+
+@dataclass(frozen=True)
+class SearchPath:
+    """A collision-free path of the reference point.
+
+    Attributes
+    ----------
+    poses : ndarray (N, 3)
+        ``(x, y, θ)`` samples, ``θ`` unwrapped along the path.
+    directions : ndarray (N - 1,)
+        ``+1`` forward, ``−1`` reverse between consecutive samples.
+    curvatures : ndarray (N - 1,)
+        The signed curvature between consecutive samples.
+    expansions : int
+    seconds : float
+    """
+
+    poses: np.ndarray
+    directions: np.ndarray
+    curvatures: np.ndarray
+    expansions: int
+    seconds: float
+
+    @property
+    def length(self) -> float:
+        return float(np.sum(np.linalg.norm(np.diff(self.poses[:, :2], axis=0), axis=1)))
+
+    @property
+    def reversals(self) -> int:
+        d = self.directions
+        return int(np.sum(d[1:] != d[:-1]))
+
+    def segments(self) -> list[slice]:
+        """Sample ranges of constant direction: ``poses[s]`` of each forward or reverse part."""
+        cuts = [0] + [i + 1 for i in range(len(self.directions) - 1)
+                      if self.directions[i + 1] != self.directions[i]]  # fmt: skip
+        cuts.append(len(self.directions))
+        return [slice(a, b + 1) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    """The path, or why there is none (``no_path``: proven; ``time_limit``, ``node_limit``)."""
+
+    path: SearchPath | None
+    reason: str
+    expansions: int
+    seconds: float
+
+
+def arcs(pose, direction, curvature, length, samples: int, lengths=None) -> np.ndarray:
+    """Poses ``(samples, 3)`` along arcs of constant curvature from ``pose`` (all arcs at once:
+    ``direction``, ``curvature`` and ``lengths`` may be arrays, giving ``(k, samples, 3)``)."""
+    d = np.asarray(direction, dtype=float)[..., None]
+    k = np.asarray(curvature, dtype=float)[..., None]
+    ell = length if lengths is None else np.asarray(lengths, dtype=float)[..., None]
+    s = d * ell * np.arange(1, samples + 1) / samples
+    th = pose[2] + k * s
+    small = np.abs(k) < 1e-9
+    ks = np.where(small, 1.0, k)
+    x = np.where(small, pose[0] + s * np.cos(pose[2]), pose[0] + (np.sin(th) - math.sin(pose[2])) / ks)
+    y = np.where(small, pose[1] + s * np.sin(pose[2]), pose[1] - (np.cos(th) - math.cos(pose[2])) / ks)
+    return np.stack(np.broadcast_arrays(x, y, th), axis=-1)
+
+
+class _ReedsShepp:
+    """OMPL's Reeds–Shepp curves of one turning radius, sampled."""
+
+    def __init__(self, radius: float):
+        from ompl import base as ob
+
+        self.radius = radius
+        self.space = ob.ReedsSheppStateSpace(radius)
+        self.a, self.b, self.tmp = (self.space.allocState() for _ in range(3))
+
+    def _set(self, s, pose):
+        s.setX(float(pose[0]))
+        s.setY(float(pose[1]))
+        s.setYaw(float(pose[2]))
+
+    def distance(self, p, q) -> float:
+        self._set(self.a, p)
+        self._set(self.b, q)
+        return self.space.distance(self.a, self.b)
+
+    def shot(self, p, q, ds: float, collider, lo, hi):
+        """The sampled curve from ``p`` to ``q`` if it is free and inside ``[lo, hi]``, else None
+        (checked at a coarse spacing first, which rejects most curves cheaply)."""
+        for spacing in (8.0 * ds, ds):
+            curve = self.sample(p, q, spacing)
+            xy = curve[0][:, :2]
+            if not (collider.free(curve[0]).all() and np.all((xy >= lo) & (xy <= hi))):
+                return None
+        return curve
+
+    def sample(self, p, q, ds: float):
+        """``(poses, directions, curvatures)`` along the curve from ``p`` to ``q``."""
+        L = self.distance(p, q)
+        n = max(2, int(math.ceil(L / ds)) + 1)
+        out = np.empty((n, 3))
+        for i, f in enumerate(np.linspace(0.0, 1.0, n)):
+            self.space.interpolate(self.a, self.b, float(f), self.tmp)
+            out[i] = self.tmp.getX(), self.tmp.getY(), self.tmp.getYaw()
+        out[0], out[-1, :2] = p, q[:2]
+        dth = (np.diff(out[:, 2]) + np.pi) % (2 * np.pi) - np.pi
+        out[:, 2] = out[0, 2] + np.concatenate([[0.0], np.cumsum(dth)])
+        mid = out[:-1, 2] + 0.5 * dth
+        dxy = np.diff(out[:, :2], axis=0)
+        fwd = dxy[:, 0] * np.cos(mid) + dxy[:, 1] * np.sin(mid)
+        directions = np.where(fwd >= 0.0, 1, -1)
+        seg = np.maximum(np.linalg.norm(dxy, axis=1), 1e-12)
+        curv = np.clip(dth / (directions * seg), -1.0 / self.radius, 1.0 / self.radius)
+        curv = np.round(curv * self.radius) / self.radius  # the curve's three classes
+        return out, directions, curv
+
+
+def grid_distances(collider: Collider, box, resolution: float, goal_xy, radius: float):
+    """Shortest 8-connected path lengths to ``goal_xy`` from every cell of ``box``.
+
+    A cell is free when the disc of ``radius − resolution/√2`` about its centre is
+    clear; ``(lengths (nx, ny), origin)`` with ``inf`` where the goal is not reachable.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    (x0, y0), (x1, y1) = box
+    nx = max(2, int(math.ceil((x1 - x0) / resolution)) + 1)
+    ny = max(2, int(math.ceil((y1 - y0) / resolution)) + 1)
+    gx, gy = np.meshgrid(x0 + resolution * np.arange(nx), y0 + resolution * np.arange(ny),
+                         indexing="ij")  # fmt: skip
+    centers = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    free = collider.points_free(centers, max(0.0, radius - resolution / math.sqrt(2.0)))
+    idx = np.arange(nx * ny).reshape(nx, ny)
+    rows, cols, w = [], [], []
+    for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
+        a = idx[: nx - di, max(0, -dj) : ny - max(0, dj)]
+        b = idx[di:, max(0, dj) : ny - max(0, -dj)]
+        a, b = a.ravel(), b.ravel()
+        ok = free[a] & free[b]
+        rows.append(a[ok])
+        cols.append(b[ok])
+        w.append(np.full(ok.sum(), resolution * math.hypot(di, dj)))
+    r, c, ww = (np.concatenate(v) for v in (rows, cols, w))
+    graph = coo_matrix((ww, (r, c)), shape=(nx * ny, nx * ny)).tocsr()
+    g = np.clip(np.round((np.asarray(goal_xy) - (x0, y0)) / resolution).astype(int), 0, (nx - 1, ny - 1))
+    dist = dijkstra(graph, directed=False, indices=int(idx[g[0], g[1]]))
+    dist[~free] = np.inf
+    return dist.reshape(nx, ny), np.array([x0, y0])
+
+
+def _longest_free_steps(pose, dirs, kappas, lengths, samples, collider, lo, hi) -> dict:
+    """``{move: (level, arc poses)}``: each move's longest free step, halving where it hits."""
+    found, todo = {}, np.arange(len(dirs))
+    for j, ell in enumerate(lengths):
+        if not len(todo):
+            break
+        ends = arcs(pose, dirs[todo], kappas[todo], ell, samples)
+        inside = np.all((ends[..., :2] >= lo) & (ends[..., :2] <= hi), axis=(1, 2))
+        ok = collider.free(ends.reshape(-1, 3)).reshape(len(todo), samples).all(1) & inside
+        for c, arc in zip(todo[ok], ends[ok], strict=True):
+            found[int(c)] = (j, arc)
+        todo = todo[~ok]
+    return found
+
+
+def _fill_blocked(d, resolution: float, rounds: int = 4):
+    """Grid lengths spread a few cells into the blocked cells next to reachable ones (the
+    grid's free test is conservative; an exact pose may sit in a cell it calls blocked)."""
+    from scipy.ndimage import minimum_filter
+
+    d = d.copy()
+    for _ in range(rounds):
+        d = np.minimum(d, minimum_filter(d, size=3, mode="nearest") + resolution * math.sqrt(2.0))
+    return d
+
+
+def hybrid_astar(start, goal, collider: Collider, box, curvature: float,
+                 settings: SearchSettings, deadline: float, goal_grid=None) -> SearchOutcome:  # fmt: skip
+    """Search a path from ``start`` to ``goal`` (poses ``(x, y, θ)``) inside ``box``.
+
+    ``curvature`` is the largest curvature ``1/R`` the arcs use; ``deadline`` a
+    :func:`time.perf_counter` instant.
+    """
+    t0 = time.perf_counter()
+    S = settings
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    rs = _ReedsShepp(1.0 / curvature)
+    lo, hi = np.asarray(box[0], dtype=float), np.asarray(box[1], dtype=float)
+    if goal_grid is None:
+        goal_grid = grid_distances(collider, box, S.resolution, goal[:2], inscribed_radius(collider.body))
+    hgrid, origin = goal_grid
+    hgrid = _fill_blocked(hgrid, S.resolution)
+    shape = np.array(hgrid.shape) - 1
+
+    def h_grid(p):
+        i, j = np.clip(np.round((p[:2] - origin) / S.resolution).astype(int), 0, shape)
+        return hgrid[i, j]
+
+    if not np.isfinite(h_grid(start)):  # not even the relaxation connects them
+        return SearchOutcome(None, "no_path", 0, time.perf_counter() - t0)
+    samples = max(2, int(math.ceil(S.step / (0.5 * S.resolution))))
+    fractions = np.asarray(S.steering, dtype=float)
+    n_moves = 2 * len(fractions)
+    dirs = np.repeat([1.0, -1.0], len(fractions))
+    fr = np.tile(fractions, 2)
+    levels = S.short_steps + 1
+    lengths = S.step / 2.0 ** np.arange(levels)  # a full step, then shorter ones where it hits
+    dth = 2 * math.pi / S.heading_bins
+
+    def key(p, level=0):
+        r, a = S.resolution / 2.0**level, dth / 2.0**level
+        return (level, int(math.floor((p[0] - lo[0]) / r)), int(math.floor((p[1] - lo[1]) / r)),
+                int(round(p[2] / a)) % (S.heading_bins * 2**level))  # fmt: skip
+
+    def heuristic(p):
+        return S.heuristic_weight * max(rs.distance(p, goal), h_grid(p))
+
+    # node: pose, g, parent, direction, fraction, arc samples, level
+    nodes = [(start, 0.0, -1, 0, 0.0, start[None], 0)]
+    heap = [(heuristic(start), 0, 0)]
+    closed = set()
+    pops = 0
+    while heap:
+        f, _, i = heapq.heappop(heap)
+        pose, g, _, d0, f0, _, lev = nodes[i]
+        k = key(pose, lev)
+        if k in closed:
+            continue
+        closed.add(k)
+        pops += 1
+        if pops % 64 == 0 and time.perf_counter() > deadline:
+            return SearchOutcome(None, "time_limit", pops, time.perf_counter() - t0)
+        if pops > S.max_nodes:
+            return SearchOutcome(None, "node_limit", pops, time.perf_counter() - t0)
+        h = (f - g) / S.heuristic_weight
+        if h < 4.0 / curvature or pops % max(1, int(h / S.step / 2)) == 0:
+            shot = rs.shot(pose, goal, 0.5 * S.resolution, collider, lo, hi)
+            if shot is not None:
+                return _finish(nodes, i, shot, pops, t0, goal)
+        found = _longest_free_steps(pose, dirs, fr * curvature, lengths, samples, collider, lo, hi)
+        for c, (j, arc) in found.items():
+            p = arc[-1]
+            level = max(j, lev - 1) if j else 0
+            if key(p, level) in closed:
+                continue
+            step = lengths[j]
+            cost = step * (1.0 if dirs[c] > 0 else S.reverse_cost)
+            cost += S.switch_cost if (d0 != 0 and dirs[c] != d0) else 0.0
+            cost += S.steer_cost * abs(fr[c]) * step + S.steer_change_cost * abs(fr[c] - f0)
+            g2 = g + cost
+            nodes.append((p, g2, i, int(dirs[c]), float(fr[c]), arc, level))
+            heapq.heappush(heap, (g2 + heuristic(p), len(nodes) - 1, len(nodes) - 1))
+    return SearchOutcome(None, "exhausted", pops, time.perf_counter() - t0)
+
+
+def room(pose, collider: Collider, box, curvature: float, settings: SearchSettings) -> int:
+    """How many of the first arcs from ``pose`` are free: the narrower end of a problem has fewer."""
+    S = settings
+    fr = np.tile(np.asarray(S.steering, dtype=float), 2)
+    dirs = np.repeat([1.0, -1.0], len(S.steering))
+    ends = arcs(np.asarray(pose, dtype=float), dirs, fr * curvature, S.step, 4)
+    lo, hi = np.asarray(box[0]), np.asarray(box[1])
+    inside = np.all((ends[..., :2] >= lo) & (ends[..., :2] <= hi), axis=(1, 2))
+    return int(np.sum(collider.free(ends.reshape(-1, 3)).reshape(len(dirs), 4).all(1) & inside))
+
+
+def search(start, goal, collider: Collider, box, curvature: float, settings: SearchSettings,
+           deadline: float) -> SearchOutcome:  # fmt: skip
+    """:func:`hybrid_astar` rooted at the narrower end (:func:`room`), the path turned to run
+    from ``start`` to ``goal``: the search is finest at its root (an exact pose), so a
+    tight slot is best left from, not entered.  The reversed path drives the same poses
+    backwards in time: the order and the directions flip, the curvatures keep."""
+    if room(goal, collider, box, curvature, settings) >= room(start, collider, box, curvature, settings):
+        return hybrid_astar(start, goal, collider, box, curvature, settings, deadline)
+    out = hybrid_astar(goal, start, collider, box, curvature, settings, deadline)
+    if out.path is None:
+        return out
+    p = out.path
+    flipped = SearchPath(p.poses[::-1].copy(), -p.directions[::-1], p.curvatures[::-1].copy(),
+                         p.expansions, p.seconds)  # fmt: skip
+    return SearchOutcome(flipped, out.reason, out.expansions, out.seconds)
+
+
+def _finish(nodes, i, shot, pops, t0, goal) -> SearchOutcome:
+    chain = []
+    while i >= 0:
+        chain.append(nodes[i])
+        i = nodes[i][2]
+    chain.reverse()
+    poses, dirs, curv = [chain[0][0][None]], [], []
+    for pose, _, _, d, _, samples, _ in chain[1:]:
+        prev = poses[-1][-1]
+        pts = samples
+        dth = np.diff(np.concatenate([[prev[2]], pts[:, 2]]))
+        kappa = dth / (d * np.linalg.norm(np.diff(np.concatenate([prev[None, :2], pts[:, :2]]), axis=0), axis=1).clip(1e-12))
+        poses.append(pts)
+        dirs.append(np.full(len(pts), d))
+        curv.append(kappa)
+    rs_poses, rs_dirs, rs_curv = shot
+    rs_poses = rs_poses.copy()
+    rs_poses[:, 2] += poses[-1][-1, 2] - rs_poses[0, 2]
+    poses.append(rs_poses[1:])
+    dirs.append(rs_dirs)
+    curv.append(rs_curv)
+    P = np.concatenate(poses)
+    D = np.concatenate(dirs).astype(int) if dirs else np.zeros(0, int)
+    K = np.concatenate(curv) if curv else np.zeros(0)
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(P[:, :2], axis=0), axis=1) > 1e-9])
+    P, D, K = P[keep], D[keep[1:]], K[keep[1:]]
+    if len(P) < 2:  # start at the goal: a zero-length path
+        P = np.stack([P[0], P[0]])
+        D, K = np.ones(1, int), np.zeros(1)
+    return SearchOutcome(SearchPath(P, D, K, pops, time.perf_counter() - t0), "found", pops,
+                         time.perf_counter() - t0)  # fmt: skip

@@ -1,0 +1,149 @@
+"""A front-end path as an endogenous configuration: the basis, the seed ``λ0`` and a reference.
+
+The path's forward and reverse parts become the segments of a
+:class:`~endoik.model.bases.SegmentBasis` (controls at rest at every change of
+gear).  Segment ``j`` of length ``s_j`` is driven in a nominal duration
+``Δ_j`` along the sine speed profile ``v = ±(π s_j / 2Δ_j) sin(π τ)``,
+``τ = (t − t_j)/Δ_j``, whose arc length ``s_j (1 − cos π τ)/2`` gives the
+reference pose at every instant of the integration grid.  That profile is
+exactly the first function of the segment's speed block, so the seed's speed
+is one coefficient per segment; the steering input's coefficients are fitted by
+least squares to the reference of the state it drives (the steering angle
+``φ = atan(L κ)`` of a car, the heading of a unicycle), through the running
+integrals of its basis functions.  The number of segments follows from the
+path's gear changes and the number of steering harmonics from its changes of
+curvature, never from the scene.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...model.bases import SegmentBasis
+
+NOMINAL_SPEED = 1.0
+"""Peak speed of the nominal timing (m/s); the final timing comes from the bounds."""
+
+MIN_DURATION = 3.0
+"""Shortest nominal segment (s): a short part still leaves time to steer (the final
+timing shortens it)."""
+
+SPACING = 0.08
+"""Largest travel per integration step at the nominal peak speed (m)."""
+
+STEPS = (100, 1600)
+"""Fewest and most integration steps."""
+
+STEPS_PER_HALF_WAVE = 6
+"""Fewest RK4 steps per half-period of the fastest basis function of a segment."""
+
+
+@dataclass(frozen=True)
+class Seed:
+    """What the refinement starts from.
+
+    Attributes
+    ----------
+    basis : SegmentBasis
+    lam : ndarray
+        ``λ0``.
+    steps : int
+        RK4 steps on ``[0, T]``.
+    reference : ndarray (steps + 1, n)
+        The path's state at each grid instant (the seed's target while it is fitted).
+    goal : ndarray
+        The goal with its heading unwrapped to the path's end (``θ ± 2πk``).
+    """
+
+    basis: SegmentBasis
+    lam: np.ndarray
+    steps: int
+    reference: np.ndarray
+    goal: np.ndarray
+
+
+def steering_state(vehicle) -> int:
+    """The state the second input integrates: the steering angle of a car, the unicycle's heading."""
+    return 2 if vehicle.name == "unicycle" else 3
+
+
+def harmonics_for(path, vehicle) -> tuple[int, int]:
+    """Speed and steering harmonics per segment from the path's curvature changes."""
+    changes = []
+    for seg in path.segments():
+        k = path.curvatures[seg][:-1] if seg.stop - seg.start > 1 else path.curvatures[seg]
+        changes.append(int(np.sum(np.abs(np.diff(k)) > 1e-6)))
+    steer = int(np.clip(3 + 2 * max(changes, default=0), 4, 10))
+    return 3, steer
+
+
+def seed_from_path(path, vehicle, start, goal) -> Seed:
+    """The :class:`Seed` of a front-end path for ``vehicle`` from ``start`` (full state)."""
+    segs = path.segments()
+    lengths = [float(np.sum(np.linalg.norm(np.diff(path.poses[s, :2], axis=0), axis=1)))
+               for s in segs]  # fmt: skip
+    harmonics = harmonics_for(path, vehicle)
+    durations, steps = nominal_timing(lengths, max(harmonics))
+    basis = SegmentBasis(durations, harmonics)
+    t = np.linspace(0.0, basis.T, steps + 1)
+    ref = _reference(path, segs, lengths, basis, t, vehicle, start)
+    lam = np.zeros(basis.size)
+    for j, seg in enumerate(segs):
+        direction = path.directions[seg.start]
+        lam[basis.segment_index(0, j).start] = direction * math.pi * lengths[j] / (2 * durations[j])
+    k = steering_state(vehicle)
+    lam[basis.offset(1) :] = _fit_integral(basis, t, ref[:, k] - start[k])
+    goal = np.array(goal, dtype=float)
+    goal[2] += 2 * math.pi * round((path.poses[-1, 2] - goal[2]) / (2 * math.pi))
+    return Seed(basis, lam, steps, ref, goal)
+
+
+def nominal_timing(lengths, harmonic: int) -> tuple[list[float], int]:
+    """Segment durations at the nominal speed and the RK4 steps, with every joint on the grid
+    (each duration a whole number of steps: the controls' kinks fall on grid points, where
+    RK4 keeps its order), and :data:`STEPS_PER_HALF_WAVE` steps per half-wave of the
+    fastest function (``harmonic``) of the shortest segment."""
+    durations = [max(MIN_DURATION, math.pi * L / (2.0 * NOMINAL_SPEED)) for L in lengths]
+    h = min(SPACING / NOMINAL_SPEED, min(durations) / (STEPS_PER_HALF_WAVE * harmonic))
+    counts = [max(4, math.ceil(d / h)) for d in durations]
+    while sum(counts) > STEPS[1]:
+        h *= 1.25
+        counts = [max(4, math.ceil(d / h)) for d in durations]
+    if sum(counts) < STEPS[0]:
+        f = STEPS[0] / sum(counts)
+        h /= f
+        counts = [math.ceil(c * f) for c in counts]
+    return [c * h for c in counts], int(sum(counts))
+
+
+def _reference(path, segs, lengths, basis, t, vehicle, start) -> np.ndarray:
+    """The path's state at the instants ``t`` of the nominal timing."""
+    n = len(start)
+    ref = np.tile(np.asarray(start, dtype=float), (len(t), 1))
+    edges = basis.edges
+    L = vehicle.parameters.get("wheelbase", 1.0)
+    for j, seg in enumerate(segs):
+        P = path.poses[seg]
+        s_nodes = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P[:, :2], axis=0), axis=1))])
+        kappa = path.curvatures[seg.start : seg.stop - 1]
+        inside = (t >= edges[j]) & (t <= edges[j + 1])
+        tau = (t[inside] - edges[j]) / basis.durations[j]
+        s = lengths[j] * 0.5 * (1.0 - np.cos(math.pi * tau))
+        for c in range(3):
+            ref[inside, c] = np.interp(s, s_nodes, P[:, c])
+        if n > 3 and vehicle.name != "unicycle" and len(kappa):
+            mids = 0.5 * (s_nodes[:-1] + s_nodes[1:])
+            ref[inside, 3] = np.arctan(L * np.interp(s, mids, kappa))
+    return ref
+
+
+def _fit_integral(basis, t, target, ridge: float = 1e-6) -> np.ndarray:
+    """Coefficients of the second input whose running integral fits ``target`` on ``t``."""
+    P = basis.matrix(t)[:, 1, basis.offset(1) :]  # (N, p1)
+    h = np.diff(t)[:, None]
+    I = np.concatenate([np.zeros((1, P.shape[1])), np.cumsum(0.5 * h * (P[1:] + P[:-1]), axis=0)])
+    A = I.T @ I + ridge * np.trace(I.T @ I) / I.shape[1] * np.eye(I.shape[1])
+    return np.linalg.solve(A, I.T @ target)
