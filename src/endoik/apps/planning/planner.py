@@ -47,8 +47,13 @@ REFINE = -0.02
 """Relaxation of the last refinement of a plan whose corner cuts an obstacle between two
 grid points: 2 cm more clearance and bounds tightened by 1 % of their half-width."""
 
-CANDIDATE_MARGINS = (1.0, 3.0, 0.4)
-"""The front end's clearance for each candidate, in multiples of its default margin."""
+CANDIDATES = (
+    dict(margin=1.0),
+    dict(margin=3.0),
+    dict(margin=0.4, steering=(-1.0, -0.5, 0.0, 0.5, 1.0)),
+)
+"""The front end's settings for each candidate: its clearance in multiples of the default
+margin, and finer steering for the last."""
 
 
 @dataclass(frozen=True)
@@ -65,7 +70,7 @@ class PlannerSettings:
     max_iter : int
         Iterations per refinement stage.
     candidates : int
-        Front-end paths tried in turn (:data:`CANDIDATE_MARGINS`).
+        Front-end paths tried in turn (:data:`CANDIDATES`).
     weight : float or None
         Penalty weight of the violations (default 10, or the scene's ``weight``).
     search : SearchSettings or None
@@ -86,7 +91,7 @@ class PlannerSettings:
         if self.method not in METHODS + ("local",):
             raise InputError("method", f"one of {', '.join(METHODS + ('local',))}", repr(self.method))
         for name, lo, hi in (("time_limit", 0.1, 86_400.0), ("max_iter", 1, 100_000),
-                             ("candidates", 1, len(CANDIDATE_MARGINS))):  # fmt: skip
+                             ("candidates", 1, len(CANDIDATES))):  # fmt: skip
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not lo <= v <= hi:
                 raise InputError(name, f"a number within [{lo:g}, {hi:g}]", repr(v))
@@ -262,7 +267,8 @@ def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
     box = search_box(scene, pad)
     total, last, info = 0, None, {}
     for c in range(int(settings.candidates)):
-        S = replace(base, margin=base.margin * CANDIDATE_MARGINS[c])
+        over = dict(CANDIDATES[c])
+        S = replace(base, **(over | dict(margin=base.margin * over["margin"])))
         collider = Collider(body, scene.obstacles, S.margin)
         found = search(scene.start[:3], scene.goal[:3], collider, box, curvature, S, deadline)
         info = _search_info(found, S)

@@ -23,7 +23,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -53,8 +53,9 @@ class SearchSettings:
         Factor on the heuristic (weighted A*: paths within this factor of the
         cheapest, found with far fewer expansions).
     short_steps : int
-        Halvings of the step tried where a full step hits something (in a tight slot);
-        poses reached by them are binned on a grid finer by the same factor.
+        Where a full step hits something, the longest free part of it is taken, if it is
+        at least the step halved this many times; poses reached by a step ``2^j`` times
+        shorter are binned on a grid ``2^j`` times finer.
     max_nodes : int
         Expansions before the search gives up.
     """
@@ -62,14 +63,14 @@ class SearchSettings:
     resolution: float = 0.5
     heading_bins: int = 72
     step: float = 1.0
-    steering: tuple[float, ...] = (-1.0, -0.5, 0.0, 0.5, 1.0)
+    steering: tuple[float, ...] = (-1.0, 0.0, 1.0)
     reverse_cost: float = 1.5
     switch_cost: float = 4.0
     steer_cost: float = 0.2
     steer_change_cost: float = 0.5
     margin: float = 0.05
     heuristic_weight: float = 1.5
-    short_steps: int = 3
+    short_steps: int = 5
     max_nodes: int = 60_000
 
     @classmethod
@@ -132,18 +133,12 @@ class SearchOutcome:
 
 
 def arcs(pose, direction, curvature, length, samples: int, lengths=None) -> np.ndarray:
-    """Poses ``(samples, 3)`` along arcs of constant curvature from ``pose`` (all arcs at once:
-    ``direction``, ``curvature`` and ``lengths`` may be arrays, giving ``(k, samples, 3)``)."""
-    d = np.asarray(direction, dtype=float)[..., None]
-    k = np.asarray(curvature, dtype=float)[..., None]
-    ell = length if lengths is None else np.asarray(lengths, dtype=float)[..., None]
-    s = d * ell * np.arange(1, samples + 1) / samples
-    th = pose[2] + k * s
-    small = np.abs(k) < 1e-9
-    ks = np.where(small, 1.0, k)
-    x = np.where(small, pose[0] + s * np.cos(pose[2]), pose[0] + (np.sin(th) - math.sin(pose[2])) / ks)
-    y = np.where(small, pose[1] + s * np.sin(pose[2]), pose[1] - (np.cos(th) - math.cos(pose[2])) / ks)
-    return np.stack(np.broadcast_arrays(x, y, th), axis=-1)
+    """Poses ``(k, samples, 3)`` along arcs of constant curvature from ``pose``, at equal
+    spacing up to each arc's length (``lengths`` (k,), or ``length`` for all)."""
+    d = np.atleast_1d(np.asarray(direction, dtype=float))
+    ell = np.full(d.shape, float(length)) if lengths is None else np.asarray(lengths, dtype=float)
+    s = ell[:, None] * (np.arange(1, samples + 1) / samples)[None, :]
+    return _arc_points(np.asarray(pose, dtype=float), d, np.atleast_1d(curvature), s)
 
 
 class _ReedsShepp:
@@ -231,19 +226,57 @@ def grid_distances(collider: Collider, box, resolution: float, goal_xy, radius: 
     return dist.reshape(nx, ny), np.array([x0, y0])
 
 
-def _longest_free_steps(pose, dirs, kappas, lengths, samples, collider, lo, hi) -> dict:
-    """``{move: (level, arc poses)}``: each move's longest free step, halving where it hits."""
-    found, todo = {}, np.arange(len(dirs))
-    for j, ell in enumerate(lengths):
-        if not len(todo):
-            break
-        ends = arcs(pose, dirs[todo], kappas[todo], ell, samples)
-        inside = np.all((ends[..., :2] >= lo) & (ends[..., :2] <= hi), axis=(1, 2))
-        ok = collider.free(ends.reshape(-1, 3)).reshape(len(todo), samples).all(1) & inside
-        for c, arc in zip(todo[ok], ends[ok], strict=True):
-            found[int(c)] = (j, arc)
-        todo = todo[~ok]
+def _longest_free_steps(pose, dirs, kappas, step, samples, collider, lo, hi, shortest) -> dict:
+    """``{move: (length, arc poses)}``: each move's full step where it is free; where none
+    is, the longest free part of each (to an eighth of the sample spacing; at least ``shortest``):
+    where a full step hits something the car drives until it nearly touches, as a driver
+    does in a tight slot.  Two batched tests: the arcs' samples, then a finer look at the
+    first piece of each arc that hits."""
+
+    def free(idx, start, lengths, count):
+        ends = arcs(pose, dirs[idx], kappas[idx], 1.0, count, lengths)
+        if start is not None:  # the arcs from start[k] to lengths[k]
+            frac = (np.arange(1, count + 1) / count)[None, :]
+            s = start[:, None] + (lengths - start)[:, None] * frac
+            ends = _arc_points(pose, dirs[idx], kappas[idx], s)
+        inside = np.all((ends[..., :2] >= lo) & (ends[..., :2] <= hi), axis=-1)
+        ok = collider.free(ends.reshape(-1, 3)).reshape(len(idx), count) & inside
+        return ok, ends
+
+    idx = np.arange(len(dirs))
+    ok, ends = free(idx, None, np.full(len(idx), step), samples)
+    full = ok.all(1)
+    found = {int(c): (step, arc) for c, arc in zip(idx[full], ends[full], strict=True)}
+    todo = idx[~full]
+    if not len(todo) or found:  # short steps only where no full step is free (a tight spot)
+        return found
+    first_bad = np.argmin(ok[~full], axis=1)  # samples before it are free
+    h = step / samples
+    a = first_bad * h
+    fine = 8
+    ok2, pts = free(todo, a, a + h, fine)
+    extra = np.where(ok2.all(1), fine, np.argmin(ok2, axis=1))
+    for i, c in enumerate(todo):
+        length = a[i] + extra[i] * h / fine
+        if length < shortest:
+            continue
+        prefix = ends[~full][i][: first_bad[i]]
+        arc = np.concatenate([prefix, pts[i][: extra[i]]])
+        found[int(c)] = (float(length), arc)
     return found
+
+
+def _arc_points(pose, direction, curvature, s) -> np.ndarray:
+    """Poses at arc lengths ``s (k, count)`` along the arcs ``(direction, curvature)`` (k,)."""
+    d = np.asarray(direction, dtype=float)[:, None]
+    k = np.asarray(curvature, dtype=float)[:, None]
+    s = d * s
+    th = pose[2] + k * s
+    small = np.abs(k) < 1e-9
+    ks = np.where(small, 1.0, k)
+    x = np.where(small, pose[0] + s * np.cos(pose[2]), pose[0] + (np.sin(th) - math.sin(pose[2])) / ks)
+    y = np.where(small, pose[1] + s * np.sin(pose[2]), pose[1] - (np.cos(th) - math.cos(pose[2])) / ks)
+    return np.stack([x, y, th], axis=-1)
 
 
 def _fill_blocked(d, resolution: float, rounds: int = 4):
@@ -286,8 +319,6 @@ def hybrid_astar(start, goal, collider: Collider, box, curvature: float,
     n_moves = 2 * len(fractions)
     dirs = np.repeat([1.0, -1.0], len(fractions))
     fr = np.tile(fractions, 2)
-    levels = S.short_steps + 1
-    lengths = S.step / 2.0 ** np.arange(levels)  # a full step, then shorter ones where it hits
     dth = 2 * math.pi / S.heading_bins
 
     def key(p, level=0):
@@ -320,13 +351,14 @@ def hybrid_astar(start, goal, collider: Collider, box, curvature: float,
             shot = rs.shot(pose, goal, 0.5 * S.resolution, collider, lo, hi)
             if shot is not None:
                 return _finish(nodes, i, shot, pops, t0, goal)
-        found = _longest_free_steps(pose, dirs, fr * curvature, lengths, samples, collider, lo, hi)
-        for c, (j, arc) in found.items():
+        found = _longest_free_steps(pose, dirs, fr * curvature, S.step, samples, collider, lo, hi,
+                                    S.step / 2.0**S.short_steps)  # fmt: skip
+        for c, (step, arc) in found.items():
             p = arc[-1]
-            level = max(j, lev - 1) if j else 0
+            j = min(S.short_steps, int(math.floor(math.log2(S.step / step)))) if step < S.step else 0
+            level = max(j, lev) if j else max(0, lev - 1)
             if key(p, level) in closed:
                 continue
-            step = lengths[j]
             cost = step * (1.0 if dirs[c] > 0 else S.reverse_cost)
             cost += S.switch_cost if (d0 != 0 and dirs[c] != d0) else 0.0
             cost += S.steer_cost * abs(fr[c]) * step + S.steer_change_cost * abs(fr[c] - f0)
@@ -349,19 +381,32 @@ def room(pose, collider: Collider, box, curvature: float, settings: SearchSettin
 
 def search(start, goal, collider: Collider, box, curvature: float, settings: SearchSettings,
            deadline: float) -> SearchOutcome:  # fmt: skip
-    """:func:`hybrid_astar` rooted at the narrower end (:func:`room`), the path turned to run
-    from ``start`` to ``goal``: the search is finest at its root (an exact pose), so a
-    tight slot is best left from, not entered.  The reversed path drives the same poses
-    backwards in time: the order and the directions flip, the curvatures keep."""
-    if room(goal, collider, box, curvature, settings) >= room(start, collider, box, curvature, settings):
-        return hybrid_astar(start, goal, collider, box, curvature, settings, deadline)
-    out = hybrid_astar(goal, start, collider, box, curvature, settings, deadline)
-    if out.path is None:
-        return out
+    """:func:`hybrid_astar` rooted at the narrower end (:func:`room`), with half the time,
+    then from the other end; the path turned to run from ``start`` to ``goal``: the search
+    is finest at its root (an exact pose), so a tight slot is best left from, not entered.
+    The reversed path drives the same poses backwards in time: the order and the
+    directions flip, the curvatures keep."""
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    narrow_goal = room(goal, collider, box, curvature, settings) < room(start, collider, box,
+                                                                        curvature, settings)  # fmt: skip
+    order = (True, False) if narrow_goal else (False, True)
+    now = time.perf_counter()
+    for n, reverse in enumerate(order):
+        until = deadline if n else now + 0.5 * (deadline - now)
+        a, b = (goal, start) if reverse else (start, goal)
+        out = hybrid_astar(a, b, collider, box, curvature, settings, until)
+        if out.path is not None or out.reason == "no_path":
+            break
     p = out.path
-    flipped = SearchPath(p.poses[::-1].copy(), -p.directions[::-1], p.curvatures[::-1].copy(),
-                         p.expansions, p.seconds)  # fmt: skip
-    return SearchOutcome(flipped, out.reason, out.expansions, out.seconds)
+    if p is not None and reverse:
+        p = SearchPath(p.poses[::-1].copy(), -p.directions[::-1], p.curvatures[::-1].copy(),
+                       p.expansions, p.seconds)  # fmt: skip
+    if p is None:
+        return out
+    poses = p.poses.copy()  # headings unwrapped from the start's own
+    poses[:, 2] += 2 * math.pi * round((start[2] - poses[0, 2]) / (2 * math.pi))
+    poses[0], poses[-1, :2] = start, goal[:2]
+    return SearchOutcome(replace(p, poses=poses), out.reason, out.expansions, out.seconds)
 
 
 def _finish(nodes, i, shot, pops, t0, goal) -> SearchOutcome:
