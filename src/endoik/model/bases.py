@@ -233,6 +233,17 @@ class SegmentBasis(Basis):
         h = count // len(self.durations)
         return np.repeat(np.asarray(self.durations) / 2.0, h)
 
+    def controls_at(self, t: float, lam) -> np.ndarray:
+        """``u(t) = P(t) λ`` at one instant (NumPy), from the one segment that holds ``t``."""
+        edges = self.edges
+        j = int(np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(self.durations) - 1))
+        tau = min(max((float(t) - edges[j]) / self.durations[j], 0.0), 1.0)
+        out = np.empty(self.n_inputs)
+        for i, h in enumerate(self.harmonics):
+            c = np.asarray(lam)[self.segment_index(i, j)]
+            out[i] = np.sin(math.pi * tau * np.arange(1, h + 1)) @ c
+        return out
+
     def segment_index(self, i: int, j: int) -> slice:
         """The coefficients of input ``i`` on segment ``j``."""
         h = self.harmonics[i]

@@ -92,11 +92,11 @@ def integrate(system, basis, q0, lam, samples: int):
     enable_x64()
     lam = np.asarray(lam, dtype=float)
     G = jax.jit(system.vector_fields)
+    controls = getattr(basis, "controls_at", None) or (lambda t, lam: basis.matrix(t) @ lam)
 
     def rhs(t, q, last):
         # Within a piece [a, b), the controls of the piece: at b, those just before it.
-        u = basis.matrix(np.array(min(t, last), dtype=float)) @ lam
-        return np.asarray(G(q)) @ u
+        return np.asarray(G(q)) @ controls(np.array(min(t, last), dtype=float), lam)
 
     t = np.linspace(0.0, basis.T, samples)
     nan = np.full((samples, len(q0)), np.nan)

@@ -32,13 +32,24 @@ them:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .geometry import clearance
+from .geometry import PackedObstacles, packed_clearances
+
+
+CONTACTS = 4
+"""Collision rows per grid point in the stacked residual: the largest violations (a body
+meets at most a few obstacles at once; the rest are zero rows that only cost time)."""
+
+
+@functools.lru_cache(maxsize=64)
+def _packed(obstacles: tuple) -> PackedObstacles:
+    return PackedObstacles.of(obstacles)
 
 
 @dataclass(frozen=True)
@@ -137,13 +148,9 @@ class Constraints:
     def _clearances(self, q, scale=1.0):
         """Every body's clearance from every obstacle (scaled by ``scale``) at one state ``q``."""
         poses = self.vehicle.poses(q)
-        parts = [
-            clearance(body, poses[b], obs, scale)
-            for b, body in enumerate(self.vehicle.bodies)
-            for obs in self.obstacles
-        ]
-        if not parts:
-            return jnp.zeros(0)
+        packed = _packed(self.obstacles)
+        parts = [packed_clearances(body, poses[b], packed, scale)
+                 for b, body in enumerate(self.vehicle.bodies)]  # fmt: skip
         return jnp.concatenate(parts)
 
     def _clearances_jvp(self, q, scale):
@@ -183,6 +190,8 @@ class Constraints:
         h = problem.basis.T / (t.shape[0] - 1)
         w = jnp.sqrt(weight * h)
         win = jnp.sqrt(weight * h / self.input_refine)
+        if v_col.shape[1] > CONTACTS:  # the deepest few at each instant: every row of a
+            v_col = jax.lax.top_k(v_col, CONTACTS)[0]  # feasible plan is zero all the same
         rows = [
             self.goal_error(problem, q[-1]),
             win * v_in.ravel(),

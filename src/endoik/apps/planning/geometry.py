@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -206,3 +207,86 @@ def clearance(body, pose, obstacle, scale=1.0):
         if isinstance(obstacle, HalfPlane):
             return c @ jnp.asarray(obstacle.normal) - obstacle.offset - body.radius
     raise TypeError(f"no clearance for {type(body).__name__} and {type(obstacle).__name__}")
+
+
+# ---------------------------------------------------------------- packed obstacles
+
+
+@dataclass(frozen=True, eq=False)
+class PackedObstacles:
+    """A scene's obstacles as arrays by kind, so that one vectorised clearance serves any
+    number of them (the compiled program does not grow with the scene).
+
+    Polygons are padded to the most corners by repeating their last corner and edge
+    normal (a repeated corner or normal changes no projection's extent).
+    """
+
+    verts: np.ndarray  # (P, V, 2)
+    normals: np.ndarray  # (P, V, 2) outward unit normals
+    offsets: np.ndarray  # (P, V): inside is N·p < offset
+    centroids: np.ndarray  # (P, 2)
+    circles: np.ndarray  # (C, 3): centre, radius
+    planes: np.ndarray  # (H, 3): normal, offset
+
+    @classmethod
+    def of(cls, obstacles) -> PackedObstacles:
+        polys = [o.array for o in obstacles if isinstance(o, Polygon)]
+        V = max((len(p) for p in polys), default=3)
+        verts, normals = np.zeros((len(polys), V, 2)), np.zeros((len(polys), V, 2))
+        for i, p in enumerate(polys):
+            N, _ = polygon_halfplanes(p)
+            verts[i] = np.concatenate([p, np.repeat(p[-1:], V - len(p), 0)])
+            normals[i] = np.concatenate([N, np.repeat(N[-1:], V - len(p), 0)])
+        circles = [(*o.center, o.radius) for o in obstacles if isinstance(o, Circle)]
+        planes = [(*o.normal, o.offset) for o in obstacles if isinstance(o, HalfPlane)]
+        return cls(
+            verts,
+            normals,
+            np.einsum("pvk,pvk->pv", verts, normals),
+            np.array([p.mean(axis=0) for p in polys]).reshape(-1, 2),
+            np.array(circles, dtype=float).reshape(-1, 3),
+            np.array(planes, dtype=float).reshape(-1, 3),
+        )
+
+
+def packed_clearances(body, pose, packed: PackedObstacles, scale=1.0):
+    """:func:`clearance` of ``body`` at ``pose`` from every packed obstacle at once: one array
+    (polygons, then circles, then half-planes; per disc for discs)."""
+    out = []
+    P = packed
+    if isinstance(body, Rectangle):
+        corners = _rect_corners(body, pose)  # (4, 2)
+        if len(P.verts):
+            c = jnp.asarray(P.centroids)[:, None, :]
+            verts = c + scale * (jnp.asarray(P.verts) - c)
+            E = jnp.roll(corners, -1, axis=0) - corners
+            rn = jnp.stack([E[:, 1], -E[:, 0]], axis=1)
+            rn = rn / jnp.linalg.norm(rn, axis=1, keepdims=True)
+            axes = jnp.concatenate([jnp.broadcast_to(rn, (len(P.verts), 4, 2)),
+                                    jnp.asarray(P.normals)], axis=1)  # fmt: skip
+            pa = jnp.einsum("ck,mak->mca", corners, axes)
+            pb = jnp.einsum("mvk,mak->mva", verts, axes)
+            overlap = jnp.minimum(pa.max(1) - pb.min(1), pb.max(1) - pa.min(1))
+            out.append(-jnp.min(overlap, axis=1))
+        if len(P.circles):
+            R = rotation(pose[2])
+            local = (jnp.asarray(P.circles[:, :2]) - pose[:2]) @ R
+            sdf = jax.vmap(lambda p: _point_rect_sdf(p, body))(local)
+            out.append(sdf - scale * jnp.asarray(P.circles[:, 2]))
+        if len(P.planes):
+            d = corners @ jnp.asarray(P.planes[:, :2]).T - jnp.asarray(P.planes[:, 2])
+            out.append(jnp.min(d, axis=0))
+    else:
+        c = _disc_centers(body, pose)  # (k, 2)
+        if len(P.verts):
+            m = jnp.einsum("pk,pvk->pv", jnp.asarray(P.centroids), jnp.asarray(P.normals))
+            b = m + scale * (jnp.asarray(P.offsets) - m)
+            sd = jnp.einsum("ck,pvk->cpv", c, jnp.asarray(P.normals)) - b
+            out.append((jnp.max(sd, axis=2) - body.radius).ravel())
+        if len(P.circles):
+            gap = jnp.sqrt(jnp.sum((c[:, None] - jnp.asarray(P.circles[:, :2])) ** 2, -1) + 1e-18)
+            out.append((gap - scale * jnp.asarray(P.circles[:, 2]) - body.radius).ravel())
+        if len(P.planes):
+            d = c @ jnp.asarray(P.planes[:, :2]).T - jnp.asarray(P.planes[:, 2]) - body.radius
+            out.append(d.ravel())
+    return jnp.concatenate(out) if out else jnp.zeros(0)

@@ -313,7 +313,8 @@ def _refine(scene, settings, seed: Seed, deadline: float):
     v = scene.vehicle
     scalable = scalable_bounds(v, scene.bounds)
     keep = [k for k in scene.bounds if k not in scalable]
-    cons = constraints_of(scene, settings.weight, names=keep)
+    near = nearby_obstacles(scene, seed.reference)
+    cons = replace(constraints_of(scene, settings.weight, names=keep), obstacles=near)
     problem = make_problem(scene, seed.basis, seed.steps, seed.goal)
     tol = 0.1 * scene.tol
     lam, k_total, code = seed.lam, 0, None
@@ -342,6 +343,36 @@ def _refine(scene, settings, seed: Seed, deadline: float):
     msg = status.message if result.worst is None else f"{status.message}: {result.worst}"
     return Plan(status, msg, scene, settings.method, lam_t, basis, k_total, 0.0, 0.0,
                 result), k_total  # fmt: skip
+
+
+NEAR = 2.0
+"""Obstacles farther than this (metres, or half the body's length if more) from every
+footprint along the seed's path are left out of the refinement (the check sees them all)."""
+
+
+def nearby_obstacles(scene, reference) -> tuple:
+    """The obstacles the refinement needs: those near the footprints along ``reference``."""
+    import shapely
+
+    from .checker import body_polygons
+    from .geometry import Circle, HalfPlane
+
+    step = max(1, len(reference) // 200)
+    shapes = [p if not isinstance(p, tuple) else shapely.Point(p[0]).buffer(p[1])
+              for q in reference[::step] for p in body_polygons(scene.vehicle, q)]  # fmt: skip
+    swept = shapely.union_all(shapes)
+    body = scene.vehicle.bodies[0]
+    reach = max(NEAR, 0.5 * getattr(body, "length", 0.0))
+    out = []
+    for o in scene.obstacles:
+        if isinstance(o, HalfPlane):
+            out.append(o)
+            continue
+        shape = shapely.Point(o.center).buffer(o.radius) if isinstance(o, Circle) \
+            else shapely.Polygon(o.points)  # fmt: skip
+        if swept.distance(shape) < reach:
+            out.append(o)
+    return tuple(out)
 
 
 def _retime_and_check(scene, seed, problem, lam, scalable):
