@@ -40,6 +40,12 @@ from .collision import Collider
 from .search import SearchOutcome, SearchSettings, search
 from .seeding import Seed, seed_from_path
 
+CONVERGED_MESSAGE = (
+    "converged: the independent check re-integrated the plan; it reaches the goal within the "
+    "tolerance, holds every bound, and its footprint meets no obstacle, at the samples or "
+    "between them"
+)
+
 TRACKING = (1.0, 0.03, 0.0)
 """Weights of the path's rows in the refinement's stages: fitted to the path, then free."""
 
@@ -331,18 +337,44 @@ def _refine(scene, settings, seed: Seed, deadline: float):
         return Plan(status, status.message, scene, settings.method, lam, seed.basis, k_total,
                     0.0, 0.0, result), k_total  # fmt: skip
     basis, lam_t, result = _retime_and_check(scene, seed, problem, lam, scalable)
+    if result.verdict == "infeasible" and scene.T is not None and time.perf_counter() < deadline:
+        basis2, lam2, result2, k = _at_horizon(scene, settings, seed, lam, tol)
+        k_total += k
+        if result2 is not None:
+            basis, lam_t, result = basis2, lam2, result2
     if result.verdict == "infeasible" and time.perf_counter() < deadline:
         lam2, code2, k, _, _ = iterate(problem, cons, lam, settings.method, tol, settings.max_iter,
                                        relax=REFINE)  # fmt: skip
         k_total += int(k)
         if int(code2) == REACHED:
             b2, l2, r2 = _retime_and_check(scene, seed, problem, lam2, scalable)
-            if r2.verdict == "converged" or result.verdict != "converged":
+            if r2.verdict == "converged":
                 basis, lam_t, result = b2, l2, r2
     status = Status[result.verdict.upper()]
     msg = status.message if result.worst is None else f"{status.message}: {result.worst}"
+    if status == Status.CONVERGED:
+        msg = CONVERGED_MESSAGE
     return Plan(status, msg, scene, settings.method, lam_t, basis, k_total, 0.0, 0.0,
                 result), k_total  # fmt: skip
+
+
+def _at_horizon(scene, settings, seed, lam, tol):
+    """The plan run uniformly on the scene's ``T`` (the joints stay on the grid) and refined
+    there with every bound, speeds and accelerations included: ``(basis, λ, check, k)``,
+    or ``None`` for the check when the refinement does not reach."""
+    from .local import constraints_of, make_problem
+    from .methods import REACHED, iterate
+
+    factor = seed.basis.T / scene.T
+    alpha = np.full(len(seed.basis.durations), factor)
+    basis = seed.basis.scaled(alpha)
+    lam = seed.basis.scale_coefficients(lam, alpha)
+    problem = make_problem(scene, basis, seed.steps, seed.goal)
+    cons = replace(constraints_of(scene, settings.weight), obstacles=nearby_obstacles(scene, seed.reference))
+    lam, code, k, _, _ = iterate(problem, cons, lam, settings.method, tol, settings.max_iter)
+    if int(code) != REACHED:
+        return basis, lam, None, int(k)
+    return basis, lam, check(scene, basis, lam, seed.steps), int(k)
 
 
 NEAR = 2.0
