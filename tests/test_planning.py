@@ -105,21 +105,14 @@ BAD = {
     ),
     "low > high": (lambda s: s.replace("v = [-2.0, 2.0]", "v = [2.0, -2.0]"), "bounds.v"),
     "unknown name": (lambda s: s.replace("v = [-2.0, 2.0]", "speed = [-2.0, 2.0]"), "speed"),
-    "clockwise polygon": (
+    "self-intersecting polygon": (
         lambda s: s.replace(
             "[[-10.0, -3.0], [15.0, -3.0], [15.0, -1.0], [-10.0, -1.0]]",
-            "[[-10.0, -1.0], [15.0, -1.0], [15.0, -3.0], [-10.0, -3.0]]",
+            "[[-10.0, -3.0], [15.0, -1.0], [15.0, -3.0], [-10.0, -1.0]]",
         ),
-        "clockwise",
+        "simple polygon",
     ),
-    "non-convex polygon": (
-        lambda s: s.replace(
-            "[[-10.0, -3.0], [15.0, -3.0], [15.0, -1.0], [-10.0, -1.0]]",
-            "[[-10.0, -3.0], [15.0, -3.0], [0.0, -2.5], [15.0, -1.0], [-10.0, -1.0]]",
-        ),
-        "convex",
-    ),
-    "missing key": (lambda s: s.replace("T = 8.0\n", ""), "'T'"),
+    "missing key": (lambda s: s.replace("start = [0.0, 1.2, 0.0, 0.0]\n", ""), "'start'"),
     "not TOML": (lambda s: s + "\n[[obstacles\n", "TOML"),
 }
 
@@ -206,11 +199,16 @@ def test_separating_axis_depth_is_the_translation_that_separates():
 
 
 def test_polygon_checks():
-    with pytest.raises(InputError, match="clockwise"):
-        geo.check_convex_ccw([[0, 0], [0, 1], [1, 0]], "p")
-    with pytest.raises(InputError, match="convex"):
-        geo.check_convex_ccw([[0, 0], [2, 0], [1, 0.2], [2, 2], [0, 2]], "p")
-    geo.check_convex_ccw([[0, 0], [1, 0], [0, 1]], "p")
+    from endoik.apps.planning.polygons import convex_pieces, simple_polygon
+
+    with pytest.raises(InputError, match="simple polygon"):
+        simple_polygon([[0, 0], [2, 2], [2, 0], [0, 2]], "p")  # a bow tie
+    with pytest.raises(InputError, match="3 distinct"):
+        simple_polygon([[0, 0], [1, 1], [0, 0]], "p")
+    with pytest.raises(InputError, match="numbers"):
+        simple_polygon([[0, 0], [True, 1], [1, 0]], "p")
+    clockwise = simple_polygon([[0, 0], [0, 1], [1, 0]], "p")
+    assert clockwise.exterior.is_ccw and len(convex_pieces(clockwise)) == 1
 
 
 # -- rest to rest --------------------------------------------------------------------------
@@ -307,7 +305,7 @@ def test_plan_writes_its_picture_and_animation(tmp_path, capsys):
 
 
 def _problem(tmp_path, text=None):
-    from endoik.apps.planning import planner
+    from endoik.apps.planning import local as planner
 
     scene = load_scene(_write(tmp_path, _valid(SCENE) if text is None else text))
     basis = planner.make_basis(scene)
@@ -346,7 +344,7 @@ def test_shrinking_scales_polygons_and_discs_not_half_planes():
 
 
 def test_a_batch_stops_at_the_first_start_that_reaches(tmp_path):
-    from endoik.apps.planning import planner
+    from endoik.apps.planning import local as planner
     from endoik.apps.planning.methods import REACHED, RUNNING, iterate
 
     scene, basis, problem, cons = _problem(tmp_path)
@@ -365,7 +363,7 @@ def test_a_batch_stops_at_the_first_start_that_reaches(tmp_path):
 def test_the_planner_keys_of_a_scene(tmp_path):
     scene = load_scene(_write(tmp_path, "weight = 2.5\nstarts = 4\n" + _valid(SCENE)))
     assert (scene.weight, scene.starts) == (2.5, 4)
-    assert load_scene(_write(tmp_path, _valid(SCENE))).starts == 1
+    assert load_scene(_write(tmp_path, _valid(SCENE))).starts is None  # derived by the planner
     for bad in ("weight = 0.0", "starts = 0", "starts = 1.5"):
         with pytest.raises(InputError):
             load_scene(_write(tmp_path, bad + "\n" + _valid(SCENE)))

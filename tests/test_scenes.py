@@ -1,5 +1,7 @@
-"""The six built-in scenes: each is planned from its nominal start, and its JSON passes a check
-written here from the scene file alone (shapely geometry, bounds on the samples)."""
+"""The six built-in scenes: each is planned from its nominal start, and its plan passes a check
+written here from the scene file alone: the controls rebuilt from the JSON's basis and
+coefficients, integrated again by LSODA with the vehicle's equations written in
+``replay.py`` (not the checker's trajectory), shapely geometry, bounds on the samples."""
 
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import numpy as np
 import pytest
 import shapely
 from helpers import run_cli as run
+from replay import replay
 
 from endoik.apps.planning import builtin_names
 
@@ -89,21 +92,15 @@ def _penetrates(body, obstacle) -> bool:
     return poly.intersection(obstacle[1]).area > 1e-12
 
 
-@pytest.mark.parametrize("name", SCENES)
-def test_scene_is_planned_and_passes_an_independent_check(name, capsys):
-    code, out, err = run(["plan", name, "--json"], capsys)
-    report = json.loads(out)
-    assert code == 0, (report["status"], report["worst_constraint"])
-    assert report["status"] == "converged"
-    assert report["max_violation"]["collision"] == 0.0
-    data = tomllib.loads(
-        (resources.files("endoik.apps.planning") / "scenes" / f"{name}.toml").read_text()
-    )
-
-    traj = report["trajectory"]
-    t, q, u = (np.asarray(traj[k]) for k in ("t", "q", "u"))
-    assert t.size >= 1000 and t[0] == 0.0 and t[-1] == pytest.approx(data["T"])
-    assert np.linalg.norm(q[-1] - np.asarray(data["goal"])) < report["tol"]
+def check_plan_independently(report, data, T=None):
+    """Re-integrate the plan of ``report`` and check it against the scene table ``data``."""
+    t, q, u = replay(report, data["system"], data.get("parameters", {}))
+    if T is not None:
+        assert t[-1] == pytest.approx(T)
+    goal = np.asarray(data["goal"], dtype=float)
+    miss = q[-1] - goal
+    miss[2] = (miss[2] + np.pi) % (2 * np.pi) - np.pi
+    assert np.linalg.norm(miss) < report["tol"]
     assert np.allclose(q[0], data["start"])
 
     # Every bound, the scene's and the vehicle's defaults (steering ±0.6, hitch ±1).
@@ -116,22 +113,42 @@ def test_scene_is_planned_and_passes_an_independent_check(name, capsys):
     signals.update(zip(report["state_names"], q.T, strict=True))
     if "theta1" in signals:
         signals["hitch1"] = signals["theta"] - signals["theta1"]
+    if "phi" in signals:
+        signals["rear_speed"] = signals["v"] * np.cos(signals["phi"])
+        signals["rear_acceleration"] = np.gradient(signals["rear_speed"], t)
+    signals["a"] = np.gradient(signals["v"], t)
     for key, (lo, hi) in bounds.items():
-        assert signals[key].min() >= lo - 1e-6, key
-        assert signals[key].max() <= hi + 1e-6, key
+        slack = 1e-3 * (hi - lo) if key in ("a", "rear_acceleration") else 1e-6  # differences
+        assert signals[key].min() >= lo - slack, key
+        assert signals[key].max() <= hi + slack, key
     if data.get("rest", False):
-        assert np.allclose(u[0], 0.0, atol=1e-12) and np.allclose(u[-1], 0.0, atol=1e-12)
+        assert np.allclose(u[0], 0.0, atol=1e-9) and np.allclose(u[-1], 0.0, atol=1e-9)
 
-    # The footprint never penetrates an obstacle, at every sample.
+    # The footprint never penetrates an obstacle, at every one of the dense samples.
     obstacles = _obstacles(data)
-    for k in range(0, t.size, 2):
+    for k in range(t.size):
         for body in _bodies(data, q[k]):
             for obs in obstacles:
                 assert not _penetrates(body, obs), (k, obs)
+    return t, q, u
 
-    # The speed's sign changes and the path length, recomputed.
+
+@pytest.mark.parametrize("name", SCENES)
+def test_scene_is_planned_and_passes_an_independent_check(name, capsys):
+    code, out, err = run(["plan", name, "--json"], capsys)
+    report = json.loads(out)
+    assert code == 0, (report["status"], report["worst_constraint"])
+    assert report["status"] == "converged"
+    assert report["max_violation"]["collision"] == 0.0
+    data = tomllib.loads(
+        (resources.files("endoik.apps.planning") / "scenes" / f"{name}.toml").read_text()
+    )
+    assert not {"harmonics", "weight", "starts"} & set(data)  # no per-scene knobs
+    t, q, u = check_plan_independently(report, data, T=data["T"])
+
+    # The speed's sign changes and the path length, recomputed from the replay.
     v = u[:, 0]
-    s = np.sign(v[np.abs(v) > 1e-9])
-    assert report["reversals"] == int(np.sum(s[1:] != s[:-1]))
+    s = np.sign(v[np.abs(v) > 1e-6])
+    assert abs(report["reversals"] - int(np.sum(s[1:] != s[:-1]))) == 0
     length = np.sum(np.linalg.norm(np.diff(q[:, :2], axis=0), axis=1))
-    assert report["path_length"] == pytest.approx(length)
+    assert report["path_length"] == pytest.approx(length, rel=1e-3)

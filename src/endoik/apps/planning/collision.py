@@ -29,6 +29,7 @@ class Collider:
     def __init__(self, body, obstacles, margin: float = 0.0):
         self.body, self.margin = body, float(margin)
         polys = [o.array for o in obstacles if isinstance(o, Polygon)]
+        self.polygons = polys
         V = max((len(p) for p in polys), default=3)
         verts = np.zeros((len(polys), V, 2))
         normals = np.zeros((len(polys), V, 2))

@@ -77,25 +77,6 @@ def box(center, size, angle: float = 0.0, name: str = "box") -> Polygon:
     return Polygon(tuple(map(tuple, pts.tolist())), name)
 
 
-def check_convex_ccw(points, where: str) -> np.ndarray:
-    """The vertices as an array, or :class:`InputError` if not convex and counter-clockwise."""
-    pts = np.asarray(points, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 3:
-        raise InputError(where, "at least 3 points [x, y]", np.shape(pts))
-    if not np.all(np.isfinite(pts)):
-        raise InputError(where, "finite coordinates", pts.tolist())
-    edges = np.roll(pts, -1, axis=0) - pts
-    cross = (
-        edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1]
-        - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
-    )
-    if np.all(cross < 0):
-        raise InputError(where, "counter-clockwise points (they are clockwise)")
-    if not np.all(cross > 0):
-        raise InputError(where, "a convex polygon (strictly convex corners)")
-    return pts
-
-
 def polygon_halfplanes(points: np.ndarray):
     """Outward unit normals ``N`` (k, 2) and offsets ``b`` (k,): inside is ``N p < b``."""
     edges = np.roll(points, -1, axis=0) - points

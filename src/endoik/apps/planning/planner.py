@@ -36,8 +36,8 @@ import numpy as np
 
 from ...solving.status import Status
 from .checker import Check, check
-from .collision import Collider
-from .search import SearchOutcome, SearchSettings, search
+from .collision import Collider, inscribed_radius
+from .search import SearchOutcome, SearchSettings, search, separated
 from .seeding import Seed, seed_from_path
 
 CONVERGED_MESSAGE = (
@@ -236,7 +236,19 @@ def search_settings(scene, settings: PlannerSettings) -> tuple[SearchSettings, f
         size, length = body.width, body.length
     if settings.search is not None:
         return settings.search, curvature
-    return SearchSettings.for_scene(size, length, 1.0 / curvature, margin=scene.margin + 0.03), curvature
+    lo, hi = search_box(scene, search_pad(scene, curvature))
+    extent = float(np.max(hi - lo))
+    S = SearchSettings.for_scene(size, length, 1.0 / curvature, extent, margin=scene.margin + 0.03)
+    return S, curvature
+
+
+def search_pad(scene, curvature: float) -> float:
+    """Room around the start, the goal and the obstacles: two body lengths and a turning
+    diameter, or a tenth of the start–goal distance if more."""
+    body = scene.vehicle.bodies[0]
+    size = body.length if hasattr(body, "length") else 2.0 * body.radius
+    far = float(np.linalg.norm(scene.goal[:2] - scene.start[:2]))
+    return max(2.0 * size + 2.0 / curvature, 0.1 * far)
 
 
 def search_box(scene, pad: float):
@@ -269,8 +281,15 @@ def search_box(scene, pad: float):
 def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
     base, curvature = search_settings(scene, settings)
     body = scene.vehicle.bodies[0]
-    pad = 2.0 * (body.length if hasattr(body, "length") else 2 * body.radius) + 2.0 / curvature
-    box = search_box(scene, pad)
+    box = search_box(scene, search_pad(scene, curvature))
+    if separated(scene.start[:2], scene.goal[:2], Collider(body, scene.obstacles),
+                 box, inscribed_radius(body)):  # fmt: skip
+        (x0, y0), (x1, y1) = box
+        msg = (f"{Status.NO_PATH.message}; the obstacles, widened by the disc inside the body, "
+               f"cut the start off from the goal in the region searched, x in [{x0:.4g}, "
+               f"{x1:.4g}], y in [{y0:.4g}, {y1:.4g}] (local frame)")  # fmt: skip
+        return Plan(Status.NO_PATH, msg, scene, settings.method, None, None, 0, 0.0, 0.0, None,
+                    search=dict(outcome="no_path", expansions=0, seconds=0.0))  # fmt: skip
     total, last, info = 0, None, {}
     for c in range(int(settings.candidates)):
         over = dict(CANDIDATES[c])

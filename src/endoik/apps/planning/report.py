@@ -5,6 +5,30 @@ from __future__ import annotations
 import numpy as np
 
 
+def basis_dict(basis) -> dict | None:
+    """The plan's basis as data.
+
+    ``segments`` rebuilds ``u(t) = P(t) λ`` from the JSON alone: on segment ``j``
+    (``durations[j]`` long, from ``t_j``) input ``i`` is
+    ``Σ_k λ_ijk sin(k π (t − t_j)/Δ_j)``, ``k = 1..harmonics[i]``, the coefficients
+    input by input, segment by segment.  ``fourier`` is eq. (27) with ``harmonics`` on
+    ``[0, T]``; with ``rest`` its coefficients are on a null-space basis of the end
+    conditions (not given here).
+    """
+    from ...model.bases import FourierBasis, SegmentBasis
+
+    if basis is None:
+        return None
+    if isinstance(basis, SegmentBasis):
+        return dict(kind="segments", durations=list(basis.durations),
+                    harmonics=list(basis.harmonics))  # fmt: skip
+    base = getattr(basis, "base", basis)
+    if isinstance(base, FourierBasis):
+        return dict(kind="fourier", harmonics=list(base.harmonics), T=base.T,
+                    rest=base is not basis)  # fmt: skip
+    return dict(kind=type(basis).__name__, T=basis.T)
+
+
 def plan_dict(plan, samples: bool = True) -> dict:
     """The keys of ``endoik plan --json`` (see the README's planning section)."""
     scene, c = plan.scene, plan.check
@@ -29,7 +53,7 @@ def plan_dict(plan, samples: bool = True) -> dict:
         "T": plan.T,
         "T_requested": scene.T,
         "rest": scene.rest,
-        "basis": None if plan.basis is None else repr(plan.basis),
+        "basis": basis_dict(plan.basis),
         "lam": None if plan.lam is None else np.asarray(plan.lam).tolist(),
         "seed": None if plan.seed is None else np.asarray(plan.seed).tolist(),
         "front_end": plan.search,

@@ -26,6 +26,7 @@ import time
 from dataclasses import dataclass, replace
 
 import numpy as np
+import shapely
 
 from .collision import Collider, inscribed_radius
 
@@ -74,10 +75,12 @@ class SearchSettings:
     max_nodes: int = 60_000
 
     @classmethod
-    def for_scene(cls, body_width: float, length: float, turning_radius: float, **over):
-        """Settings scaled to the body: cells a quarter of its width, steps about a
-        sixth of the turning radius, gear changes charged one body length."""
-        res = max(0.05, min(0.5, body_width / 4.0))
+    def for_scene(cls, body_width: float, length: float, turning_radius: float,
+                  extent: float = 0.0, **over):  # fmt: skip
+        """Settings scaled to the body and the region: cells a quarter of the body's width
+        (at least 1/400 of the region's extent), steps about a sixth of the turning radius,
+        gear changes charged one body length."""
+        res = max(0.02, extent / 400.0, min(0.5, body_width / 4.0))
         step = max(1.5 * res * math.sqrt(2.0), min(turning_radius / 6.0, 2.0 * res * 2))
         base = dict(resolution=res, step=step, switch_cost=length)
         return cls(**(base | over))
@@ -366,6 +369,30 @@ def hybrid_astar(start, goal, collider: Collider, box, curvature: float,
             nodes.append((p, g2, i, int(dirs[c]), float(fr[c]), arc, level))
             heapq.heappush(heap, (g2 + heuristic(p), len(nodes) - 1, len(nodes) - 1))
     return SearchOutcome(None, "exhausted", pops, time.perf_counter() - t0)
+
+
+def separated(start_xy, goal_xy, collider: Collider, box, radius: float) -> bool:
+    """True when no path of the reference point joins ``start_xy`` to ``goal_xy`` inside
+    ``box`` with the disc of ``radius`` clear: they lie in different parts of the box minus
+    the obstacles widened by ``radius`` (exact shapely geometry; a thin wall too).  The
+    disc about the reference point lies inside the body, so then no path of the body
+    exists in the box either."""
+    (x0, y0), (x1, y1) = box
+    region = shapely.box(x0, y0, x1, y1)
+    shapes = [shapely.Polygon(v).buffer(radius) for v in collider.polygons]
+    shapes += [shapely.Point(c[:2]).buffer(c[2] + radius) for c in collider.circles]
+    far = 4.0 * max(x1 - x0, y1 - y0)
+    for n0, n1, off in collider.planes:
+        n, t = np.array([n0, n1]), np.array([-n1, n0])
+        p = n * (off + radius)
+        shapes.append(shapely.Polygon([p - far * t, p + far * t, p + far * t - far * n,
+                                       p - far * t - far * n]))  # fmt: skip
+    free = region.difference(shapely.union_all(shapes)) if shapes else region
+    a, b = shapely.Point(start_xy), shapely.Point(goal_xy)
+    for part in shapely.get_parts(free):
+        if part.covers(a):
+            return not part.covers(b)
+    return False  # the start itself is not in the free part: leave it to the search
 
 
 def room(pose, collider: Collider, box, curvature: float, settings: SearchSettings) -> int:
