@@ -59,7 +59,7 @@ def _discs(vehicle):
     return out
 
 
-def casadi_plan(scene, N: int = 80, kappa: float = 20.0, max_iter: int = 1000) -> dict:
+def casadi_plan(scene, N: int = 80, kappa: float = 20.0, max_iter: int = 1000, guess=None) -> dict:
     import casadi as ca
 
     from endoik.apps.planning.checker import check
@@ -110,6 +110,13 @@ def casadi_plan(scene, N: int = 80, kappa: float = 20.0, max_iter: int = 1000) -
             row = U[s.input_names.index(name), :]
         elif name in s.state_names:
             row = X[s.state_names.index(name), :]
+        elif name == "rear_speed":
+            row = U[0, :] * ca.cos(X[3, :N])
+        elif name == "rear_acceleration":
+            rear = U[0, :] * ca.cos(X[3, :N])
+            row = (rear[1:] - rear[:-1]) / h
+        elif name == "a":
+            row = (U[0, 1:] - U[0, :-1]) / h
         else:
             row = X[2, :] - X[4, :]
         opti.subject_to(opti.bounded(lo, row, hi))
@@ -139,7 +146,10 @@ def casadi_plan(scene, N: int = 80, kappa: float = 20.0, max_iter: int = 1000) -
                         opti.subject_to(lse >= r + np.log(len(b)) / kappa)
     opti.minimize(h * ca.sumsqr(U))
     for i in range(n):
-        opti.set_initial(X[i, :], np.linspace(scene.start[i], scene.goal[i], N + 1))
+        if guess is None:
+            opti.set_initial(X[i, :], np.linspace(scene.start[i], scene.goal[i], N + 1))
+        else:  # warm start: the states of a path on the nodes
+            opti.set_initial(X[i, :], np.asarray(guess)[:, i])
     opti.set_initial(U, 0.0)
     opti.solver(
         "ipopt", {"print_time": False}, {"print_level": 0, "max_iter": max_iter, "sb": "yes"}

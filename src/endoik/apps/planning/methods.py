@@ -54,10 +54,14 @@ def iterate(
     first: bool = False,
     reference=None,
     track=0.0,
+    ftol=0.0,
 ):
     """Run one method from ``lam0``: ``(λ, code, iterations, goal error, violation sum)``.
 
     ``relax`` and ``shrink`` are the relaxations of :meth:`Constraints.violations`.
+    With a ``reference`` (and its weight ``track``) the residual has the path's rows;
+    ``ftol > 0`` ends the loop (``stalled``) at an accepted step that lowers ``‖e‖²`` by
+    less than that fraction (a minimum of a fit, not a solution).
     ``lam0`` may carry a leading batch axis (several starts at once, ``vmap``ed
     steps in one loop); with ``first`` the loop stops as soon as one of them
     reaches, leaving the others ``running``.
@@ -69,7 +73,8 @@ def iterate(
     if reference is not None:
         ref = jnp.asarray(reference, dtype=jnp.float64)
         out = _iterate_tracking(problem, constraints, lam0, method, tol, max_iter, weight, relax,
-                                ref, jnp.asarray(track, dtype=jnp.float64))  # fmt: skip
+                                ref, jnp.asarray(track, dtype=jnp.float64),
+                                jnp.asarray(ftol, dtype=jnp.float64))  # fmt: skip
         return jax.tree_util.tree_map(np.asarray, out)
     if lam0.ndim == 2:
         out = _iterate_batch(
@@ -107,13 +112,16 @@ def _iterate(problem, constraints, lam0, method, tol, max_iter, weight, relax, s
 
 
 @functools.partial(jax.jit, static_argnums=(1, 3))
-def _iterate_tracking(problem, constraints, lam0, method, tol, max_iter, weight, relax, ref, track):
-    init, body = _loop(problem, constraints, method, tol, max_iter, weight, relax, 0.0, (ref, track))
+def _iterate_tracking(problem, constraints, lam0, method, tol, max_iter, weight, relax, ref, track,
+                      ftol):  # fmt: skip
+    init, body = _loop(problem, constraints, method, tol, max_iter, weight, relax, 0.0, (ref, track),
+                       ftol)  # fmt: skip
     c = jax.lax.while_loop(lambda c: c["code"] == RUNNING, body, init(lam0))
     return c["lam"], c["code"], c["k"], c["goal"], c["viol"]
 
 
-def _loop(problem, constraints, method, tol, max_iter, weight, relax, shrink, tracking=None):
+def _loop(problem, constraints, method, tol, max_iter, weight, relax, shrink, tracking=None,
+          ftol=0.0):  # fmt: skip
     """The loop's ``init(λ0) → carry`` and ``body(carry) → carry`` for one start.
 
     ``tracking = (reference, weight)`` adds the reference rows of
@@ -177,6 +185,7 @@ def _loop(problem, constraints, method, tol, max_iter, weight, relax, shrink, tr
         better = jnp.isfinite(cost) & (cost < c["cost"]) & jnp.all(jnp.isfinite(lam_new))
         if method == "priority":  # the goal may rise a little while the violations fall
             better = jnp.isfinite(cost) & (cost < c["cost"] + 1e-12)
+        flat = better & (c["cost"] - cost < ftol * c["cost"])  # a fit's minimum (ftol > 0)
         c["lam"] = jnp.where(better, lam_new, c["lam"])
         c["cost"] = jnp.where(better, cost, c["cost"])
         c["goal"] = jnp.where(better, goal, c["goal"])
@@ -187,7 +196,7 @@ def _loop(problem, constraints, method, tol, max_iter, weight, relax, shrink, tr
             [
                 done(c["goal"], c["viol"]),
                 ~jnp.isfinite(c["cost"]),
-                c["mu"] > 1e12,
+                (c["mu"] > 1e12) | flat,
                 c["k"] >= max_iter,
             ],
             [REACHED, NON_FINITE, STALLED, MAX_ITERATIONS],

@@ -28,10 +28,12 @@ local planner (:mod:`~endoik.apps.planning.local`), which needs ``T``.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field, replace
 
+import jax
 import numpy as np
 
 from ...solving.status import Status
@@ -52,6 +54,9 @@ TRACKING = (1.0, 0.03, 0.0)
 REFINE = -0.02
 """Relaxation of the last refinement of a plan whose corner cuts an obstacle between two
 grid points: 2 cm more clearance and bounds tightened by 1 % of their half-width."""
+
+FIT_TOL = 1e-3
+"""A stage that follows the path ends when a step lowers its cost by less than this fraction."""
 
 CANDIDATES = (
     dict(margin=1.0),
@@ -346,7 +351,7 @@ def _refine(scene, settings, seed: Seed, deadline: float):
     for track in TRACKING:
         lam, code, k, goal, viol = iterate(problem, cons, lam, settings.method, tol,
                                            settings.max_iter, reference=seed.reference,
-                                           track=track)  # fmt: skip
+                                           track=track, ftol=FIT_TOL if track else 0.0)  # fmt: skip
         k_total += int(k)
         if int(code) == REACHED or time.perf_counter() > deadline:
             break
@@ -426,10 +431,15 @@ def nearby_obstacles(scene, reference) -> tuple:
     return tuple(out)
 
 
+@functools.partial(jax.jit, static_argnums=(0, 1, 2))
+def _trajectory(integrator, system, basis, q0, lam):
+    return integrator.trajectory(system, basis, q0, lam)
+
+
 def _retime_and_check(scene, seed, problem, lam, scalable):
     from .timing import retime, shortest_factors
 
-    t, q, _ = problem.integrator.trajectory(problem.system, seed.basis, problem.q0, lam)
+    t, q, _ = _trajectory(problem.integrator, problem.system, seed.basis, problem.q0, lam)
     t, q = np.asarray(t), np.asarray(q)
 
     def q_of_t(s):
