@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test fuzz lint format bench bench-peers bench-atlas bench-plan clean
+.PHONY: setup demo test fuzz lint format bench bench-peers bench-atlas bench-plan bench-tpcap clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -49,6 +49,10 @@ bench-atlas: $(STAMP)
 bench-plan: $(STAMP)
 	$(PY) -m pip install --quiet -e ".[planning,peers]"
 	$(PY) benchmarks/bench_plan.py
+
+## The planner on TPCAP parking cases and the built-in scenes, with OMPL and CasADi + IPOPT.
+bench-tpcap: $(STAMP)
+	$(PY) benchmarks/bench_tpcap.py
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .ruff_cache

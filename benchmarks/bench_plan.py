@@ -7,16 +7,16 @@
 For every built-in scene:
 
 * every iteration method (``--methods``) from the nominal start: status,
-  iterations and time (the first run compiles; the time is of a second run);
+  iterations and time (compilation excluded: ``compile_seconds`` apart);
 * the default method from ``--starts`` perturbed starts (position ±0.25 m,
   heading ±0.05 rad, uniformly, seeded; a start whose footprint would touch an
   obstacle is drawn again): success rate, median time, median path length
   and reversals;
 
 then the parallel-parking slot study: the slot between the two parked cars is
-shortened (the goal stays in its middle) until the planner no longer parks,
-with the scene's resolution and with finer steering (``SLOT_RESOLUTIONS``);
-the shortest slot parked in is reported as a multiple of the car length.
+shortened (the goal stays in its middle), with a free final time (a tighter
+slot takes more manoeuvres than the scene's 10 s allow); the shortest slot
+parked in is reported as a multiple of the car length.
 
 Success is always the independent checker's verdict (``converged``:
 re-integrated with DOP853, every bound within 1e-6, no penetration, goal
@@ -74,12 +74,13 @@ def perturbed_starts(scene, count: int, seed: int = 0):
 
 
 def run_plan(scene, method):
-    from endoik.apps.planning import plan
+    from endoik.apps.planning import PlannerSettings, plan
 
-    p = plan(scene, method)
-    return p.check.summary() | dict(
-        status=p.status, iterations=p.iterations, seconds=p.wall_seconds
-    )
+    p = plan(scene, PlannerSettings(method=method))
+    summary = p.check.summary() if p.check is not None else dict(worst=None)
+    return summary | dict(status=p.status.label, iterations=p.iterations,
+                          seconds=p.wall_seconds - p.compile_seconds,
+                          compile_seconds=p.compile_seconds)  # fmt: skip
 
 
 def slot_scene(base, ratio):
@@ -89,17 +90,20 @@ def slot_scene(base, ratio):
     car = base.vehicle.bodies[0]
     L = car.length
     slot = ratio * L
+    o = np.asarray(base.origin)  # the scene is planned in its start's frame
     behind, ahead, *rest = base.obstacles
-    front_car = box((slot + 0.5 * L, 1.1), (L, car.width), 0.0, ahead.name)
-    goal = np.array(base.goal, dtype=float)
+    front_car = box(np.array([slot + 0.5 * L, 1.1]) - o, (L, car.width), 0.0, ahead.name)
+    goal = base.to_world(base.goal)
     goal[0] = 0.5 * slot - (0.5 * L - car.rear_overhang)
-    start = np.array(base.start, dtype=float)
+    start = base.to_world(base.start)
     start[0] = slot + 0.8
+    goal[:2] -= o
+    start[:2] -= o
     return replace(base, obstacles=(behind, front_car, *rest), goal=goal, start=start)
 
 
-SLOT_RESOLUTIONS = {"scene": {}, "harmonics 4, 6": {"harmonics": (4, 6)}}
-"""The slot study runs with the scene's own resolution and with finer steering."""
+SLOT_RESOLUTIONS = {"scene": {}}
+"""The slot study runs with the planner's own settings (no per-scene resolution)."""
 
 
 def slot_study(ratios, method, changes=None):
@@ -109,7 +113,7 @@ def slot_study(ratios, method, changes=None):
     base = load_scene("parallel-parking")
     rows = []
     for r in ratios:
-        scene = replace(slot_scene(base, r), **(changes or {}))
+        scene = replace(slot_scene(base, r), T=None, **(changes or {}))  # free final time
         row = dict(ratio=r, **run_plan(scene, method))
         rows.append(row)
         print(
@@ -123,7 +127,7 @@ def picture(results, path):
     from matplotlib.figure import Figure
 
     from endoik.apps.planning import load_scene, plan
-    from endoik.apps.planning.plot import _plane
+    from endoik.apps.planning.plot import _plane  # noqa: F401
 
     names = list(results["scenes"])
     fig = Figure(figsize=(15, 9), constrained_layout=True)
@@ -151,8 +155,10 @@ def main(argv=None):
     ap.add_argument("--no-picture", action="store_true")
     args = ap.parse_args(argv)
 
-    from endoik.apps.planning import DEFAULT_METHOD, builtin_names, load_scene, plan
+    from endoik.apps.planning import builtin_names, load_scene
     from endoik.common.x64 import enable_x64
+
+    DEFAULT_METHOD = "stacked"
 
     enable_x64()
     names = args.scenes.split(",") if args.scenes else list(builtin_names())
@@ -180,7 +186,6 @@ def main(argv=None):
         scene = load_scene(name)
         entry = dict(methods={}, perturbed={}, peers={})
         for m in methods:
-            plan(scene, m, max_iter=1, continuation=False)  # compile (the same program)
             entry["methods"][m] = run_plan(scene, m)
             print(name, m, entry["methods"][m], flush=True)
         runs = [run_plan(s, DEFAULT_METHOD) for s in perturbed_starts(scene, args.starts)]

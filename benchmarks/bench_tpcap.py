@@ -70,8 +70,13 @@ def endoik_row(scene) -> tuple[dict, object]:
         front_end=warm.search,
     )
     if c is not None:
-        row |= dict(path_length=c.path_length, reversals=c.reversals, error=c.goal_error,
-                    min_clearance=c.min_clearance, worst=c.worst)  # fmt: skip
+        row |= dict(
+            path_length=c.path_length,
+            reversals=c.reversals,
+            error=c.goal_error,
+            min_clearance=c.min_clearance,
+            worst=c.worst,
+        )
     return row, warm
 
 
@@ -84,7 +89,12 @@ def ompl_row(scene, time_limit: float, first: bool) -> dict | None:
     import ompl.util as ou
 
     from endoik.apps.planning.collision import Collider
-    from endoik.apps.planning.planner import PlannerSettings, search_box, search_pad, search_settings
+    from endoik.apps.planning.planner import (
+        PlannerSettings,
+        search_box,
+        search_pad,
+        search_settings,
+    )
 
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(1)
@@ -137,8 +147,12 @@ def ompl_row(scene, time_limit: float, first: bool) -> dict | None:
     d = np.diff(P[:, :2], axis=0)
     fwd = np.sign(d[:, 0] * np.cos(P[:-1, 2]) + d[:, 1] * np.sin(P[:-1, 2]))
     fwd = fwd[np.linalg.norm(d, axis=1) > 1e-9]
-    return dict(status="found", seconds=seconds, path_length=float(length),
-                reversals=int(np.sum(fwd[1:] != fwd[:-1])))  # fmt: skip
+    return dict(
+        status="found",
+        seconds=seconds,
+        path_length=float(length),
+        reversals=int(np.sum(fwd[1:] != fwd[:-1])),
+    )
 
 
 def casadi_row(scene, plan) -> dict | None:
@@ -155,7 +169,7 @@ def casadi_row(scene, plan) -> dict | None:
     N = 80
     idx = np.linspace(0, len(seed.reference) - 1, N + 1).round().astype(int)
     guess = seed.reference[idx]
-    return casadi_plan(replace(scene, T=plan.T, goal=seed.goal), N=N, guess=guess)
+    return casadi_plan(replace(scene, T=plan.T, goal=seed.goal), N=N, max_iter=300, guess=guess)
 
 
 def whole_process(case: Path) -> dict:
@@ -166,8 +180,13 @@ def whole_process(case: Path) -> dict:
         env = dict(os.environ, ENDOIK_CACHE_DIR=cache)
         for label in ("cold_cache", "warm_cache"):
             t0 = time.perf_counter()
-            p = subprocess.run([str(exe), "plan", str(case), "--json"], env=env,
-                               capture_output=True, text=True, check=False)  # fmt: skip
+            p = subprocess.run(
+                [str(exe), "plan", str(case), "--json"],
+                env=env,
+                capture_output=True,
+                text=True,
+                check=False,
+            )
             out[label] = dict(seconds=time.perf_counter() - t0, exit=p.returncode)
     return out
 
@@ -201,8 +220,9 @@ def summary(rows: dict) -> dict:
         o = r.get("ompl_10s") or {}
         if r["endoik"].get("path_length") and o.get("path_length"):
             ratios.append(r["endoik"]["path_length"] / o["path_length"])
-    faster = [r["endoik"]["seconds"] < r["casadi"]["seconds"] for r in rows.values()
-              if r.get("casadi")]  # fmt: skip
+    faster = [
+        r["endoik"]["seconds"] < r["casadi"]["seconds"] for r in rows.values() if r.get("casadi")
+    ]
     return dict(
         converged=len(ok),
         cases=len(rows),
@@ -237,7 +257,9 @@ def main(argv=None):
     for name, scene in scenes.items():
         row = {}
         row["endoik"], plans[name] = endoik_row(scene)
-        print(name, "endoik", {k: v for k, v in row["endoik"].items() if k != "message"}, flush=True)
+        print(
+            name, "endoik", {k: v for k, v in row["endoik"].items() if k != "message"}, flush=True
+        )
         if not args.no_peers:
             row["ompl_first"] = ompl_row(scene, args.ompl_time, first=True)
             row["ompl_10s"] = ompl_row(scene, args.ompl_time, first=False)
@@ -245,9 +267,13 @@ def main(argv=None):
             for k in ("ompl_first", "ompl_10s", "casadi"):
                 print(name, k, row[k], flush=True)
         rows[name] = row
-    results = dict(machine=machine(), ompl_time=args.ompl_time, cases=rows,
-                   tpcap=summary({k: v for k, v in rows.items() if k.startswith("Case")}),
-                   builtin=summary({k: v for k, v in rows.items() if not k.startswith("Case")}))  # fmt: skip
+    results = dict(
+        machine=machine(),
+        ompl_time=args.ompl_time,
+        cases=rows,
+        tpcap=summary({k: v for k, v in rows.items() if k.startswith("Case")}),
+        builtin=summary({k: v for k, v in rows.items() if not k.startswith("Case")}),
+    )
     if cases:
         results["whole_process"] = dict(case=cases[0].stem, **whole_process(cases[0]))
     out = Path(args.out)

@@ -27,8 +27,12 @@ def controls(report):
     def u(s):
         j = int(np.clip(np.searchsorted(edges, s, side="right") - 1, 0, len(d) - 1))
         tau = np.clip((s - edges[j]) / d[j], 0.0, 1.0)
-        return np.array([np.sin(np.pi * tau * np.arange(1, hi + 1)) @ blk[j]
-                         for hi, blk in zip(h, blocks, strict=True)])  # fmt: skip
+        return np.array(
+            [
+                np.sin(np.pi * tau * np.arange(1, hi + 1)) @ blk[j]
+                for hi, blk in zip(h, blocks, strict=True)
+            ]
+        )
 
     return u, edges[-1]
 
@@ -65,8 +69,16 @@ def replay(report, system: str, parameters: dict, samples: int = 4001):
     rows, q = [], q0
     for a, c in zip(joints[:-1], joints[1:], strict=True):
         inside = t[(t >= a) & ((t < c) | (c == T))]
-        sol = solve_ivp(lambda s, x: f(x, u(min(s, np.nextafter(c, a)))), (a, c), q,
-                        method="LSODA", rtol=1e-11, atol=1e-11, t_eval=inside, dense_output=True)  # fmt: skip
+        sol = solve_ivp(
+            lambda s, x, a=a, c=c: f(x, u(min(s, np.nextafter(c, a)))),
+            (a, c),
+            q,
+            method="LSODA",
+            rtol=1e-11,
+            atol=1e-11,
+            t_eval=inside,
+            dense_output=True,
+        )
         rows.append(sol.y.T)
         q = sol.sol(c)
     Q = np.concatenate(rows)

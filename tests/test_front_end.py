@@ -53,8 +53,11 @@ def test_a_star_polygon_splits_into_convex_pieces_that_cover_it(k, seed, clockwi
 def test_collider_agrees_with_shapely_on_random_poses():
     rng = np.random.default_rng(5)
     rect = geo.Rectangle(4.5, 1.8, 1.0)
-    obstacles = [geo.box((3.0, 0.5), (2.0, 1.0), 0.3), geo.Circle((-3.0, 2.0), 0.7),
-                 geo.HalfPlane((0.0, 1.0), -4.0)]  # fmt: skip
+    obstacles = [
+        geo.box((3.0, 0.5), (2.0, 1.0), 0.3),
+        geo.Circle((-3.0, 2.0), 0.7),
+        geo.HalfPlane((0.0, 1.0), -4.0),
+    ]
     collider = Collider(rect, obstacles, margin=0.0)
     poses = np.column_stack([rng.uniform(-6, 6, (400, 2)), rng.uniform(-np.pi, np.pi, 400)])
     free = collider.free(poses)
@@ -69,8 +72,9 @@ def test_collider_agrees_with_shapely_on_random_poses():
 
 def test_packed_clearances_equal_the_clearances_one_by_one():
     rng = np.random.default_rng(2)
-    obstacles = [geo.box(rng.uniform(-5, 5, 2), rng.uniform(0.5, 3, 2), rng.uniform(-1, 1))
-                 for _ in range(4)] + [geo.Circle((1.0, 2.0), 0.5), geo.HalfPlane((0.6, 0.8), -3.0)]  # fmt: skip
+    obstacles = [
+        geo.box(rng.uniform(-5, 5, 2), rng.uniform(0.5, 3, 2), rng.uniform(-1, 1)) for _ in range(4)
+    ] + [geo.Circle((1.0, 2.0), 0.5), geo.HalfPlane((0.6, 0.8), -3.0)]
     packed = geo.PackedObstacles.of(obstacles)
     for body in (geo.Rectangle(4.5, 1.8, 1.0), geo.Discs(0.4, ((0.0, 0.0), (1.0, 0.0)))):
         for _ in range(10):
@@ -79,9 +83,11 @@ def test_packed_clearances_equal_the_clearances_one_by_one():
             other = [o for o in obstacles if not isinstance(o, geo.Polygon)]
             one = [geo.clearance(body, pose, o, 0.8) for o in polys + other]
             if isinstance(body, geo.Discs):  # packed: per kind, disc by disc
-                one = [jnp.stack([c[i] for c in one[:4]]) for i in range(2)] + [
-                    jnp.stack([c[i] for c in one[4:5]]) for i in range(2)
-                ] + [jnp.stack([c[i] for c in one[5:]]) for i in range(2)]  # fmt: skip
+                one = (
+                    [jnp.stack([c[i] for c in one[:4]]) for i in range(2)]
+                    + [jnp.stack([c[i] for c in one[4:5]]) for i in range(2)]
+                    + [jnp.stack([c[i] for c in one[5:]]) for i in range(2)]
+                )
             np.testing.assert_allclose(
                 geo.packed_clearances(body, pose, packed, 0.8), jnp.concatenate(one), atol=1e-12
             )
@@ -224,11 +230,12 @@ def test_world_coordinates_far_from_the_origin_are_planned_locally(tmp_path):
 
 
 def test_bad_tpcap_files_are_named(tmp_path, capsys):
-    for text, word in (("1,2,3", "7 finite"), ("0,0,0,1,1,0,1,4,0,0", "numbers"), ("a,b", "numbers")):
+    cases = (("1,2,3", "7 finite"), ("0,0,0,1,1,0,1,4,0,0", "numbers"), ("a,b", "numbers"))
+    for text, word in cases:
         path = tmp_path / "Bad.csv"
         path.write_text(text)
         code, out, err = run(["plan", str(path)], capsys)
-        assert code == 2 and out == "" and err.count("\n") == 1 and "scene" in err, err
+        assert code == 2 and out == "" and err.count("\n") == 1 and word in err, err
 
 
 @pytest.mark.parametrize("case", ["Case1", "Case17"])
@@ -259,8 +266,13 @@ def test_plan_python_api_and_its_errors():
     with pytest.raises(InputError, match="method"):
         ek.PlannerSettings(method="magic")
     scene = ek.Scene.from_dict(
-        {"system": "car", "start": [0.0, 0.0, 0.0, 0.0], "goal": [6.0, 0.0, 0.0, 0.0],
-         "rest": True, "bounds": {"v": [-2.0, 2.0], "w": [-1.0, 1.0]}}  # fmt: skip
+        {
+            "system": "car",
+            "start": [0.0, 0.0, 0.0, 0.0],
+            "goal": [6.0, 0.0, 0.0, 0.0],
+            "rest": True,
+            "bounds": {"v": [-2.0, 2.0], "w": [-1.0, 1.0]},
+        }
     )
     plan = ek.plan(scene)
     assert plan.status == ek.Status.CONVERGED and str(plan.status) == "converged"

@@ -166,8 +166,7 @@ def _print(report: dict) -> None:
             f"clearance    {report['min_clearance']:.4f} m",
             f"path         {report['path_length']:.2f} m, {report['reversals']} reversals, "
             f"T = {report['T']:.2f} s",
-            "violations   "
-            + ", ".join(f"{k} {v:.2e}" for k, v in report["max_violation"].items()),
+            "violations   " + ", ".join(f"{k} {v:.2e}" for k, v in report["max_violation"].items()),
         ]
     lines.append(
         f"wall time    {report['wall_seconds']:.2f} s ({report['compile_seconds']:.2f} s compiling)"

@@ -112,8 +112,17 @@ def integrate(system, basis, q0, lam, samples: int):
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # a blow-up ends as NaN samples
             last = np.nextafter(b, a) if b < basis.T else b
-            sol = solve_ivp(rhs, (a, b), q, method="DOP853", rtol=1e-10, atol=1e-10,
-                            t_eval=inside, dense_output=True, args=(last,))  # fmt: skip
+            sol = solve_ivp(
+                rhs,
+                (a, b),
+                q,
+                method="DOP853",
+                rtol=1e-10,
+                atol=1e-10,
+                t_eval=inside,
+                dense_output=True,
+                args=(last,),
+            )
         y = np.asarray(sol.y, dtype=float).reshape(len(q), -1)  # a piece may hold no sample
         if not sol.success or y.shape[1] != inside.size:
             return t, nan, basis.matrix(t) @ lam
@@ -233,15 +242,20 @@ def sample_clearances(vehicle, q, obstacles):
 
 def _body_column(vehicle, q, k):
     """Body ``k`` at every sample: shapely polygons (rectangles) or ``(centres, r)`` (discs)."""
-    poses = np.stack([np.asarray(vehicle.poses(qk))[k] for qk in q]) if vehicle.name == "car-trailer" \
-        else q[:, :3]  # fmt: skip
+    poses = (
+        np.stack([np.asarray(vehicle.poses(qk))[k] for qk in q])
+        if vehicle.name == "car-trailer"
+        else q[:, :3]
+    )
     body = vehicle.bodies[k]
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
     R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (n, 2, 2)
     if isinstance(body, Rectangle):
         corners = poses[:, None, :2] + np.einsum("nij,cj->nci", R, body.corners_local())
         return ("rect", corners, shapely.polygons(corners))
-    centers = poses[:, None, :2] + np.einsum("nij,cj->nci", R, np.asarray(body.centers, dtype=float))
+    centers = poses[:, None, :2] + np.einsum(
+        "nij,cj->nci", R, np.asarray(body.centers, dtype=float)
+    )
     return ("discs", centers, body.radius)
 
 
@@ -252,7 +266,11 @@ def _clearance_column(bodies, obs) -> np.ndarray:
         return d.min(1) - (extra if kind == "discs" else 0.0)
     if isinstance(obs, Circle):
         if kind == "discs":
-            return np.min(np.linalg.norm(pts - np.asarray(obs.center), axis=-1), axis=1) - obs.radius - extra
+            return (
+                np.min(np.linalg.norm(pts - np.asarray(obs.center), axis=-1), axis=1)
+                - obs.radius
+                - extra
+            )
         center = shapely.Point(obs.center)
         d = shapely.distance(extra, center)
         inside = d == 0.0
@@ -307,7 +325,9 @@ def _overlap_areas(regions, obs) -> np.ndarray:
         far = 1e6
         t = np.array([-n[1], n[0]])
         p0 = n * obs.offset
-        shape = shapely.Polygon([p0 - far * t, p0 + far * t, p0 + far * t - far * n, p0 - far * t - far * n])
+        shape = shapely.Polygon(
+            [p0 - far * t, p0 + far * t, p0 + far * t - far * n, p0 - far * t - far * n]
+        )
     elif isinstance(obs, Circle):
         shape = shapely.Point(obs.center).buffer(obs.radius, quad_segs=64)
     else:
@@ -344,14 +364,11 @@ def check(scene, basis, lam, steps: int, tol: float | None = None) -> Check:
         i = int(np.argmin(c))
         clearance, worst_obstacle = float(c[i]), scene.obstacles[which[i]].name
     viol["collision"] = float(max(0.0, -clearance))
-    swept, swept_obstacle = swept_collisions(vehicle, q, scene.obstacles) if scene.obstacles \
-        else (0.0, None)  # fmt: skip
+    swept, swept_obstacle = (
+        swept_collisions(vehicle, q, scene.obstacles) if scene.obstacles else (0.0, None)
+    )
     viol["swept_collision"] = swept
-    broken = {
-        name: v / _tolerance(name)
-        for name, v in viol.items()
-        if v > _tolerance(name)
-    }
+    broken = {name: v / _tolerance(name) for name, v in viol.items() if v > _tolerance(name)}
     worst = None
     if broken:
         worst = max(broken, key=broken.get)

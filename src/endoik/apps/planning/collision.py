@@ -88,7 +88,9 @@ class Collider:
             for axis, half in ((u, hl), (n, hw)):
                 pv = np.einsum("mvk,nk->nmv", verts, axis)
                 pc = np.einsum("nk,nk->n", center, axis)[:, None]
-                gap = np.maximum(gap, np.maximum(pv.min(-1) - (pc + half), (pc - half) - pv.max(-1)))
+                gap = np.maximum(
+                    gap, np.maximum(pv.min(-1) - (pc + half), (pc - half) - pv.max(-1))
+                )
             pr = np.einsum("nck,mek->nmec", corners, normals)
             gap = np.maximum(gap, np.max(np.maximum(plo - pr.max(-1), pr.min(-1) - phi), -1))
             ok &= np.all(gap > 0.0, axis=1)
@@ -108,8 +110,12 @@ class Collider:
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
         local = np.asarray(b.centers, dtype=float)
         pts = poses[:, None, :2] + np.stack(
-            [c[:, None] * local[:, 0] - s[:, None] * local[:, 1],
-             s[:, None] * local[:, 0] + c[:, None] * local[:, 1]], axis=-1)  # fmt: skip
+            [
+                c[:, None] * local[:, 0] - s[:, None] * local[:, 1],
+                s[:, None] * local[:, 0] + c[:, None] * local[:, 1],
+            ],
+            axis=-1,
+        )
         pts = pts.reshape(-1, 2)
         return self.points_free(pts, b.radius + m).reshape(len(poses), -1).all(1)
 

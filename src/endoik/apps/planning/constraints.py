@@ -41,7 +41,6 @@ import numpy as np
 
 from .geometry import PackedObstacles, packed_clearances
 
-
 CONTACTS = 4
 """Collision rows per grid point in the stacked residual: the largest violations (a body
 meets at most a few obstacles at once; the rest are zero rows that only cost time)."""
@@ -149,8 +148,10 @@ class Constraints:
         """Every body's clearance from every obstacle (scaled by ``scale``) at one state ``q``."""
         poses = self.vehicle.poses(q)
         packed = _packed(self.obstacles)
-        parts = [packed_clearances(body, poses[b], packed, scale)
-                 for b, body in enumerate(self.vehicle.bodies)]  # fmt: skip
+        parts = [
+            packed_clearances(body, poses[b], packed, scale)
+            for b, body in enumerate(self.vehicle.bodies)
+        ]
         return jnp.concatenate(parts)
 
     def _clearances_jvp(self, q, scale):
@@ -177,8 +178,9 @@ class Constraints:
     def goal_error(self, problem, q_final):
         return problem.system.output(q_final) - problem.target
 
-    def stacked_error(self, problem, lam, weight=None, relax=0.0, shrink=0.0, reference=None,
-                      track=0.0):  # fmt: skip
+    def stacked_error(
+        self, problem, lam, weight=None, relax=0.0, shrink=0.0, reference=None, track=0.0
+    ):
         """The goal error stacked with ``√(w h)``-weighted violations on the grid.
 
         With a ``reference`` ``(points, n)`` on the grid, the rows

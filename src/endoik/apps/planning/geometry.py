@@ -33,8 +33,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ...common.errors import InputError
-
 # ---------------------------------------------------------------- obstacles
 
 
@@ -243,8 +241,9 @@ def packed_clearances(body, pose, packed: PackedObstacles, scale=1.0):
             E = jnp.roll(corners, -1, axis=0) - corners
             rn = jnp.stack([E[:, 1], -E[:, 0]], axis=1)
             rn = rn / jnp.linalg.norm(rn, axis=1, keepdims=True)
-            axes = jnp.concatenate([jnp.broadcast_to(rn, (len(P.verts), 4, 2)),
-                                    jnp.asarray(P.normals)], axis=1)  # fmt: skip
+            axes = jnp.concatenate(
+                [jnp.broadcast_to(rn, (len(P.verts), 4, 2)), jnp.asarray(P.normals)], axis=1
+            )
             pa = jnp.einsum("ck,mak->mca", corners, axes)
             pb = jnp.einsum("mvk,mak->mva", verts, axes)
             overlap = jnp.minimum(pa.max(1) - pb.min(1), pb.max(1) - pa.min(1))

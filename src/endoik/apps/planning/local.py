@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .checker import Check, check
+from .checker import check
 from .constraints import Constraints
 from .methods import LABELS, REACHED, iterate
+
 
 def make_basis(scene):
     """The scene's Fourier basis on ``[0, T]``, restricted to rest-to-rest when asked."""
@@ -72,9 +73,7 @@ def initial_guesses(scene, basis, count: int) -> np.ndarray:
 
 def constraints_of(scene, weight: float | None = None, names=None) -> Constraints:
     """The scene's constraints (only the bounds in ``names``, when given)."""
-    bounds = tuple(
-        (k, tuple(v)) for k, v in scene.bounds.items() if names is None or k in names
-    )
+    bounds = tuple((k, tuple(v)) for k, v in scene.bounds.items() if names is None or k in names)
     weight = (scene.weight or DEFAULT_WEIGHT) if weight is None else weight
     return Constraints(scene.vehicle, scene.obstacles, bounds, margin=scene.margin, weight=weight)
 
@@ -133,6 +132,7 @@ def plan_local(scene, method: str = "stacked", max_iter: int = 300, continuation
     guesses = initial_guesses(scene, basis, max(starts, 2))
     tol = 0.1 * scene.tol
     total = 0
+
     def verdict(lam):
         return check(scene, basis, lam, steps)
 

@@ -72,9 +72,19 @@ def iterate(
     lam0 = jnp.asarray(lam0, dtype=jnp.float64)
     if reference is not None:
         ref = jnp.asarray(reference, dtype=jnp.float64)
-        out = _iterate_tracking(problem, constraints, lam0, method, tol, max_iter, weight, relax,
-                                ref, jnp.asarray(track, dtype=jnp.float64),
-                                jnp.asarray(ftol, dtype=jnp.float64))  # fmt: skip
+        out = _iterate_tracking(
+            problem,
+            constraints,
+            lam0,
+            method,
+            tol,
+            max_iter,
+            weight,
+            relax,
+            ref,
+            jnp.asarray(track, dtype=jnp.float64),
+            jnp.asarray(ftol, dtype=jnp.float64),
+        )
         return jax.tree_util.tree_map(np.asarray, out)
     if lam0.ndim == 2:
         out = _iterate_batch(
@@ -112,16 +122,19 @@ def _iterate(problem, constraints, lam0, method, tol, max_iter, weight, relax, s
 
 
 @functools.partial(jax.jit, static_argnums=(1, 3))
-def _iterate_tracking(problem, constraints, lam0, method, tol, max_iter, weight, relax, ref, track,
-                      ftol):  # fmt: skip
-    init, body = _loop(problem, constraints, method, tol, max_iter, weight, relax, 0.0, (ref, track),
-                       ftol)  # fmt: skip
+def _iterate_tracking(
+    problem, constraints, lam0, method, tol, max_iter, weight, relax, ref, track, ftol
+):
+    init, body = _loop(
+        problem, constraints, method, tol, max_iter, weight, relax, 0.0, (ref, track), ftol
+    )
     c = jax.lax.while_loop(lambda c: c["code"] == RUNNING, body, init(lam0))
     return c["lam"], c["code"], c["k"], c["goal"], c["viol"]
 
 
-def _loop(problem, constraints, method, tol, max_iter, weight, relax, shrink, tracking=None,
-          ftol=0.0):  # fmt: skip
+def _loop(
+    problem, constraints, method, tol, max_iter, weight, relax, shrink, tracking=None, ftol=0.0
+):
     """The loop's ``init(λ0) → carry`` and ``body(carry) → carry`` for one start.
 
     ``tracking = (reference, weight)`` adds the reference rows of
@@ -134,7 +147,9 @@ def _loop(problem, constraints, method, tol, max_iter, weight, relax, shrink, tr
     residual = (
         (lambda lam: constraints.extended_error(problem, lam, weight, relax, shrink))
         if method == "penalty"
-        else (lambda lam: constraints.stacked_error(problem, lam, weight, relax, shrink, ref, track))
+        else (
+            lambda lam: constraints.stacked_error(problem, lam, weight, relax, shrink, ref, track)
+        )
     )
 
     def lin(lam):

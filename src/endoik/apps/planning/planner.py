@@ -100,9 +100,14 @@ class PlannerSettings:
         from .methods import METHODS
 
         if self.method not in METHODS + ("local",):
-            raise InputError("method", f"one of {', '.join(METHODS + ('local',))}", repr(self.method))
-        for name, lo, hi in (("time_limit", 0.1, 86_400.0), ("max_iter", 1, 100_000),
-                             ("candidates", 1, len(CANDIDATES))):  # fmt: skip
+            raise InputError(
+                "method", f"one of {', '.join(METHODS + ('local',))}", repr(self.method)
+            )
+        for name, lo, hi in (
+            ("time_limit", 0.1, 86_400.0),
+            ("max_iter", 1, 100_000),
+            ("candidates", 1, len(CANDIDATES)),
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not lo <= v <= hi:
                 raise InputError(name, f"a number within [{lo:g}, {hi:g}]", repr(v))
@@ -191,8 +196,9 @@ def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) ->
     from .scene import Scene
 
     if not isinstance(scene, Scene):
-        raise InputError("scene", "a Scene (Scene.from_toml, from_dict or from_tpcap)",
-                         type(scene).__name__)  # fmt: skip
+        raise InputError(
+            "scene", "a Scene (Scene.from_toml, from_dict or from_tpcap)", type(scene).__name__
+        )
     settings = PlannerSettings() if settings is None else settings
     if not isinstance(settings, PlannerSettings):
         raise InputError("settings", "a PlannerSettings", type(settings).__name__)
@@ -202,8 +208,11 @@ def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) ->
         result = _plan_local(scene, settings)
     else:
         result = _plan_global(scene, settings, t0 + settings.time_limit)
-    result = replace(result, wall_seconds=time.perf_counter() - t0,
-                     compile_seconds=_CompileClock.total - compile0)  # fmt: skip
+    result = replace(
+        result,
+        wall_seconds=time.perf_counter() - t0,
+        compile_seconds=_CompileClock.total - compile0,
+    )
     if throw and not result.success:
         raise PlanningError(result)
     return result
@@ -287,14 +296,32 @@ def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
     base, curvature = search_settings(scene, settings)
     body = scene.vehicle.bodies[0]
     box = search_box(scene, search_pad(scene, curvature))
-    if separated(scene.start[:2], scene.goal[:2], Collider(body, scene.obstacles),
-                 box, inscribed_radius(body)):  # fmt: skip
+    if separated(
+        scene.start[:2],
+        scene.goal[:2],
+        Collider(body, scene.obstacles),
+        box,
+        inscribed_radius(body),
+    ):
         (x0, y0), (x1, y1) = box
-        msg = (f"{Status.NO_PATH.message}; the obstacles, widened by the disc inside the body, "
-               f"cut the start off from the goal in the region searched, x in [{x0:.4g}, "
-               f"{x1:.4g}], y in [{y0:.4g}, {y1:.4g}] (local frame)")  # fmt: skip
-        return Plan(Status.NO_PATH, msg, scene, settings.method, None, None, 0, 0.0, 0.0, None,
-                    search=dict(outcome="no_path", expansions=0, seconds=0.0))  # fmt: skip
+        msg = (
+            f"{Status.NO_PATH.message}; the obstacles, widened by the disc inside the body, "
+            f"cut the start off from the goal in the region searched, x in [{x0:.4g}, "
+            f"{x1:.4g}], y in [{y0:.4g}, {y1:.4g}] (local frame)"
+        )
+        return Plan(
+            Status.NO_PATH,
+            msg,
+            scene,
+            settings.method,
+            None,
+            None,
+            0,
+            0.0,
+            0.0,
+            None,
+            search=dict(outcome="no_path", expansions=0, seconds=0.0),
+        )
     total, last, info = 0, None, {}
     for c in range(int(settings.candidates)):
         over = dict(CANDIDATES[c])
@@ -302,43 +329,79 @@ def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
         collider = Collider(body, scene.obstacles, S.margin)
         found = search(scene.start[:3], scene.goal[:3], collider, box, curvature, S, deadline)
         info = _search_info(found, S)
-        if found.path is None:
-            if found.reason == "no_path" or c == int(settings.candidates) - 1 or last is None:
-                if last is not None:
-                    break
-                status = Status.NO_PATH if found.reason == "no_path" else Status.TIME_LIMIT \
-                    if found.reason == "time_limit" else Status.NOT_REACHED  # fmt: skip
-                msg = status.message if status != Status.NOT_REACHED else (
-                    f"the front end found no path ({found.reason})")  # fmt: skip
-                return Plan(status, msg, scene, settings.method, None, None, 0, 0.0, 0.0, None,
-                            search=info)  # fmt: skip
-            continue
-        seed = seed_from_path(found.path, scene.vehicle, scene.start, scene.goal)
-        result, k = _refine(scene, settings, seed, deadline)
-        total += k
-        last = replace(result, iterations=total, path=found.path, seed=seed.lam, search=info)
-        if last.success or time.perf_counter() > deadline:
+        if found.path is not None and found.path.reversals > MAX_REVERSALS:
+            info["outcome"] = f"rejected: {found.path.reversals} reversals"
+        elif found.path is not None:
+            seed = seed_from_path(found.path, scene.vehicle, scene.start, scene.goal)
+            result, k = _refine(scene, settings, seed, deadline)
+            total += k
+            last = replace(result, iterations=total, path=found.path, seed=seed.lam, search=info)
+            if last.success:
+                break
+        if found.reason == "no_path" or time.perf_counter() > deadline:
             break
+    if last is None:
+        status = {"no_path": Status.NO_PATH, "time_limit": Status.TIME_LIMIT}.get(
+            found.reason, Status.NOT_REACHED
+        )
+        msg = (
+            status.message
+            if status != Status.NOT_REACHED
+            else (f"the front end found no drivable path ({info['outcome']})")
+        )
+        return Plan(status, msg, scene, settings.method, None, None, 0, 0.0, 0.0, None, search=info)
     if not last.success and time.perf_counter() > deadline:
-        last = replace(last, status=Status.TIME_LIMIT,
-                       message=f"{Status.TIME_LIMIT.message}; the last plan: {last.message}")  # fmt: skip
+        last = replace(
+            last,
+            status=Status.TIME_LIMIT,
+            message=f"{Status.TIME_LIMIT.message}; the last plan: {last.message}",
+        )
     return last
 
 
 def _search_info(found: SearchOutcome, S: SearchSettings) -> dict:
     p = found.path
-    out = dict(outcome=found.reason, expansions=found.expansions, seconds=found.seconds,
-               margin=S.margin, resolution=S.resolution)  # fmt: skip
+    out = dict(
+        outcome=found.reason,
+        expansions=found.expansions,
+        seconds=found.seconds,
+        margin=S.margin,
+        resolution=S.resolution,
+    )
     if p is not None:
         out |= dict(path_length=p.length, reversals=p.reversals)
     return out
 
 
+MAX_REVERSALS = 12
+"""A front-end path with more changes of gear is no manoeuvre a driver makes: the next
+candidate is tried instead."""
+
+CHUNK = 25
+"""Iterations between two looks at the clock (a stage runs in chunks until its limit)."""
+
+
+def _stage(problem, cons, lam, settings, tol, deadline, **options):
+    """One refinement stage, :data:`CHUNK` iterations at a time while the time lasts:
+    ``(λ, code, iterations)``."""
+    from .methods import MAX_ITERATIONS, iterate
+
+    done = 0
+    while True:
+        n = min(CHUNK, settings.max_iter - done)
+        lam, code, k, _, _ = iterate(problem, cons, lam, settings.method, tol, n, **options)
+        done += int(k)
+        if int(code) != MAX_ITERATIONS or done >= settings.max_iter:
+            return lam, code, done
+        if time.perf_counter() > deadline:
+            return lam, code, done
+
+
 def _refine(scene, settings, seed: Seed, deadline: float):
     """Refine ``seed`` to the exact goal within the constraints, retime it, check it."""
     from .local import constraints_of, make_problem
-    from .methods import LABELS, REACHED, iterate
-    from .timing import retime, scalable_bounds, shortest_factors
+    from .methods import LABELS, REACHED
+    from .timing import scalable_bounds
 
     v = scene.vehicle
     scalable = scalable_bounds(v, scene.bounds)
@@ -349,27 +412,44 @@ def _refine(scene, settings, seed: Seed, deadline: float):
     tol = 0.1 * scene.tol
     lam, k_total, code = seed.lam, 0, None
     for track in TRACKING:
-        lam, code, k, goal, viol = iterate(problem, cons, lam, settings.method, tol,
-                                           settings.max_iter, reference=seed.reference,
-                                           track=track, ftol=FIT_TOL if track else 0.0)  # fmt: skip
-        k_total += int(k)
+        lam, code, k = _stage(
+            problem,
+            cons,
+            lam,
+            settings,
+            tol,
+            deadline,
+            reference=seed.reference,
+            track=track,
+            ftol=FIT_TOL if track else 0.0,
+        )
+        k_total += k
         if int(code) == REACHED or time.perf_counter() > deadline:
             break
     if int(code) != REACHED:
         status = Status[LABELS[int(code)].upper()]
         result = check(scene, seed.basis, lam, seed.steps)
-        return Plan(status, status.message, scene, settings.method, lam, seed.basis, k_total,
-                    0.0, 0.0, result), k_total  # fmt: skip
+        return Plan(
+            status,
+            status.message,
+            scene,
+            settings.method,
+            lam,
+            seed.basis,
+            k_total,
+            0.0,
+            0.0,
+            result,
+        ), k_total
     basis, lam_t, result = _retime_and_check(scene, seed, problem, lam, scalable)
     if result.verdict == "infeasible" and scene.T is not None and time.perf_counter() < deadline:
-        basis2, lam2, result2, k = _at_horizon(scene, settings, seed, lam, tol)
+        basis2, lam2, result2, k = _at_horizon(scene, settings, seed, lam, tol, deadline)
         k_total += k
         if result2 is not None:
             basis, lam_t, result = basis2, lam2, result2
     if result.verdict == "infeasible" and time.perf_counter() < deadline:
-        lam2, code2, k, _, _ = iterate(problem, cons, lam, settings.method, tol, settings.max_iter,
-                                       relax=REFINE)  # fmt: skip
-        k_total += int(k)
+        lam2, code2, k = _stage(problem, cons, lam, settings, tol, deadline, relax=REFINE)
+        k_total += k
         if int(code2) == REACHED:
             b2, l2, r2 = _retime_and_check(scene, seed, problem, lam2, scalable)
             if r2.verdict == "converged":
@@ -378,27 +458,30 @@ def _refine(scene, settings, seed: Seed, deadline: float):
     msg = status.message if result.worst is None else f"{status.message}: {result.worst}"
     if status == Status.CONVERGED:
         msg = CONVERGED_MESSAGE
-    return Plan(status, msg, scene, settings.method, lam_t, basis, k_total, 0.0, 0.0,
-                result), k_total  # fmt: skip
+    return Plan(
+        status, msg, scene, settings.method, lam_t, basis, k_total, 0.0, 0.0, result
+    ), k_total
 
 
-def _at_horizon(scene, settings, seed, lam, tol):
+def _at_horizon(scene, settings, seed, lam, tol, deadline):
     """The plan run uniformly on the scene's ``T`` (the joints stay on the grid) and refined
     there with every bound, speeds and accelerations included: ``(basis, λ, check, k)``,
     or ``None`` for the check when the refinement does not reach."""
     from .local import constraints_of, make_problem
-    from .methods import REACHED, iterate
+    from .methods import REACHED
 
     factor = seed.basis.T / scene.T
     alpha = np.full(len(seed.basis.durations), factor)
     basis = seed.basis.scaled(alpha)
     lam = seed.basis.scale_coefficients(lam, alpha)
     problem = make_problem(scene, basis, seed.steps, seed.goal)
-    cons = replace(constraints_of(scene, settings.weight), obstacles=nearby_obstacles(scene, seed.reference))
-    lam, code, k, _, _ = iterate(problem, cons, lam, settings.method, tol, settings.max_iter)
+    cons = replace(
+        constraints_of(scene, settings.weight), obstacles=nearby_obstacles(scene, seed.reference)
+    )
+    lam, code, k = _stage(problem, cons, lam, settings, tol, deadline)
     if int(code) != REACHED:
-        return basis, lam, None, int(k)
-    return basis, lam, check(scene, basis, lam, seed.steps), int(k)
+        return basis, lam, None, k
+    return basis, lam, check(scene, basis, lam, seed.steps), k
 
 
 NEAR = 2.0
@@ -414,8 +497,11 @@ def nearby_obstacles(scene, reference) -> tuple:
     from .geometry import Circle, HalfPlane
 
     step = max(1, len(reference) // 200)
-    shapes = [p if not isinstance(p, tuple) else shapely.Point(p[0]).buffer(p[1])
-              for q in reference[::step] for p in body_polygons(scene.vehicle, q)]  # fmt: skip
+    shapes = [
+        p if not isinstance(p, tuple) else shapely.Point(p[0]).buffer(p[1])
+        for q in reference[::step]
+        for p in body_polygons(scene.vehicle, q)
+    ]
     swept = shapely.union_all(shapes)
     body = scene.vehicle.bodies[0]
     reach = max(NEAR, 0.5 * getattr(body, "length", 0.0))
@@ -424,8 +510,11 @@ def nearby_obstacles(scene, reference) -> tuple:
         if isinstance(o, HalfPlane):
             out.append(o)
             continue
-        shape = shapely.Point(o.center).buffer(o.radius) if isinstance(o, Circle) \
-            else shapely.Polygon(o.points)  # fmt: skip
+        shape = (
+            shapely.Point(o.center).buffer(o.radius)
+            if isinstance(o, Circle)
+            else shapely.Polygon(o.points)
+        )
         if swept.distance(shape) < reach:
             out.append(o)
     return tuple(out)

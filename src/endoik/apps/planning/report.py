@@ -20,12 +20,14 @@ def basis_dict(basis) -> dict | None:
     if basis is None:
         return None
     if isinstance(basis, SegmentBasis):
-        return dict(kind="segments", durations=list(basis.durations),
-                    harmonics=list(basis.harmonics))  # fmt: skip
+        return dict(
+            kind="segments", durations=list(basis.durations), harmonics=list(basis.harmonics)
+        )
     base = getattr(basis, "base", basis)
     if isinstance(base, FourierBasis):
-        return dict(kind="fourier", harmonics=list(base.harmonics), T=base.T,
-                    rest=base is not basis)  # fmt: skip
+        return dict(
+            kind="fourier", harmonics=list(base.harmonics), T=base.T, rest=base is not basis
+        )
     return dict(kind=type(basis).__name__, T=basis.T)
 
 
@@ -64,7 +66,11 @@ def plan_dict(plan, samples: bool = True) -> dict:
         "goal": scene.to_world(scene.goal).tolist(),
     }
     if samples and c is not None:
-        out["trajectory"] = {"t": c.t.tolist(), "q": scene.to_world(c.q).tolist(), "u": c.u.tolist()}
+        out["trajectory"] = {
+            "t": c.t.tolist(),
+            "q": scene.to_world(c.q).tolist(),
+            "u": c.u.tolist(),
+        }
     if samples and plan.path is not None:
         out["front_end_path"] = scene.to_world(plan.path.poses).tolist()
     return out

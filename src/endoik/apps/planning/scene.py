@@ -191,7 +191,9 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
     start[:2] -= origin
     goal[:2] -= origin
     if np.max(np.abs(goal[:2])) > MAX_EXTENT:
-        raise InputError("goal", f"a position within {MAX_EXTENT:g} m of the start", goal[:2].tolist())
+        raise InputError(
+            "goal", f"a position within {MAX_EXTENT:g} m of the start", goal[:2].tolist()
+        )
 
     bounds = dict(vehicle.default_bounds)
     overridden = []
@@ -220,7 +222,9 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
     if harmonics is not None and (
         not isinstance(harmonics, list)
         or len(harmonics) != sysm.n_inputs
-        or not all(isinstance(h, int) and not isinstance(h, bool) and 1 <= h <= 50 for h in harmonics)
+        or not all(
+            isinstance(h, int) and not isinstance(h, bool) and 1 <= h <= 50 for h in harmonics
+        )
     ):
         raise InputError("harmonics", f"{sysm.n_inputs} integers within 1..50", repr(harmonics))
     steps = data.get("steps")
@@ -337,8 +341,9 @@ def _obstacle(entry, i: int, origin) -> list:
         c = _vector(entry["center"], f"{where}.center", 2, None, MAX_WORLD) - origin
         size = _vector(entry["size"], f"{where}.size", 2, ("length", "width"))
         if np.any(size <= 0) or np.any(size > MAX_EXTENT):
-            raise InputError(f"{where}.size", f"a length and width within (0, {MAX_EXTENT:g}] m",
-                             size.tolist())  # fmt: skip
+            raise InputError(
+                f"{where}.size", f"a length and width within (0, {MAX_EXTENT:g}] m", size.tolist()
+            )
         angle = _number(entry.get("angle", 0.0), f"{where}.angle")
         return [box(c, size, angle, name)]
     if kind == "polygon":

@@ -75,8 +75,9 @@ class SearchSettings:
     max_nodes: int = 60_000
 
     @classmethod
-    def for_scene(cls, body_width: float, length: float, turning_radius: float,
-                  extent: float = 0.0, **over):  # fmt: skip
+    def for_scene(
+        cls, body_width: float, length: float, turning_radius: float, extent: float = 0.0, **over
+    ):
         """Settings scaled to the body and the region: cells a quarter of the body's width
         (at least 1/400 of the region's extent), steps about a sixth of the turning radius,
         gear changes charged one body length."""
@@ -119,8 +120,11 @@ class SearchPath:
 
     def segments(self) -> list[slice]:
         """Sample ranges of constant direction: ``poses[s]`` of each forward or reverse part."""
-        cuts = [0] + [i + 1 for i in range(len(self.directions) - 1)
-                      if self.directions[i + 1] != self.directions[i]]  # fmt: skip
+        cuts = [0] + [
+            i + 1
+            for i in range(len(self.directions) - 1)
+            if self.directions[i + 1] != self.directions[i]
+        ]
         cuts.append(len(self.directions))
         return [slice(a, b + 1) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
 
@@ -207,8 +211,9 @@ def grid_distances(collider: Collider, box, resolution: float, goal_xy, radius: 
     (x0, y0), (x1, y1) = box
     nx = max(2, int(math.ceil((x1 - x0) / resolution)) + 1)
     ny = max(2, int(math.ceil((y1 - y0) / resolution)) + 1)
-    gx, gy = np.meshgrid(x0 + resolution * np.arange(nx), y0 + resolution * np.arange(ny),
-                         indexing="ij")  # fmt: skip
+    gx, gy = np.meshgrid(
+        x0 + resolution * np.arange(nx), y0 + resolution * np.arange(ny), indexing="ij"
+    )
     centers = np.stack([gx.ravel(), gy.ravel()], axis=1)
     free = collider.points_free(centers, max(0.0, radius - resolution / math.sqrt(2.0)))
     idx = np.arange(nx * ny).reshape(nx, ny)
@@ -223,7 +228,9 @@ def grid_distances(collider: Collider, box, resolution: float, goal_xy, radius: 
         w.append(np.full(ok.sum(), resolution * math.hypot(di, dj)))
     r, c, ww = (np.concatenate(v) for v in (rows, cols, w))
     graph = coo_matrix((ww, (r, c)), shape=(nx * ny, nx * ny)).tocsr()
-    g = np.clip(np.round((np.asarray(goal_xy) - (x0, y0)) / resolution).astype(int), 0, (nx - 1, ny - 1))
+    g = np.clip(
+        np.round((np.asarray(goal_xy) - (x0, y0)) / resolution).astype(int), 0, (nx - 1, ny - 1)
+    )
     dist = dijkstra(graph, directed=False, indices=int(idx[g[0], g[1]]))
     dist[~free] = np.inf
     return dist.reshape(nx, ny), np.array([x0, y0])
@@ -277,8 +284,12 @@ def _arc_points(pose, direction, curvature, s) -> np.ndarray:
     th = pose[2] + k * s
     small = np.abs(k) < 1e-9
     ks = np.where(small, 1.0, k)
-    x = np.where(small, pose[0] + s * np.cos(pose[2]), pose[0] + (np.sin(th) - math.sin(pose[2])) / ks)
-    y = np.where(small, pose[1] + s * np.sin(pose[2]), pose[1] - (np.cos(th) - math.cos(pose[2])) / ks)
+    x = np.where(
+        small, pose[0] + s * np.cos(pose[2]), pose[0] + (np.sin(th) - math.sin(pose[2])) / ks
+    )
+    y = np.where(
+        small, pose[1] + s * np.sin(pose[2]), pose[1] - (np.cos(th) - math.cos(pose[2])) / ks
+    )
     return np.stack([x, y, th], axis=-1)
 
 
@@ -293,8 +304,16 @@ def _fill_blocked(d, resolution: float, rounds: int = 4):
     return d
 
 
-def hybrid_astar(start, goal, collider: Collider, box, curvature: float,
-                 settings: SearchSettings, deadline: float, goal_grid=None) -> SearchOutcome:  # fmt: skip
+def hybrid_astar(
+    start,
+    goal,
+    collider: Collider,
+    box,
+    curvature: float,
+    settings: SearchSettings,
+    deadline: float,
+    goal_grid=None,
+) -> SearchOutcome:
     """Search a path from ``start`` to ``goal`` (poses ``(x, y, θ)``) inside ``box``.
 
     ``curvature`` is the largest curvature ``1/R`` the arcs use; ``deadline`` a
@@ -306,7 +325,9 @@ def hybrid_astar(start, goal, collider: Collider, box, curvature: float,
     rs = _ReedsShepp(1.0 / curvature)
     lo, hi = np.asarray(box[0], dtype=float), np.asarray(box[1], dtype=float)
     if goal_grid is None:
-        goal_grid = grid_distances(collider, box, S.resolution, goal[:2], inscribed_radius(collider.body))
+        goal_grid = grid_distances(
+            collider, box, S.resolution, goal[:2], inscribed_radius(collider.body)
+        )
     hgrid, origin = goal_grid
     hgrid = _fill_blocked(hgrid, S.resolution)
     shape = np.array(hgrid.shape) - 1
@@ -319,15 +340,18 @@ def hybrid_astar(start, goal, collider: Collider, box, curvature: float,
         return SearchOutcome(None, "no_path", 0, time.perf_counter() - t0)
     samples = max(2, int(math.ceil(S.step / (0.5 * S.resolution))))
     fractions = np.asarray(S.steering, dtype=float)
-    n_moves = 2 * len(fractions)
     dirs = np.repeat([1.0, -1.0], len(fractions))
     fr = np.tile(fractions, 2)
     dth = 2 * math.pi / S.heading_bins
 
     def key(p, level=0):
         r, a = S.resolution / 2.0**level, dth / 2.0**level
-        return (level, int(math.floor((p[0] - lo[0]) / r)), int(math.floor((p[1] - lo[1]) / r)),
-                int(round(p[2] / a)) % (S.heading_bins * 2**level))  # fmt: skip
+        return (
+            level,
+            int(math.floor((p[0] - lo[0]) / r)),
+            int(math.floor((p[1] - lo[1]) / r)),
+            int(round(p[2] / a)) % (S.heading_bins * 2**level),
+        )
 
     def heuristic(p):
         return S.heuristic_weight * max(rs.distance(p, goal), h_grid(p))
@@ -354,11 +378,24 @@ def hybrid_astar(start, goal, collider: Collider, box, curvature: float,
             shot = rs.shot(pose, goal, 0.5 * S.resolution, collider, lo, hi)
             if shot is not None:
                 return _finish(nodes, i, shot, pops, t0, goal)
-        found = _longest_free_steps(pose, dirs, fr * curvature, S.step, samples, collider, lo, hi,
-                                    S.step / 2.0**S.short_steps)  # fmt: skip
+        found = _longest_free_steps(
+            pose,
+            dirs,
+            fr * curvature,
+            S.step,
+            samples,
+            collider,
+            lo,
+            hi,
+            S.step / 2.0**S.short_steps,
+        )
         for c, (step, arc) in found.items():
             p = arc[-1]
-            j = min(S.short_steps, int(math.floor(math.log2(S.step / step)))) if step < S.step else 0
+            j = (
+                min(S.short_steps, int(math.floor(math.log2(S.step / step))))
+                if step < S.step
+                else 0
+            )
             level = max(j, lev) if j else max(0, lev - 1)
             if key(p, level) in closed:
                 continue
@@ -385,8 +422,11 @@ def separated(start_xy, goal_xy, collider: Collider, box, radius: float) -> bool
     for n0, n1, off in collider.planes:
         n, t = np.array([n0, n1]), np.array([-n1, n0])
         p = n * (off + radius)
-        shapes.append(shapely.Polygon([p - far * t, p + far * t, p + far * t - far * n,
-                                       p - far * t - far * n]))  # fmt: skip
+        shapes.append(
+            shapely.Polygon(
+                [p - far * t, p + far * t, p + far * t - far * n, p - far * t - far * n]
+            )
+        )
     free = region.difference(shapely.union_all(shapes)) if shapes else region
     a, b = shapely.Point(start_xy), shapely.Point(goal_xy)
     for part in shapely.get_parts(free):
@@ -396,7 +436,7 @@ def separated(start_xy, goal_xy, collider: Collider, box, radius: float) -> bool
 
 
 def room(pose, collider: Collider, box, curvature: float, settings: SearchSettings) -> int:
-    """How many of the first arcs from ``pose`` are free: the narrower end of a problem has fewer."""
+    """How many of the first arcs from ``pose`` are free (the narrower end has fewer)."""
     S = settings
     fr = np.tile(np.asarray(S.steering, dtype=float), 2)
     dirs = np.repeat([1.0, -1.0], len(S.steering))
@@ -406,16 +446,24 @@ def room(pose, collider: Collider, box, curvature: float, settings: SearchSettin
     return int(np.sum(collider.free(ends.reshape(-1, 3)).reshape(len(dirs), 4).all(1) & inside))
 
 
-def search(start, goal, collider: Collider, box, curvature: float, settings: SearchSettings,
-           deadline: float) -> SearchOutcome:  # fmt: skip
+def search(
+    start,
+    goal,
+    collider: Collider,
+    box,
+    curvature: float,
+    settings: SearchSettings,
+    deadline: float,
+) -> SearchOutcome:
     """:func:`hybrid_astar` rooted at the narrower end (:func:`room`), with half the time,
     then from the other end; the path turned to run from ``start`` to ``goal``: the search
     is finest at its root (an exact pose), so a tight slot is best left from, not entered.
     The reversed path drives the same poses backwards in time: the order and the
     directions flip, the curvatures keep."""
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    narrow_goal = room(goal, collider, box, curvature, settings) < room(start, collider, box,
-                                                                        curvature, settings)  # fmt: skip
+    narrow_goal = room(goal, collider, box, curvature, settings) < room(
+        start, collider, box, curvature, settings
+    )
     order = (True, False) if narrow_goal else (False, True)
     now = time.perf_counter()
     for n, reverse in enumerate(order):
@@ -426,8 +474,13 @@ def search(start, goal, collider: Collider, box, curvature: float, settings: Sea
             break
     p = out.path
     if p is not None and reverse:
-        p = SearchPath(p.poses[::-1].copy(), -p.directions[::-1], p.curvatures[::-1].copy(),
-                       p.expansions, p.seconds)  # fmt: skip
+        p = SearchPath(
+            p.poses[::-1].copy(),
+            -p.directions[::-1],
+            p.curvatures[::-1].copy(),
+            p.expansions,
+            p.seconds,
+        )
     if p is None:
         return out
     poses = p.poses.copy()  # headings unwrapped from the start's own
@@ -443,11 +496,16 @@ def _finish(nodes, i, shot, pops, t0, goal) -> SearchOutcome:
         i = nodes[i][2]
     chain.reverse()
     poses, dirs, curv = [chain[0][0][None]], [], []
-    for pose, _, _, d, _, samples, _ in chain[1:]:
+    for _, _, _, d, _, samples, _ in chain[1:]:
         prev = poses[-1][-1]
         pts = samples
         dth = np.diff(np.concatenate([[prev[2]], pts[:, 2]]))
-        kappa = dth / (d * np.linalg.norm(np.diff(np.concatenate([prev[None, :2], pts[:, :2]]), axis=0), axis=1).clip(1e-12))
+        kappa = dth / (
+            d
+            * np.linalg.norm(
+                np.diff(np.concatenate([prev[None, :2], pts[:, :2]]), axis=0), axis=1
+            ).clip(1e-12)
+        )
         poses.append(pts)
         dirs.append(np.full(len(pts), d))
         curv.append(kappa)
@@ -465,5 +523,6 @@ def _finish(nodes, i, shot, pops, t0, goal) -> SearchOutcome:
     if len(P) < 2:  # start at the goal: a zero-length path
         P = np.stack([P[0], P[0]])
         D, K = np.ones(1, int), np.zeros(1)
-    return SearchOutcome(SearchPath(P, D, K, pops, time.perf_counter() - t0), "found", pops,
-                         time.perf_counter() - t0)  # fmt: skip
+    return SearchOutcome(
+        SearchPath(P, D, K, pops, time.perf_counter() - t0), "found", pops, time.perf_counter() - t0
+    )

@@ -66,7 +66,7 @@ class Seed:
 
 
 def steering_state(vehicle) -> int:
-    """The state the second input integrates: the steering angle of a car, the unicycle's heading."""
+    """The state the second input drives: a car's steering angle, a unicycle's heading."""
     return 2 if vehicle.name == "unicycle" else 3
 
 
@@ -83,8 +83,9 @@ def harmonics_for(path, vehicle) -> tuple[int, int]:
 def seed_from_path(path, vehicle, start, goal) -> Seed:
     """The :class:`Seed` of a front-end path for ``vehicle`` from ``start`` (full state)."""
     segs = path.segments()
-    lengths = [float(np.sum(np.linalg.norm(np.diff(path.poses[s, :2], axis=0), axis=1)))
-               for s in segs]  # fmt: skip
+    lengths = [
+        float(np.sum(np.linalg.norm(np.diff(path.poses[s, :2], axis=0), axis=1))) for s in segs
+    ]
     harmonics = harmonics_for(path, vehicle)
     durations, steps = nominal_timing(lengths, max(harmonics))
     basis = SegmentBasis(durations, harmonics)
@@ -127,7 +128,9 @@ def _reference(path, segs, lengths, basis, t, vehicle, start) -> np.ndarray:
     L = vehicle.parameters.get("wheelbase", 1.0)
     for j, seg in enumerate(segs):
         P = path.poses[seg]
-        s_nodes = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P[:, :2], axis=0), axis=1))])
+        s_nodes = np.concatenate(
+            [[0.0], np.cumsum(np.linalg.norm(np.diff(P[:, :2], axis=0), axis=1))]
+        )
         kappa = path.curvatures[seg.start : seg.stop - 1]
         inside = (t >= edges[j]) & (t <= edges[j + 1])
         tau = (t[inside] - edges[j]) / basis.durations[j]

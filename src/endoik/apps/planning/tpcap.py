@@ -76,11 +76,16 @@ def tpcap_dict(V, name: str = "tpcap") -> dict:
     start, goal = V[0:3], V[3:6]
     lo = np.minimum(start[:2], goal[:2]) - AREA_MARGIN
     hi = np.maximum(start[:2], goal[:2]) + AREA_MARGIN
-    area = [((1.0, 0.0), lo[0], "area, west"), ((-1.0, 0.0), -hi[0], "area, east"),
-            ((0.0, 1.0), lo[1], "area, south"), ((0.0, -1.0), -hi[1], "area, north")]  # fmt: skip
+    area = [
+        ((1.0, 0.0), lo[0], "area, west"),
+        ((-1.0, 0.0), -hi[0], "area, east"),
+        ((0.0, 1.0), lo[1], "area, south"),
+        ((0.0, -1.0), -hi[1], "area, north"),
+    ]
     for normal, offset, label in area:
-        obstacles.append({"type": "halfplane", "name": label, "normal": list(normal),
-                          "offset": float(offset)})  # fmt: skip
+        obstacles.append(
+            {"type": "halfplane", "name": label, "normal": list(normal), "offset": float(offset)}
+        )
     L = VEHICLE["wheelbase"]
     bounds = {k: [-v, v] for k, v in LIMITS.items()}
     return {

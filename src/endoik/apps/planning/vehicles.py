@@ -73,9 +73,7 @@ class Vehicle:
     @property
     def bound_names(self) -> tuple[str, ...]:
         s = self.system
-        return (
-            tuple(s.input_names) + tuple(s.state_names) + self.derived_names + self.motion_names
-        )
+        return tuple(s.input_names) + tuple(s.state_names) + self.derived_names + self.motion_names
 
     def time_exponent(self, name: str) -> int:
         """How a bounded quantity scales when the plan runs ``α`` times faster: ``α^e``
