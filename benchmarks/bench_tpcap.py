@@ -21,7 +21,8 @@ repository, else ``tests/data/tpcap``) and every built-in scene is planned by
 
 Every result is judged by the same independent checker.  ``endoik plan`` as a
 whole process is timed on one case with a cold and a warm persistent
-compilation cache.  Writes ``tpcap_results.json`` and ``tpcap.png``.
+compilation cache.  Writes ``tpcap_results.json`` and ``tpcap.png`` (and, into the
+repository's own ``benchmarks/``, the tables of ``docs/tpcap-results.md``).
 """
 
 from __future__ import annotations
@@ -282,6 +283,10 @@ def main(argv=None):
     print(json.dumps({k: results[k] for k in ("tpcap", "builtin")}, indent=2))
     if not args.no_picture:
         picture(plans, out / "tpcap.png")
+    if Path(args.out).resolve() == HERE:
+        from tpcap_report import main as report
+
+        report([])  # docs/tpcap-results.md from the JSON just written
 
 
 if __name__ == "__main__":
