@@ -151,25 +151,10 @@ def rk4(f, q, u, h):
 
 def state_box(scene, room: float = 5.0):
     """Lower and upper bounds of the state for OMPL's space (see the module docstring)."""
-    from endoik.apps.planning.geometry import Circle, HalfPlane
+    from endoik.apps.planning.planner import scene_region
 
     s = scene.vehicle.system
-    pts = [scene.start[:2], scene.goal[:2]]
-    for o in scene.obstacles:
-        if isinstance(o, Circle):
-            pts += [np.asarray(o.center) - o.radius, np.asarray(o.center) + o.radius]
-        elif not isinstance(o, HalfPlane):
-            pts += list(o.array)
-    pts = np.asarray(pts)
-    lo, hi = pts.min(0) - room, pts.max(0) + room
-    for o in scene.obstacles:
-        if isinstance(o, HalfPlane):
-            for i in range(2):
-                if abs(o.normal[i]) == 1.0 and o.normal[1 - i] == 0.0:
-                    if o.normal[i] > 0:
-                        lo[i] = max(lo[i], o.offset)
-                    else:
-                        hi[i] = min(hi[i], -o.offset)
+    lo, hi = scene_region(scene, room)
     lows, highs = list(lo), list(hi)
     ends = np.stack([scene.start, scene.goal])
     for i, name in enumerate(s.state_names[2:], start=2):

@@ -231,7 +231,7 @@ def _plan_local(scene, settings) -> Plan:
 
     method = "stacked" if settings.method == "local" else settings.method
     label, lam, basis, result, k, _, _ = plan_local(scene, method, settings.max_iter)
-    status = Status[label.upper()] if label != "reached" else Status.INFEASIBLE
+    status = Status[label.upper()]
     return Plan(status, status.message, scene, "local", lam, basis, k, 0.0, 0.0, result)
 
 
@@ -265,9 +265,9 @@ def search_pad(scene, curvature: float) -> float:
     return max(2.0 * size + 2.0 / curvature, 0.1 * far)
 
 
-def search_box(scene, pad: float):
-    """The region the front end searches: the start, the goal and the obstacles' extent
-    (padded), cut by axis-aligned half-planes."""
+def scene_region(scene, pad: float):
+    """``(lo, hi)``: the box around the start, the goal and the obstacles, padded by ``pad``
+    and cut by the axis-aligned half-planes (walls)."""
     from .geometry import Circle, HalfPlane
 
     pts = [scene.start[:2], scene.goal[:2]]
@@ -278,9 +278,6 @@ def search_box(scene, pad: float):
             pts += list(o.array)
     pts = np.asarray(pts, dtype=float)
     lo, hi = pts.min(0) - pad, pts.max(0) + pad
-    ends = np.stack([scene.start[:2], scene.goal[:2]])
-    lo = np.maximum(lo, ends.min(0) - 4 * pad)  # far-off obstacles do not widen the search
-    hi = np.minimum(hi, ends.max(0) + 4 * pad)
     for o in scene.obstacles:
         if isinstance(o, HalfPlane):
             for i in range(2):
@@ -290,6 +287,14 @@ def search_box(scene, pad: float):
                     else:
                         hi[i] = min(hi[i], -o.offset)
     return lo, hi
+
+
+def search_box(scene, pad: float):
+    """The region the front end searches: :func:`scene_region`, no farther than ``4 pad``
+    beyond the start and the goal (far-off obstacles do not widen the search)."""
+    lo, hi = scene_region(scene, pad)
+    ends = np.stack([scene.start[:2], scene.goal[:2]])
+    return np.maximum(lo, ends.min(0) - 4 * pad), np.minimum(hi, ends.max(0) + 4 * pad)
 
 
 def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
@@ -443,7 +448,7 @@ def _refine(scene, settings, seed: Seed, deadline: float):
         ), k_total
     basis, lam_t, result = _retime_and_check(scene, seed, problem, lam, scalable)
     if result.verdict == "infeasible" and scene.T is not None and time.perf_counter() < deadline:
-        basis2, lam2, result2, k = _at_horizon(scene, settings, seed, lam, tol, deadline)
+        basis2, lam2, result2, k = _at_horizon(scene, settings, seed, lam, tol, deadline, near)
         k_total += k
         if result2 is not None:
             basis, lam_t, result = basis2, lam2, result2
@@ -463,10 +468,11 @@ def _refine(scene, settings, seed: Seed, deadline: float):
     ), k_total
 
 
-def _at_horizon(scene, settings, seed, lam, tol, deadline):
+def _at_horizon(scene, settings, seed, lam, tol, deadline, near):
     """The plan run uniformly on the scene's ``T`` (the joints stay on the grid) and refined
     there with every bound, speeds and accelerations included: ``(basis, λ, check, k)``,
-    or ``None`` for the check when the refinement does not reach."""
+    or ``None`` for the check when the refinement does not reach.  ``near``: the obstacles
+    the refinement keeps (:func:`nearby_obstacles`)."""
     from .local import constraints_of, make_problem
     from .methods import REACHED
 
@@ -475,9 +481,7 @@ def _at_horizon(scene, settings, seed, lam, tol, deadline):
     basis = seed.basis.scaled(alpha)
     lam = seed.basis.scale_coefficients(lam, alpha)
     problem = make_problem(scene, basis, seed.steps, seed.goal)
-    cons = replace(
-        constraints_of(scene, settings.weight), obstacles=nearby_obstacles(scene, seed.reference)
-    )
+    cons = replace(constraints_of(scene, settings.weight), obstacles=near)
     lam, code, k = _stage(problem, cons, lam, settings, tol, deadline)
     if int(code) != REACHED:
         return basis, lam, None, k

@@ -139,12 +139,19 @@ class SearchOutcome:
     seconds: float
 
 
-def arcs(pose, direction, curvature, length, samples: int, lengths=None) -> np.ndarray:
-    """Poses ``(k, samples, 3)`` along arcs of constant curvature from ``pose``, at equal
-    spacing up to each arc's length (``lengths`` (k,), or ``length`` for all)."""
+def free_poses(poses, collider: Collider, lo, hi) -> np.ndarray:
+    """Booleans of ``poses (..., 3)``: the body clear of every obstacle (with the collider's
+    margin) and the reference point inside ``[lo, hi]``."""
+    poses = np.asarray(poses, dtype=float)
+    inside = np.all((poses[..., :2] >= lo) & (poses[..., :2] <= hi), axis=-1)
+    return collider.free(poses.reshape(-1, 3)).reshape(poses.shape[:-1]) & inside
+
+
+def arcs(pose, direction, curvature, length: float, samples: int) -> np.ndarray:
+    """Poses ``(k, samples, 3)`` along arcs of constant curvature from ``pose``, ``samples``
+    at equal spacing up to ``length`` (``direction`` and ``curvature`` of shape (k,))."""
     d = np.atleast_1d(np.asarray(direction, dtype=float))
-    ell = np.full(d.shape, float(length)) if lengths is None else np.asarray(lengths, dtype=float)
-    s = ell[:, None] * (np.arange(1, samples + 1) / samples)[None, :]
+    s = np.full((len(d), 1), float(length)) * (np.arange(1, samples + 1) / samples)[None, :]
     return _arc_points(np.asarray(pose, dtype=float), d, np.atleast_1d(curvature), s)
 
 
@@ -173,8 +180,7 @@ class _ReedsShepp:
         (checked at a coarse spacing first, which rejects most curves cheaply)."""
         for spacing in (8.0 * ds, ds):
             curve = self.sample(p, q, spacing)
-            xy = curve[0][:, :2]
-            if not (collider.free(curve[0]).all() and np.all((xy >= lo) & (xy <= hi))):
+            if not free_poses(curve[0], collider, lo, hi).all():
                 return None
         return curve
 
@@ -243,18 +249,14 @@ def _longest_free_steps(pose, dirs, kappas, step, samples, collider, lo, hi, sho
     does in a tight slot.  Two batched tests: the arcs' samples, then a finer look at the
     first piece of each arc that hits."""
 
-    def free(idx, start, lengths, count):
-        ends = arcs(pose, dirs[idx], kappas[idx], 1.0, count, lengths)
-        if start is not None:  # the arcs from start[k] to lengths[k]
-            frac = (np.arange(1, count + 1) / count)[None, :]
-            s = start[:, None] + (lengths - start)[:, None] * frac
-            ends = _arc_points(pose, dirs[idx], kappas[idx], s)
-        inside = np.all((ends[..., :2] >= lo) & (ends[..., :2] <= hi), axis=-1)
-        ok = collider.free(ends.reshape(-1, 3)).reshape(len(idx), count) & inside
-        return ok, ends
+    def free(idx, start, lengths, count):  # the arcs from start[k] to lengths[k]
+        frac = (np.arange(1, count + 1) / count)[None, :]
+        s = start[:, None] + (lengths - start)[:, None] * frac
+        ends = _arc_points(pose, dirs[idx], kappas[idx], s)
+        return free_poses(ends, collider, lo, hi), ends
 
     idx = np.arange(len(dirs))
-    ok, ends = free(idx, None, np.full(len(idx), step), samples)
+    ok, ends = free(idx, np.zeros(len(idx)), np.full(len(idx), step), samples)
     full = ok.all(1)
     found = {int(c): (step, arc) for c, arc in zip(idx[full], ends[full], strict=True)}
     todo = idx[~full]
@@ -312,7 +314,6 @@ def hybrid_astar(
     curvature: float,
     settings: SearchSettings,
     deadline: float,
-    goal_grid=None,
 ) -> SearchOutcome:
     """Search a path from ``start`` to ``goal`` (poses ``(x, y, θ)``) inside ``box``.
 
@@ -324,11 +325,9 @@ def hybrid_astar(
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     rs = _ReedsShepp(1.0 / curvature)
     lo, hi = np.asarray(box[0], dtype=float), np.asarray(box[1], dtype=float)
-    if goal_grid is None:
-        goal_grid = grid_distances(
-            collider, box, S.resolution, goal[:2], inscribed_radius(collider.body)
-        )
-    hgrid, origin = goal_grid
+    hgrid, origin = grid_distances(
+        collider, box, S.resolution, goal[:2], inscribed_radius(collider.body)
+    )
     hgrid = _fill_blocked(hgrid, S.resolution)
     shape = np.array(hgrid.shape) - 1
 
@@ -441,9 +440,7 @@ def room(pose, collider: Collider, box, curvature: float, settings: SearchSettin
     fr = np.tile(np.asarray(S.steering, dtype=float), 2)
     dirs = np.repeat([1.0, -1.0], len(S.steering))
     ends = arcs(np.asarray(pose, dtype=float), dirs, fr * curvature, S.step, 4)
-    lo, hi = np.asarray(box[0]), np.asarray(box[1])
-    inside = np.all((ends[..., :2] >= lo) & (ends[..., :2] <= hi), axis=(1, 2))
-    return int(np.sum(collider.free(ends.reshape(-1, 3)).reshape(len(dirs), 4).all(1) & inside))
+    return int(np.sum(free_poses(ends, collider, np.asarray(box[0]), np.asarray(box[1])).all(1)))
 
 
 def search(
