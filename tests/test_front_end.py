@@ -164,6 +164,19 @@ def test_a_thin_wall_crossed_between_samples_is_a_collision(tmp_path):
     assert c.verdict == "infeasible" and "between samples" in c.worst
 
 
+def test_every_disc_of_a_body_sweeps_its_own_capsule():
+    from endoik.apps.planning.checker import swept_collisions
+    from endoik.apps.planning.vehicles import Vehicle
+    from endoik.robots.unicycle import unicycle
+
+    body = geo.Discs(0.05, ((0.0, 0.0), (0.0, 1.0)))
+    vehicle = Vehicle("unicycle", unicycle(), (body,), {})
+    q = np.stack([np.linspace(0.0, 10.0, 11), np.zeros(11), np.zeros(11)], axis=1)
+    wall = geo.box((4.5, 1.0), (0.02, 0.3))  # met by the second disc only, between samples
+    area, name = swept_collisions(vehicle, q, [wall])
+    assert area == pytest.approx(0.02 * 0.1, rel=1e-6) and name == wall.name
+
+
 def test_the_wall_and_a_blocked_goal_end_at_once_with_exit_1(tmp_path, capsys):
     code, out, err = run(["plan", str(_wall_scene(tmp_path)), "--json"], capsys)
     report = json.loads(out)

@@ -310,8 +310,9 @@ def swept_collisions(vehicle, q, obstacles):
             hulls = shapely.convex_hull(shapely.multipoints(np.concatenate([pts[:-1], pts[1:]], 1)))
             regions = shapely.buffer(hulls, eps, quad_segs=2)
         else:
-            segs = shapely.linestrings(np.stack([pts[:-1, 0], pts[1:, 0]], 1))
-            regions = shapely.buffer(segs, extra + eps, quad_segs=4)
+            # every disc sweeps a capsule from one sample to the next
+            segs = shapely.linestrings(np.stack([pts[:-1], pts[1:]], 2).reshape(-1, 2, 2))
+            regions = shapely.buffer(segs, extra + np.repeat(eps, pts.shape[1]), quad_segs=4)
         for obs in obstacles:
             area = _overlap_areas(regions, obs)
             if area.size and area.max() > worst:
