@@ -1,9 +1,11 @@
 """The ``endoik`` command line.
 
 Each sub-command lives in its own module with a ``register(app)`` function.
-:func:`main` turns every :class:`~endoik.common.errors.InputError` and usage error
-into one line on stderr and exit code 2, never a traceback; Ctrl-C into
-``endoik: interrupted`` and exit code 130 within a fraction of a second.
+:func:`main` turns every :class:`~endoik.common.errors.InputError`, usage error and
+file that cannot be read or written into one line on stderr and exit code 2, never a
+traceback; any other exception (a defect of endoik) into one line that says so and
+exit code 1 (``--debug`` prints the traceback); Ctrl-C into ``endoik: interrupted``
+and exit code 130 within a fraction of a second.
 """
 
 from __future__ import annotations
@@ -41,8 +43,12 @@ def build_app() -> typer.Typer:
         version: bool = typer.Option(
             False, "--version", callback=_version, is_eager=True, help="Print the version."
         ),
+        debug: bool = typer.Option(
+            False, "--debug", help="Show the traceback of an internal error."
+        ),
     ):
         """Jacobian inverse kinematics of mobile robots in the endogenous configuration space."""
+        _DEBUG["on"] = debug
 
     for name in COMMAND_MODULES:
         importlib.import_module(f"{__name__}.{name}").register(app)
@@ -102,6 +108,8 @@ def _interrupted() -> None:
     Worker processes the command started through :mod:`multiprocessing` (the
     atlas's local Dask cluster) are sent SIGTERM first, so none outlives it.
     """
+    if "endoik.common.output" in sys.modules:  # no partial picture or animation is left
+        sys.modules["endoik.common.output"].discard_partial()
     if "multiprocessing" in sys.modules:
         for child in sys.modules["multiprocessing"].active_children():
             try:
@@ -118,6 +126,27 @@ def _interrupted() -> None:
     except (OSError, ValueError):
         pass
     os._exit(130)
+
+
+_DEBUG = {"on": False}
+
+REPORT = "the project's issue tracker, with the command line and the scene or system file"
+"""Where the one line of an internal error asks to report it."""
+
+
+def _bug(exc: BaseException) -> None:
+    """An internal error: one line that says so (exit 1); the traceback with ``--debug``."""
+    if _DEBUG["on"]:
+        import traceback
+
+        traceback.print_exception(exc)
+    else:
+        print(
+            f"endoik: internal error (a bug, not your input): {type(exc).__name__}: {exc}; "
+            f"please report it to {REPORT} (--debug shows the traceback)",
+            file=sys.stderr,
+        )
+    raise SystemExit(1)
 
 
 def _main(argv: list[str] | None) -> int:
@@ -141,8 +170,12 @@ def _main(argv: list[str] | None) -> int:
         fail(message, getattr(exc, "exit_code", 2) or 2)
     except EndoikError as exc:
         fail(str(exc), 2)
-    except (OSError, ValueError) as exc:
-        fail(f"{type(exc).__name__}: {exc}", 2)
+    except OSError as exc:
+        if getattr(exc, "filename", None) is None or _DEBUG["on"]:
+            _bug(exc)
+        fail(f"{exc.filename}: {exc.strerror or exc}", 2)  # a file named by the user
+    except Exception as exc:  # anything else is a defect of endoik, not of the input
+        _bug(exc)
     code = result if isinstance(result, int) else 0
     if argv is None:
         sys.exit(code)

@@ -44,6 +44,12 @@ EPS_RANGE = (0.0, 1e3)
 GAMMA_RANGE = (0.0, 2.0)
 """Range ``(low, high]`` of the step length ``γ`` of eq. (10)."""
 
+MAX_HARMONICS = 1_000
+"""Most harmonics (or polynomial degree) of one input of a basis."""
+
+MAX_STEPS = 1_000_000
+"""Most steps of a fixed-step integrator on ``[0, T]``."""
+
 MAX_ITERATIONS = 1_000_000_000
 """Largest iteration limit: beyond any solve that ends in reasonable time, within the
 integer counter of the compiled loop (a limit beyond int64 failed with a traceback)."""
@@ -150,14 +156,54 @@ def integer_at_least(value: int, name: str, low: int) -> int:
     return int(value)
 
 
-def int_tuple(value: Sequence[int], name: str, low: int = 0) -> tuple[int, ...]:
+def integer_in(value: int, name: str, low: int, high: int) -> int:
+    """An integer (not a bool, not a float) within ``[low, high]``."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | np.integer)
+        or not low <= value <= high
+    ):
+        raise InputError(name, f"an integer within [{low}, {high}]", _brief(value))
+    return int(value)
+
+
+def int_tuple(
+    value: Sequence[int], name: str, low: int = 0, high: int = MAX_HARMONICS
+) -> tuple[int, ...]:
+    """A non-empty sequence of integers within ``[low, high]`` (``1.5`` is refused, not
+    truncated)."""
+    expected = f"a non-empty sequence of integers within [{low}, {high}]"
     try:
-        out = tuple(int(v) for v in value)
-    except (TypeError, ValueError):
-        raise InputError(name, "a sequence of integers", repr(value)) from None
-    if not out or any(v < low for v in out):
-        raise InputError(name, f"a non-empty sequence of integers >= {low}", repr(value))
+        items = tuple(value)
+    except TypeError:
+        raise InputError(name, expected, _brief(value)) from None
+    if not items or len(items) > 1_000:
+        raise InputError(name, expected, _brief(value))
+    for v in items:
+        integer_in(v, name, low, high)
+    return tuple(int(v) for v in items)
+
+
+def finite_number(value, name: str) -> float:
+    """A finite real number given as such (an int or a float, not a bool or a string);
+    an integer beyond float64 is refused, not an ``OverflowError``."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InputError(name, "a finite number", _brief(value))
+    try:
+        out = float(value)
+    except OverflowError:
+        raise InputError(name, "a finite number", "an integer beyond float64") from None
+    if not math.isfinite(out):
+        raise InputError(name, "a finite number", out)
     return out
+
+
+def _brief(value) -> str:
+    """A short, printable picture of a refused value."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**18:
+        return f"an integer of {len(str(abs(value)))} digits"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def iteration_limit(value: int, name: str = "max_iter") -> int:
@@ -171,7 +217,7 @@ def iteration_limit(value: int, name: str = "max_iter") -> int:
 def _number(value: float, name: str) -> float:
     try:
         value = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(name, "a number", repr(value)) from None
     if not math.isfinite(value):
         raise InputError(name, "a finite number", value)

@@ -33,7 +33,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..common.validate import integer_at_least, positive
+from ..common.validate import MAX_STEPS, integer_at_least, integer_in, positive
 from ..common.x64 import enable_x64
 from .runge_kutta import CLASSICAL, rk_step
 
@@ -126,7 +126,7 @@ class RK4(Integrator):
 
     def __post_init__(self):
         enable_x64()
-        integer_at_least(self.steps, "steps", 1)
+        integer_in(self.steps, "steps", 1, MAX_STEPS)
         integer_at_least(self.unroll, "unroll", 1)
 
     @property

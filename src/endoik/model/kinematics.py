@@ -7,6 +7,8 @@ compose with them.
 
 from __future__ import annotations
 
+from dataclasses import replace as _dc_replace
+
 import jax
 
 
@@ -46,5 +48,5 @@ def verified_endpoint(problem, lam):
     Twice the steps for RK4, tolerances 100 times tighter for the adaptive
     integrator, the same map for the exact one.
     """
-    refined = problem.replace(integrator=problem.integrator.refined())
+    refined = _dc_replace(problem, integrator=problem.integrator.refined())
     return endpoint(refined, lam)

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common.errors import InputError
+from ..common.output import check_writable, written_whole
 
 PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 
@@ -91,14 +92,11 @@ class Motion:
 
 
 def check_output_path(path, argument: str, suffixes=PLOT_SUFFIXES) -> Path:
-    """Refuse an output file with an unsupported suffix or a missing directory."""
+    """Refuse an output file with an unsupported suffix, or one that cannot be written."""
     path = Path(path).expanduser()
     if path.suffix.lower() not in suffixes:
         raise InputError(argument, f"a file name ending in {', '.join(suffixes)}", str(path))
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(argument, "a file in an existing directory", str(path))
-    return path
+    return check_writable(path, argument)
 
 
 # -- poses ----------------------------------------------------------------------------
@@ -240,7 +238,8 @@ def plot_motion(motion: Motion, path) -> Path:
     ax_e.grid(True, which="both", alpha=0.3)
     if motion.title:
         fig.suptitle(motion.title)
-    fig.savefig(path, dpi=110)
+    with written_whole(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     return path
 
 
@@ -284,5 +283,6 @@ def animate_motion(motion: Motion, path, frames: int = 60, fps: int = 15, progre
         return [trace, title, *drawn]
 
     anim = FuncAnimation(fig, update, frames=len(idx), blit=False)
-    anim.save(str(path), writer=PillowWriter(fps=fps), progress_callback=progress)
+    with written_whole(path) as tmp:
+        anim.save(str(tmp), writer=PillowWriter(fps=fps), progress_callback=progress)
     return path

@@ -83,7 +83,7 @@ class Problem:
         q0 = coordinates(q0, "q0", system.n_states, batch=True)
         target = np.zeros(system.n_outputs) if target is None else target
         target = coordinates(target, "target", system.n_outputs, batch=True)
-        batch = np.broadcast_shapes(q0.shape[:-1], target.shape[:-1])
+        batch = _batch_shape(q0, target)
         q0 = np.broadcast_to(q0, batch + q0.shape[-1:])
         target = np.broadcast_to(target, batch + target.shape[-1:])
         if integrator is None:
@@ -111,4 +111,35 @@ class Problem:
         return self.basis.size
 
     def replace(self, **changes) -> Problem:
-        return replace(self, **changes)
+        """The problem with some fields changed, checked like :meth:`create` (fields that
+        hold tracers, inside ``jit`` or ``vmap``, are taken as they are)."""
+        from ..common.errors import InputError
+        from .implicit import is_traced
+
+        names = ("q0", "target", "system", "basis", "integrator")
+        for key in changes:
+            if key not in names:
+                raise InputError(key, f"a field of Problem ({', '.join(names)})", repr(key))
+        if is_traced((self.q0, self.target, tuple(changes.values()))):
+            return replace(self, **changes)
+        if set(changes) - {"q0", "target"}:  # a new system, basis or integrator: all again
+            return Problem.create(**({k: getattr(self, k) for k in names} | changes))
+        n, m = self.system.n_states, self.system.n_outputs
+        q0 = coordinates(changes.get("q0", self.q0), "q0", n, batch=True)
+        target = coordinates(changes.get("target", self.target), "target", m, batch=True)
+        _batch_shape(q0, target)
+        return replace(self, **{k: v for k, v in (("q0", q0), ("target", target)) if k in changes})
+
+
+def _batch_shape(q0, target) -> tuple[int, ...]:
+    """The batch shape ``q0`` and ``target`` broadcast to, or an error naming ``target``."""
+    from ..common.errors import InputError
+
+    try:
+        return np.broadcast_shapes(q0.shape[:-1], target.shape[:-1])
+    except ValueError:
+        raise InputError(
+            "target",
+            f"batch axes that broadcast with those of q0 {q0.shape[:-1]}",
+            target.shape[:-1],
+        ) from None

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import weakref
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace as _dc_replace
 
 import equinox as eqx
 import jax
@@ -143,6 +144,10 @@ def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) ->
         is differentiable for extended inverses: see :func:`traced_solve`.
     """
     enable_x64()
+    if not isinstance(problem, Problem):
+        raise InputError("problem", "a Problem (Problem.create)", type(problem).__name__)
+    if not isinstance(solver, JacobianIK):
+        raise InputError("solver", "a JacobianIK solver", type(solver).__name__)
     if is_traced((problem.q0, problem.target, lam0)) or _parts(solver) is None:
         if throw:
             raise InputError("throw", "False inside jit/vmap/grad (a traced status)", throw)
@@ -162,7 +167,7 @@ def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) ->
         q0 = np.broadcast_to(problem.q0, batch + problem.q0.shape[-1:]).reshape(flat, -1)
         target = np.broadcast_to(problem.target, batch + problem.target.shape[-1:])
         lam = np.broadcast_to(lam0, batch + (p,)).reshape(flat, p)
-        flat_problem = problem.replace(q0=q0, target=target.reshape(flat, -1))
+        flat_problem = _dc_replace(problem, q0=q0, target=target.reshape(flat, -1))
         raw = _solve_refining(flat_problem, solver, lam, single=False)
         raw = {k: v.reshape(batch + v.shape[1:]) for k, v in raw.items()}
     sol = Solution.from_raw(raw, solver, problem)
@@ -192,7 +197,7 @@ def traced_solve(problem, solver, lam0) -> Solution:
     on_leaf = isinstance(solver.inverse, ExtendedRightInverse)
 
     def one(q, y, lam):
-        p = problem.replace(q0=q, target=y)
+        p = _dc_replace(problem, q0=q, target=y)
         out = _run(stop(p), quiet, stop(lam), on_leaf=on_leaf)
         out["lam"] = attach_derivative(out["lam"], p, solver.inverse, lam)
         return out
@@ -227,8 +232,12 @@ def _solve_refining(problem, solver, lam, *, single: bool, first: dict | None = 
             break
         if level == 1:
             raw = {k: np.array(v) for k, v in raw.items()}  # writable copies
-        stage = stage.replace(integrator=stage.integrator.refined())
-        part = stage if single else stage.replace(q0=problem.q0[todo], target=problem.target[todo])
+        stage = _dc_replace(stage, integrator=stage.integrator.refined())
+        part = (
+            stage
+            if single
+            else _dc_replace(stage, q0=problem.q0[todo], target=problem.target[todo])
+        )
         more = _solve_stage(part, solver, raw["lam"][todo], single)
         _merge_stage(raw, more, todo, level, single)
     return raw
@@ -292,7 +301,9 @@ def _solve_flat(problem, solver, lam):
         return _solve_batch(problem, solver, lam)
     share = -(-size // threads)
     index = np.minimum(np.arange(threads * share), size - 1).reshape(threads, share)
-    parts = [(problem.replace(q0=problem.q0[i], target=problem.target[i]), lam[i]) for i in index]
+    parts = [
+        (_dc_replace(problem, q0=problem.q0[i], target=problem.target[i]), lam[i]) for i in index
+    ]
     with ThreadPoolExecutor(threads) as pool:
         outs = list(pool.map(lambda a: _solve_batch(a[0], solver, a[1]), parts))
     return jax.tree_util.tree_map(lambda *xs: np.concatenate(xs)[:size], *outs)

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...common.output import written_whole
 from ...solving.status import Status
 from .spec import AtlasSpec
 from .store import NOT_COMPUTED, open_atlas, read_spec
@@ -91,7 +92,8 @@ def draw_pictures(path, out_dir) -> list[Path]:
 def _save(fig, file: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    fig.savefig(file, dpi=110)
+    with written_whole(file) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return file
 

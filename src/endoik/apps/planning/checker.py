@@ -82,8 +82,19 @@ class Check:
         }
 
 
+MAX_EVALUATIONS = 100_000
+"""Most evaluations of ``G(q)u`` one re-integration may take (some seconds): beyond them
+the plan is reported not re-integrated (``not_reached``, worst ``integration``), as a
+plan whose integration blows up is."""
+
+
+class _OverBudget(Exception):
+    pass
+
+
 def integrate(system, basis, q0, lam, samples: int):
-    """``(t, q, u)`` at ``samples`` instants on ``[0, T]`` by DOP853 from ``λ``."""
+    """``(t, q, u)`` at ``samples`` instants on ``[0, T]`` by DOP853 from ``λ`` (NaN states
+    when the integration fails or takes more than :data:`MAX_EVALUATIONS`)."""
     import jax
     from scipy.integrate import solve_ivp
 
@@ -94,8 +105,13 @@ def integrate(system, basis, q0, lam, samples: int):
     G = jax.jit(system.vector_fields)
     controls = getattr(basis, "controls_at", None) or (lambda t, lam: basis.matrix(t) @ lam)
 
+    calls = [0]
+
     def rhs(t, q, last):
         # Within a piece [a, b), the controls of the piece: at b, those just before it.
+        calls[0] += 1
+        if calls[0] > MAX_EVALUATIONS:
+            raise _OverBudget
         return np.asarray(G(q)) @ controls(np.array(min(t, last), dtype=float), lam)
 
     t = np.linspace(0.0, basis.T, samples)
@@ -112,17 +128,20 @@ def integrate(system, basis, q0, lam, samples: int):
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # a blow-up ends as NaN samples
             last = np.nextafter(b, a) if b < basis.T else b
-            sol = solve_ivp(
-                rhs,
-                (a, b),
-                q,
-                method="DOP853",
-                rtol=1e-10,
-                atol=1e-10,
-                t_eval=inside,
-                dense_output=True,
-                args=(last,),
-            )
+            try:
+                sol = solve_ivp(
+                    rhs,
+                    (a, b),
+                    q,
+                    method="DOP853",
+                    rtol=1e-10,
+                    atol=1e-10,
+                    t_eval=inside,
+                    dense_output=True,
+                    args=(last,),
+                )
+            except _OverBudget:  # controls so large that no answer comes in bounded time
+                return t, nan, basis.matrix(t) @ lam
         y = np.asarray(sol.y, dtype=float).reshape(len(q), -1)  # a piece may hold no sample
         if not sol.success or y.shape[1] != inside.size:
             return t, nan, basis.matrix(t) @ lam

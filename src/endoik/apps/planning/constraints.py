@@ -16,8 +16,9 @@ and ask the extended end point ``K̃(λ) = (k(q(T)), z(T))`` to equal
 with small margins ``μ`` that keep the exterior penalty's solution (which sits
 on the constraint boundary) strictly inside the true bounds.
 
-:class:`Constraints` evaluates the violations on the integration grid (inputs
-on a grid ``input_refine`` times finer).  Two residual vectors are built from
+:class:`Constraints` evaluates the violations on the integration grid (inputs on a
+grid ``input_refine`` times finer; states too with ``between_points``, by cubic
+Hermite interpolation of the grid's states and rates).  Two residual vectors are built from
 them:
 
 * :meth:`Constraints.extended_error` — Janiak & Tchoń's ``K̃(λ) − (y_d, 0)``
@@ -51,6 +52,19 @@ def _packed(obstacles: tuple) -> PackedObstacles:
     return PackedObstacles.of(obstacles)
 
 
+def _hermite(q, f, h, refine: int):
+    """States at ``refine`` times the grid's density by cubic Hermite interpolation of the
+    grid's states ``q (N, n)`` and rates ``f = G(q)u (N, n)``: a bound broken between two
+    grid points, where a state moves fast, is seen (the error is ``O(h⁴)``, as RK4's)."""
+    s = (jnp.arange(refine) / refine)[:, None, None]
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    a, b, fa, fb = q[:-1], q[1:], f[:-1], f[1:]
+    inner = h00 * a + h10 * h * fa + h01 * b + h11 * h * fb  # (refine, N-1, n)
+    inner = jnp.swapaxes(inner, 0, 1).reshape(-1, q.shape[1])
+    return jnp.concatenate([inner, q[-1:]])
+
+
 @dataclass(frozen=True)
 class Constraints:
     """The constraints of a scene on a given problem grid.
@@ -70,6 +84,9 @@ class Constraints:
         Penalty weight ``w``.
     input_refine : int
         Inputs are checked on a grid this many times finer than the integrator's.
+    between_points : bool
+        State bounds also between grid points: each grid step's worst of ``input_refine``
+        sub-samples, the states there by cubic Hermite interpolation.
     relax_length : float
         A relaxation ``ρ ≥ 0`` (the ``relax`` argument) widens every bound by
         ``ρ`` times its half-width and lets the footprint reach
@@ -84,6 +101,7 @@ class Constraints:
     weight: float = 10.0
     input_refine: int = 4
     relax_length: float = 1.0
+    between_points: bool = False
 
     def _split(self):
         s = self.vehicle.system
@@ -124,10 +142,22 @@ class Constraints:
         u = problem.basis.matrix(fine) @ lam
         inputs, states, derived, motion = self._split()
         v_in = self._bound_violation(u, inputs, relax)
+        r = self.input_refine if self.between_points else 1
+        q_fine = q
+        if r > 1:
+            f = jax.vmap(problem.system.velocity)(q, u[:: self.input_refine])
+            q_fine = _hermite(q, f, problem.basis.T / (t.shape[0] - 1), r)
+        fine_v = jnp.concatenate(
+            [
+                self._bound_violation(q_fine, states, relax),
+                self._bound_violation(self.vehicle.derived(q_fine), derived, relax),
+            ],
+            axis=1,
+        )  # the worst of each grid step's sub-samples: one row per grid point, as before
+        worst = jnp.max(fine_v[:-1].reshape(q.shape[0] - 1, r, fine_v.shape[1]), axis=1)
         v_st = jnp.concatenate(
             [
-                self._bound_violation(q, states, relax),
-                self._bound_violation(self.vehicle.derived(q), derived, relax),
+                jnp.concatenate([worst, fine_v[-1:]]),
                 self._motion_violation(q, u[:: self.input_refine], motion, relax, problem.basis.T),
             ],
             axis=1,

@@ -52,8 +52,11 @@ TRACKING = (1.0, 0.03, 0.0)
 """Weights of the path's rows in the refinement's stages: fitted to the path, then free."""
 
 REFINE = -0.02
-"""Relaxation of the last refinement of a plan whose corner cuts an obstacle between two
-grid points: 2 cm more clearance and bounds tightened by 1 % of their half-width."""
+"""Relaxation of the last repair of a plan that the check finds infeasible (a corner that
+cuts an obstacle between two grid points): 2 cm more clearance and bounds tightened by
+1 % of their half-width.  The first repair keeps the scene's bounds and also holds the
+states between grid points (:attr:`Constraints.between_points`): a steering angle at its
+bound in a tight slot may swing past it between two of them."""
 
 FIT_TOL = 1e-3
 """A stage that follows the path ends when a step lowers its cost by less than this fraction."""
@@ -62,9 +65,15 @@ CANDIDATES = (
     dict(margin=1.0),
     dict(margin=3.0),
     dict(margin=0.4, steering=(-1.0, -0.5, 0.0, 0.5, 1.0)),
+    dict(margin=0.4, lock=1.0, reversals=40),
 )
 """The front end's settings for each candidate: its clearance in multiples of the default
-margin, and finer steering for the last."""
+margin, finer steering for the third, and for the last the whole steering range and
+the many short moves that a slot barely longer than the car takes (``lock``: the
+fraction of the steering bound its sharpest arcs use, :data:`LOCK` unless given;
+``reversals``: the most changes of gear, :data:`MAX_REVERSALS` unless given).  A
+candidate is skipped when one with no more clearance and at least its steering
+found no path."""
 
 
 @dataclass(frozen=True)
@@ -91,7 +100,7 @@ class PlannerSettings:
     time_limit: float = 60.0
     method: str = "stacked"
     max_iter: int = 300
-    candidates: int = 3
+    candidates: int = 4
     weight: float | None = None
     search: SearchSettings | None = None
 
@@ -240,20 +249,26 @@ def search_settings(scene, settings: PlannerSettings) -> tuple[SearchSettings, f
     v = scene.vehicle
     body = v.bodies[0]
     if v.name == "unicycle":
-        size = 2.0 * body.radius
-        curvature = 1.0 / max(body.radius, 0.25)
-        length = size
+        size = length = 2.0 * body.radius
     else:
-        L = v.parameters["wheelbase"]
-        phi = min(abs(x) for x in scene.bounds.get("phi", (-0.6, 0.6)))
-        curvature = math.tan(0.9 * min(phi, 1.4)) / L
         size, length = body.width, body.length
+    curvature = _curvature(scene, LOCK)
     if settings.search is not None:
         return settings.search, curvature
     lo, hi = search_box(scene, search_pad(scene, curvature))
     extent = float(np.max(hi - lo))
     S = SearchSettings.for_scene(size, length, 1.0 / curvature, extent, margin=scene.margin + 0.03)
     return S, curvature
+
+
+def _curvature(scene, lock: float) -> float:
+    """The largest curvature of the front end's arcs: ``tan(lock · φ_max) / L`` for a car
+    (``lock``, a fraction of the steering bound), one over the radius for a unicycle."""
+    v = scene.vehicle
+    if v.name == "unicycle":
+        return 1.0 / max(v.bodies[0].radius, 0.25)
+    phi = min(abs(x) for x in scene.bounds.get("phi", (-0.6, 0.6)))
+    return math.tan(lock * min(phi, 1.4)) / v.parameters["wheelbase"]
 
 
 def search_pad(scene, curvature: float) -> float:
@@ -327,14 +342,23 @@ def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
             None,
             search=dict(outcome="no_path", expansions=0, seconds=0.0),
         )
-    total, last, info = 0, None, {}
-    for c in range(int(settings.candidates)):
+    total, last, info, failed = 0, None, {}, []
+    count = int(settings.candidates)
+    share = SEARCH_SHARE * (deadline - time.perf_counter()) / count  # per search, the last: all
+    for c in range(count):
         over = dict(CANDIDATES[c])
+        lock, most = over.pop("lock", LOCK), over.pop("reversals", MAX_REVERSALS)
         S = replace(base, **(over | dict(margin=base.margin * over["margin"])))
+        if any(S.margin >= m and lock <= k and S.steering == st for m, k, st in failed):
+            continue
+        kappa = _curvature(scene, lock)
         collider = Collider(body, scene.obstacles, S.margin)
-        found = search(scene.start[:3], scene.goal[:3], collider, box, curvature, S, deadline)
+        until = deadline if c == count - 1 else min(deadline, time.perf_counter() + share)
+        found = search(scene.start[:3], scene.goal[:3], collider, box, kappa, S, until)
         info = _search_info(found, S)
-        if found.path is not None and found.path.reversals > MAX_REVERSALS:
+        if found.path is None:
+            failed.append((S.margin, lock, S.steering))
+        if found.path is not None and found.path.reversals > most:
             info["outcome"] = f"rejected: {found.path.reversals} reversals"
         elif found.path is not None:
             seed = seed_from_path(found.path, scene.vehicle, scene.start, scene.goal)
@@ -377,6 +401,14 @@ def _search_info(found: SearchOutcome, S: SearchSettings) -> dict:
         out |= dict(path_length=p.length, reversals=p.reversals)
     return out
 
+
+SEARCH_SHARE = 1 / 3
+"""Fraction of the time limit, split evenly among the candidates, that their searches may
+take (the last candidate's may take all that is left): a search that finds a path
+usually does so in a small part of it, and one that does not leaves time for the next."""
+
+LOCK = 0.9
+"""Fraction of the steering bound the front end's sharpest arcs use (room for the refinement)."""
 
 MAX_REVERSALS = 12
 """A front-end path with more changes of gear is no manoeuvre a driver makes: the next
@@ -452,8 +484,11 @@ def _refine(scene, settings, seed: Seed, deadline: float):
         k_total += k
         if result2 is not None:
             basis, lam_t, result = basis2, lam2, result2
-    if result.verdict == "infeasible" and time.perf_counter() < deadline:
-        lam2, code2, k = _stage(problem, cons, lam, settings, tol, deadline, relax=REFINE)
+    fine = replace(cons, between_points=True)
+    for repair, relax in ((fine, 0.0), (cons, REFINE)):
+        if result.verdict != "infeasible" or time.perf_counter() > deadline:
+            break
+        lam2, code2, k = _stage(problem, repair, lam, settings, tol, deadline, relax=relax)
         k_total += k
         if int(code2) == REACHED:
             b2, l2, r2 = _retime_and_check(scene, seed, problem, lam2, scalable)

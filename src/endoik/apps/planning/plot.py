@@ -12,15 +12,31 @@ from pathlib import Path
 
 import numpy as np
 
+from ...common.output import written_whole
 from .checker import body_polygons
 from .geometry import Circle, HalfPlane, Rectangle
 
 WHEEL_LENGTH, WHEEL_WIDTH = 0.7, 0.25
 
 
-def _limits(plan):
-    q = plan.check.q
-    pts = [q[:, :2]]
+def _drawable(plan):
+    """``(t, q, u, note)``: the part of the checked trajectory that is finite, and what is
+    not (no trajectory at all: the start alone, and the goal is drawn too)."""
+    scene, c = plan.scene, plan.check
+    m = scene.vehicle.system.n_inputs
+    if c is None:
+        return np.zeros(1), scene.start[None], np.zeros((1, m)), f"no trajectory ({plan.status})"
+    ok = np.all(np.isfinite(c.q), axis=1) & np.all(np.isfinite(c.u), axis=1)
+    if ok.all():
+        return c.t, c.q, c.u, ""
+    n = int(np.argmin(ok))  # the first sample that is not finite
+    if n == 0:
+        return np.zeros(1), scene.start[None], np.zeros((1, m)), "the states are not finite"
+    return c.t[:n], c.q[:n], c.u[:n], f"not finite from t = {c.t[n]:.3g} s"
+
+
+def _limits(plan, q):
+    pts = [q[:, :2], plan.scene.goal[None, :2]]
     for k in range(0, len(q), max(1, len(q) // 50)):
         for b in body_polygons(plan.scene.vehicle, q[k]):
             pts.append(np.asarray(b.exterior.coords) if not isinstance(b, tuple) else b[0][None])
@@ -95,10 +111,13 @@ def _wheel(ax, center, heading, color, alpha, front_dot):
         ax.plot([tip[0]], [tip[1]], "o", ms=3, color="C3", alpha=alpha)
 
 
-def _plane(ax, plan, instants: int):
-    scene, q = plan.scene, plan.check.q
-    lo, hi = _limits(plan)
+def _plane(ax, plan, instants: int, q=None):
+    scene = plan.scene
+    q = _drawable(plan)[1] if q is None else q
+    lo, hi = _limits(plan, q)
     draw_obstacles(ax, scene, lo, hi)
+    if len(q) == 1 and len(scene.goal) == len(q[0]):  # no trajectory: where it was to go
+        draw_vehicle(ax, scene, scene.goal, color="C3", alpha=0.5)
     ax.plot(q[:, 0], q[:, 1], "-", color="C1", lw=1.2, label="path (reference point)")
     for i, k in enumerate(np.linspace(0, len(q) - 1, instants).astype(int)):
         draw_vehicle(
@@ -120,25 +139,29 @@ def plot_plan(plan, path, instants: int = 6) -> Path:
     from matplotlib.figure import Figure
 
     scene, c = plan.scene, plan.check
+    t, q, u, note = _drawable(plan)
     s = scene.vehicle.system
-    signals = [(n, c.u[:, i]) for i, n in enumerate(s.input_names)]
+    signals = [(n, u[:, i]) for i, n in enumerate(s.input_names)]
     for name in scene.bounds:
         if name in s.state_names:
-            signals.append((name, c.q[:, s.state_names.index(name)]))
+            signals.append((name, q[:, s.state_names.index(name)]))
         elif name in scene.vehicle.derived_names:
-            d = np.asarray(scene.vehicle.derived(c.q))
+            d = np.asarray(scene.vehicle.derived(q))
             signals.append((name, d[:, scene.vehicle.derived_names.index(name)]))
     fig = Figure(figsize=(13, 6), constrained_layout=True)
     grid = fig.add_gridspec(len(signals), 2, width_ratios=(2.2, 1))
     ax = fig.add_subplot(grid[:, 0])
-    _plane(ax, plan, instants)
-    ax.set_title(
-        f"{scene.name}: {plan.status}, goal error {c.goal_error:.1e}, "
-        f"clearance {c.min_clearance:.3f} m, {c.reversals} reversals"
-    )
+    _plane(ax, plan, instants, q)
+    title = f"{scene.name}: {plan.status}"
+    if c is not None and not note:
+        title += (
+            f", goal error {c.goal_error:.1e}, clearance {c.min_clearance:.3f} m, "
+            f"{c.reversals} reversals"
+        )
+    ax.set_title(title + (f"; {note}" if note else ""))
     for i, (name, x) in enumerate(signals):
         a = fig.add_subplot(grid[i, 1])
-        a.plot(c.t, x, color="C0")
+        a.plot(t, x, color="C0")
         if name in scene.bounds:
             for b in scene.bounds[name]:
                 a.axhline(b, color="C3", ls="--", lw=0.8)
@@ -146,7 +169,8 @@ def plot_plan(plan, path, instants: int = 6) -> Path:
         if i == len(signals) - 1:
             a.set_xlabel("t (s)")
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    with written_whole(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     return path
 
 
@@ -155,8 +179,9 @@ def animate_plan(plan, path, frames: int = 60, fps: int = 15) -> Path:
     from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.figure import Figure
 
-    scene, q = plan.scene, plan.check.q
-    lo, hi = _limits(plan)
+    scene = plan.scene
+    t, q, _, note = _drawable(plan)
+    lo, hi = _limits(plan, q)
     fig = Figure(figsize=(8, 6))
     ax = fig.add_subplot()
     index = np.linspace(0, len(q) - 1, frames).astype(int)
@@ -169,10 +194,11 @@ def animate_plan(plan, path, frames: int = 60, fps: int = 15) -> Path:
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_aspect("equal")
-        ax.set_title(f"{scene.name}  t = {plan.check.t[index[j]]:.2f} s")
+        ax.set_title(f"{scene.name}  t = {t[index[j]]:.2f} s" + (f"; {note}" if note else ""))
         return []
 
     anim = FuncAnimation(fig, frame, frames=frames)
     path = Path(path)
-    anim.save(path, writer=PillowWriter(fps=fps))
+    with written_whole(path) as tmp:
+        anim.save(tmp, writer=PillowWriter(fps=fps))
     return path

@@ -31,7 +31,6 @@ footprint overlaps an obstacle (named).
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -40,7 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from ...common.errors import InputError
-from ...common.validate import integer_at_least
+from ...common.validate import _brief, integer_at_least
+from ...common.validate import finite_number as _number
 from .geometry import Circle, HalfPlane, Polygon, box
 from .polygons import convex_pieces, simple_polygon
 from .vehicles import Vehicle, make_vehicle
@@ -125,10 +125,17 @@ class Scene:
         return q
 
     def with_start(self, start) -> Scene:
-        """The same scene from another start (checked like a scene's own)."""
+        """The same scene from another start, in its local frame (checked like a scene's own:
+        its length, finite entries within :data:`MAX_EXTENT`, bounds, footprint clear)."""
         from dataclasses import replace
 
-        new = replace(self, start=np.asarray(start, dtype=float))
+        s = self.vehicle.system
+        try:
+            values = np.asarray(start, dtype=float).tolist()
+        except (TypeError, ValueError, OverflowError):
+            raise InputError("start", "an array of numbers", _brief(start)) from None
+        q = _vector(values, "start", s.n_states, s.state_names, MAX_EXTENT)
+        new = replace(self, start=q)
         _check_start_goal(new)
         return new
 
@@ -155,18 +162,44 @@ def load_scene(spec: str) -> Scene:
                 f"a scene file or one of the built-in scenes ({', '.join(builtin_names())})",
                 repr(text_spec),
             )
-        text = path.read_text()
+        text = read_text(path, "scene")
         source = str(path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError("scene", "a TOML file", f"{source}: {exc}") from None
+    except RecursionError:
+        raise InputError("scene", "a TOML file nested at most a few levels", source) from None
     default_name = text_spec if source.startswith("built-in") else Path(text_spec).stem
     return scene_from_dict(data, default_name, source)
 
 
+MAX_FILE_BYTES = 50_000_000
+"""Largest scene or case file read (bytes)."""
+
+
+def read_text(path, argument: str) -> str:
+    """The UTF-8 text of a file named by ``argument``; an :class:`InputError` that names
+    the file when it cannot be read, is too large or is not UTF-8."""
+    path = Path(path)
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise InputError(argument, f"a file of at most {MAX_FILE_BYTES:,} bytes", str(path))
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(argument, "a file that can be read", f"{path}: {exc.strerror}") from None
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            argument, "a UTF-8 text file", f"{path}: byte {exc.start} is not UTF-8"
+        ) from None
+
+
 def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -> Scene:
     """Check a parsed scene table and build a :class:`Scene`."""
+    if not isinstance(data, dict):
+        raise InputError("scene", "a table of scene keys (a dict)", type(data).__name__)
     for key in REQUIRED:
         if key not in data:
             raise InputError(key, f"the key {key!r} in the scene (required: {', '.join(REQUIRED)})")
@@ -254,8 +287,10 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
     lam0 = data.get("lam0")
     if lam0 is not None:
         lam0 = tuple(float(v) for v in _vector(lam0, "lam0", None, None))
+    name = _text(data.get("name", default_name), "name", 200)
+    description = _text(data.get("description", ""), "description", 10_000, "\n\t")
     scene = Scene(
-        name=str(data.get("name", default_name)),
+        name=name,
         vehicle=vehicle,
         T=T,
         start=start,
@@ -269,7 +304,7 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
         margin=margin,
         weight=weight,
         starts=starts,
-        description=str(data.get("description", "")),
+        description=description,
         lam0=lam0,
         source=source,
         overridden=tuple(overridden),
@@ -368,29 +403,35 @@ def _obstacle(entry, i: int, origin) -> list:
     return [HalfPlane(tuple((n / norm).tolist()), offset, name)]
 
 
+def _text(value, where: str, longest: int, allowed: str = "") -> str:
+    """Printable text (no control characters but those ``allowed``), at most ``longest``."""
+    import unicodedata
+
+    if not isinstance(value, str) or len(value) > longest:
+        raise InputError(where, f"a string of at most {longest} characters", _brief(value))
+    bad = [c for c in value if unicodedata.category(c).startswith("C") and c not in allowed]
+    if bad:
+        raise InputError(where, "printable text (no control characters)", ascii(bad[0]))
+    return value
+
+
 def _table(value, where):
     if not isinstance(value, dict):
         raise InputError(where, "a table", type(value).__name__)
     return dict(value)
 
 
-def _number(value, where):
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise InputError(where, "a finite number", repr(value))
-    return float(value)
-
-
 def _vector(value, where, length, names, limit=None):
     if not isinstance(value, list) or not all(
         isinstance(v, int | float) and not isinstance(v, bool) for v in value
     ):
-        raise InputError(where, "an array of numbers", repr(value))
-    arr = np.asarray(value, dtype=float)
+        raise InputError(where, "an array of numbers", _brief(value))
+    arr = np.asarray([_number(v, where) for v in value], dtype=float)
     if length is not None and arr.shape != (length,):
         spelled = f" ({', '.join(names)})" if names else ""
         raise InputError(where, f"{length} numbers{spelled}", len(value))
     if not np.all(np.isfinite(arr)):
         raise InputError(where, "finite numbers", repr(value))
     if limit is not None and np.any(np.abs(arr) > limit):
-        raise InputError(where, f"numbers with |x| <= {limit:g}", repr(value)[:80])
+        raise InputError(where, f"numbers with |x| <= {limit:g}", _brief(value))
     return arr

@@ -42,10 +42,9 @@ MAX_VERTICES = 10_000
 def read_tpcap(path) -> dict:
     """The scene table (the TOML vocabulary) of a TPCAP case file."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError("scene", "a readable TPCAP case file", f"{path}: {exc}") from None
+    from .scene import read_text
+
+    text = read_text(path, "scene")
     try:
         V = [float(v) for v in text.replace("\n", ",").split(",") if v.strip()]
     except ValueError:

@@ -16,6 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ...common.errors import InputError
+from ...common.validate import finite_number as _number
 from .geometry import Discs, Rectangle
 
 DEFAULT_STEERING_LIMIT = 0.6
@@ -141,6 +142,10 @@ def make_vehicle(name: str, parameters: dict, footprint: dict | None) -> Vehicle
     body = _rectangle(footprint, "footprint", l)
     bounds = {"phi": (-DEFAULT_STEERING_LIMIT, DEFAULT_STEERING_LIMIT)}
     if name == "car":
+        if trailer_prints is not None:
+            raise InputError(
+                "footprint.trailers", "no trailer for system = 'car' (use 'car-trailer')"
+            )
         return Vehicle(name, car(l), (body,), {"wheelbase": l}, bounds)
     d = _positive(parameters.get("hitch_length", 3.0), "parameters.hitch_length")
     trailer_prints = trailer_prints if trailer_prints is not None else [{}]
@@ -159,20 +164,23 @@ def _rectangle(table: dict, where: str, scale: float, trailer: bool = False) -> 
     length = _positive(table.pop("length", defaults[0]), f"{where}.length")
     width = _positive(table.pop("width", defaults[1]), f"{where}.width")
     rear = _number(table.pop("rear_overhang", defaults[2]), f"{where}.rear_overhang")
+    if abs(rear) > MAX_SIZE:
+        raise InputError(f"{where}.rear_overhang", f"a length within ±{MAX_SIZE:g} m", rear)
     _no_more(table, where, ("length", "width", "rear_overhang"))
     return Rectangle(length, width, rear)
 
 
-def _number(value, where):
-    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
-        raise InputError(where, "a finite number", repr(value))
-    return float(value)
+MAX_SIZE = 100.0
+"""Largest wheelbase, hitch length, footprint dimension or overhang (metres)."""
+
+MIN_SIZE = 1e-3
+"""Smallest wheelbase, hitch length or footprint dimension (metres)."""
 
 
 def _positive(value, where):
     value = _number(value, where)
-    if value <= 0:
-        raise InputError(where, "a number > 0", value)
+    if not MIN_SIZE <= value <= MAX_SIZE:
+        raise InputError(where, f"a length within [{MIN_SIZE:g}, {MAX_SIZE:g}] m", value)
     return value
 
 

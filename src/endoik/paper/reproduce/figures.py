@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...common.output import written_whole
 from ..experiment import PAPER_TOL
 
 CAPTION = (
@@ -61,7 +62,8 @@ def draw_all(r, out: Path) -> list[str]:
 
 
 def _save(plt, fig, path: Path, written: list[str]) -> None:
-    fig.savefig(path, dpi=110)
+    with written_whole(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     written.append(path.name)
 
