@@ -4,19 +4,29 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test fuzz lint format bench bench-peers bench-atlas bench-plan bench-tpcap clean
+.PHONY: setup demo site docs test fuzz lint format bench bench-peers bench-atlas bench-plan bench-tpcap bench-startup clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[test,peers]"
+	$(PY) -m pip install --quiet -e ".[test,peers,docs]"
 	touch $(STAMP)
 
 setup: $(STAMP)
 
-## The main job: the paper's reproduction into results/.
+## The main jobs: the built-in scenes planned into results/plans/ (JSON and a picture
+## each), and the paper reproduced into results/.
 demo: $(STAMP)
+	$(PY) -m endoik.apps.planning.gallery results/plans
 	$(VENV)/bin/endoik reproduce --out results
+
+## The documentation site into site/ (strict: no broken link or reference; CI builds it).
+site: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
+## The site, then the long examples of its pages (the short ones run in make test).
+docs: site
+	ENDOIK_LONG_EXAMPLES=1 $(PY) -m pytest -q -p no:cacheprovider README.md docs
 
 ## The whole test suite (ruff first).
 test: $(STAMP) lint
@@ -47,12 +57,15 @@ bench-atlas: $(STAMP)
 
 ## Constrained planning: the six scenes, perturbed starts, the parking-slot study, the peers.
 bench-plan: $(STAMP)
-	$(PY) -m pip install --quiet -e ".[planning,peers]"
 	$(PY) benchmarks/bench_plan.py
 
 ## The planner on TPCAP parking cases and the built-in scenes, with OMPL and CasADi + IPOPT.
 bench-tpcap: $(STAMP)
 	$(PY) benchmarks/bench_tpcap.py
 
+## Start-up of commands that compute nothing (--version, --help, a refused argument).
+bench-startup: $(STAMP)
+	$(PY) benchmarks/bench_startup.py
+
 clean:
-	rm -rf $(VENV) results .pytest_cache .ruff_cache
+	rm -rf $(VENV) results site .pytest_cache .ruff_cache

@@ -79,7 +79,7 @@ def main() -> None:
     from endoik.apps.atlas import AtlasStore, make_spec, run_atlas
     from endoik.apps.atlas.build import solver_parts, to_solver
     from endoik.apps.atlas.compute import solve_tile
-    from endoik.cli.common import setup_compilation_cache
+    from endoik.common.cache import setup_compilation_cache
     from endoik.solving.problem import Problem
     from endoik.solving.solver import solve
 

@@ -105,7 +105,7 @@ def render(results: dict) -> str:
             f"{TARGETS['whole_process']:g} s)."
         )
     lines.append("")
-    lines.append("![the plans](../benchmarks/tpcap.png)")
+    lines.append("![the plans](benchmarks/tpcap.png)")
     return "\n".join(x for x in lines if x is not None) + "\n"
 
 

@@ -2,7 +2,7 @@
 
     python examples/ompl_local_planner.py [--runs 5] [--time 2] [--plot maze.png]
 
-Needs the optional dependencies ``pip install -e ".[planning]"`` (OMPL, Shapely).
+OMPL and Shapely come with endoik (``make setup``).
 
 The car ``(x, y, θ, φ)`` is solved in chained coordinates with the exact
 end-point map (``car-chained``, ``ek.Exact()``). OMPL's Python bindings accept

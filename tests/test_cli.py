@@ -323,3 +323,22 @@ def test_process_solve_exit_codes():
     assert report["status"] == "max_iterations" and report["iterations"] == 5
     proc = _process("--version")
     assert proc.returncode == 0 and proc.stdout.startswith("endoik ")
+
+
+@pytest.mark.parametrize(
+    "args", [["--version"], ["--help"], ["plan", "--help"], ["solve", "--bogus"]]
+)
+def test_commands_that_compute_nothing_do_not_import_jax(args):
+    """``--version``, ``--help`` and a refused argument answer without JAX or NumPy."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\nfrom endoik.cli import main\n"
+        "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+        "print(sorted(m for m in ('jax', 'numpy', 'scipy') if m in sys.modules))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=60
+    )
+    assert done.stdout.strip().splitlines()[-1] == "[]", done.stdout + done.stderr

@@ -143,7 +143,7 @@ def test_the_library_refuses_the_same_sizes():
     chained = ek.chained_form()
     with pytest.raises(InputError, match="steps"):
         ek.Problem.create(chained, np.zeros(4), integrator=ek.RK4(10_000_000))
-    with pytest.raises(InputError, match="basis"):
+    with pytest.raises(InputError, match="harmonics"):  # refused when the basis is built
         ek.Problem.create(chained, np.zeros(4), basis=ek.FourierBasis((100_000, 100_000)))
     with pytest.raises(InputError, match="1000"):
         registry.get_system("chained-30000")

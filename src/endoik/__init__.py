@@ -6,35 +6,86 @@ truncated orthogonal basis.  The kinematics is the end-point map
 ``K(λ) = k(q(T))``; inverse kinematics follows the continuation method with a
 right inverse of the Jacobian chosen by the user.
 
-Importing endoik has no side effects; float64 is switched on in JAX by the
-first call that needs it.
+Importing endoik has no side effects and does not import JAX: each public name
+is imported on first use (so that ``endoik --version`` answers at once);
+float64 is switched on in JAX by the first call that needs it.
 """
 
-from .apps.planning import Plan, PlannerSettings, PlanningError, Scene, plan
-from .common.affinity import pin_to_one_core
+from typing import TYPE_CHECKING
+
 from .common.errors import EndoikError, InputError, SolveError, SystemDefinitionError
+from .common.lazy import lazy_names
 from .common.version import __version__ as __version__
-from .inverses.augmenting import AugmentingMap, CoefficientScaling, FunctionMap
-from .inverses.right import (
-    ClosedFormExtendedInverse,
-    DampedPseudoinverse,
-    ExtendedInverse,
-    ExtendedRightInverse,
-    InverseResult,
-    Pseudoinverse,
-    RightInverse,
-)
-from .model.bases import Basis, FourierBasis, LegendreBasis
-from .model.exact import Exact
-from .model.integrators import RK4, Adaptive, Integrator
-from .model.kinematics import endpoint, endpoint_and_jacobian, jacobian, trajectory
-from .model.systems import ControlSystem, chained_form, power_form
-from .solving.implicit import NoDerivativeError
-from .solving.problem import Problem
-from .solving.solution import Solution
-from .solving.solver import JacobianIK, solve
-from .solving.status import Status
-from .solving.stepping import AdaptiveStep, FixedStep, StepResult, StepRule
+
+if TYPE_CHECKING:
+    from .apps.planning import Plan, PlannerSettings, PlanningError, Scene, plan
+    from .common.affinity import pin_to_one_core
+    from .inverses.augmenting import AugmentingMap, CoefficientScaling, FunctionMap
+    from .inverses.right import (
+        ClosedFormExtendedInverse,
+        DampedPseudoinverse,
+        ExtendedInverse,
+        ExtendedRightInverse,
+        InverseResult,
+        Pseudoinverse,
+        RightInverse,
+    )
+    from .model.bases import Basis, FourierBasis, LegendreBasis
+    from .model.exact import Exact
+    from .model.integrators import RK4, Adaptive, Integrator
+    from .model.kinematics import endpoint, endpoint_and_jacobian, jacobian, trajectory
+    from .model.systems import ControlSystem, chained_form, power_form
+    from .solving.implicit import NoDerivativeError
+    from .solving.problem import Problem
+    from .solving.solution import Solution
+    from .solving.solver import JacobianIK, solve
+    from .solving.status import Status
+    from .solving.stepping import AdaptiveStep, FixedStep, StepResult, StepRule
+
+_HOMES = {
+    "Plan": ".apps.planning",
+    "PlannerSettings": ".apps.planning",
+    "PlanningError": ".apps.planning",
+    "Scene": ".apps.planning",
+    "plan": ".apps.planning",
+    "pin_to_one_core": ".common.affinity",
+    "AugmentingMap": ".inverses.augmenting",
+    "CoefficientScaling": ".inverses.augmenting",
+    "FunctionMap": ".inverses.augmenting",
+    "ClosedFormExtendedInverse": ".inverses.right",
+    "DampedPseudoinverse": ".inverses.right",
+    "ExtendedInverse": ".inverses.right",
+    "ExtendedRightInverse": ".inverses.right",
+    "InverseResult": ".inverses.right",
+    "Pseudoinverse": ".inverses.right",
+    "RightInverse": ".inverses.right",
+    "Basis": ".model.bases",
+    "FourierBasis": ".model.bases",
+    "LegendreBasis": ".model.bases",
+    "Exact": ".model.exact",
+    "RK4": ".model.integrators",
+    "Adaptive": ".model.integrators",
+    "Integrator": ".model.integrators",
+    "endpoint": ".model.kinematics",
+    "endpoint_and_jacobian": ".model.kinematics",
+    "jacobian": ".model.kinematics",
+    "trajectory": ".model.kinematics",
+    "ControlSystem": ".model.systems",
+    "chained_form": ".model.systems",
+    "power_form": ".model.systems",
+    "NoDerivativeError": ".solving.implicit",
+    "Problem": ".solving.problem",
+    "Solution": ".solving.solution",
+    "JacobianIK": ".solving.solver",
+    "solve": ".solving.solver",
+    "Status": ".solving.status",
+    "AdaptiveStep": ".solving.stepping",
+    "FixedStep": ".solving.stepping",
+    "StepResult": ".solving.stepping",
+    "StepRule": ".solving.stepping",
+}
+"""The module each public name is imported from, on first use."""
+
 
 __all__ = [
     "RK4",
@@ -82,3 +133,5 @@ __all__ = [
     "solve",
     "trajectory",
 ]
+
+__getattr__, __dir__ = lazy_names(__name__, _HOMES, __all__)

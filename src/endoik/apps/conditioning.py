@@ -24,6 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..common.x64 import enable_x64
+from ..model import metric
 from ..model.kinematics import endpoint_and_jacobian
 
 
@@ -58,21 +59,21 @@ def conditioning_along(problem, lams, augmenting_map=None) -> dict:
 
 @partial(jax.jit, static_argnums=(1,))
 def _conditioning(problem, augmenting_map, lams):
-    root = jnp.sqrt(jnp.asarray(np.diag(problem.basis.gram())))
+    basis = problem.basis
 
     def one(lam):
         _, J = endpoint_and_jacobian(problem, lam)
-        JW = J / root  # J M^{-1/2}
+        JW = metric.whiten_rows(basis, J)  # J L⁻ᵀ, M = L Lᵀ
         s_j = jnp.linalg.svd(JW, compute_uv=False)[-1]
         if augmenting_map is None:
             return s_j, jnp.nan
-        # An orthonormal basis Q of ker DH in the whitened coordinates w = M^{1/2} λ:
+        # An orthonormal basis Q of ker DH in the whitened coordinates w = Lᵀ λ:
         # from the map's closed-form kernel F when it has one, else from DH.
         if hasattr(augmenting_map, "kernel"):
-            Q, _ = jnp.linalg.qr(root[:, None] * augmenting_map.kernel(lam))
+            Q, _ = jnp.linalg.qr(metric.whiten_vectors(basis, augmenting_map.kernel(lam)))
         else:
             DH = jax.jacfwd(augmenting_map)(lam)
-            _, _, vt = jnp.linalg.svd(DH / root)
+            _, _, vt = jnp.linalg.svd(metric.whiten_rows(basis, DH))
             Q = vt[DH.shape[0] :].T
         s_r = jnp.linalg.svd(JW @ Q, compute_uv=False)[-1]
         return s_j, s_r

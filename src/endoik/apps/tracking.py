@@ -163,8 +163,9 @@ class Tracking:
 
 def l2_distance(basis, a, b) -> np.ndarray:
     """``‖a − b‖_M = √((a − b)ᵀ M (a − b))`` with ``M`` the Gram matrix (eq. 2)."""
-    d = np.asarray(a) - np.asarray(b)
-    return np.sqrt(np.einsum("...i,i,...i->...", d, np.diag(basis.gram()), d))
+    from ..model import metric
+
+    return np.asarray(metric.norm(basis, np.asarray(a) - np.asarray(b)))
 
 
 def track(problem, path, tracker: PathTracker, lam_start, laps: int = 1) -> Tracking:

@@ -36,6 +36,7 @@ def build_app() -> typer.Typer:
         no_args_is_help=True,
         pretty_exceptions_enable=False,
         add_completion=False,
+        rich_markup_mode=None,  # plain help: no value placeholder on a flag, no rich import
     )
 
     @app.callback()
@@ -150,8 +151,8 @@ def _bug(exc: BaseException) -> None:
 
 
 def _main(argv: list[str] | None) -> int:
+    from ..common.cache import setup_compilation_cache
     from ..common.errors import EndoikError
-    from .common import setup_compilation_cache
 
     setup_compilation_cache()
     app = build_app()

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from ..apps.atlas.build import DEFAULTS
+from ..apps.atlas.defaults import DEFAULTS
 from .integration import integrator_option
 
 _SWEPT = "Repeat the option, or give a comma list, to sweep it."

@@ -5,7 +5,6 @@ from __future__ import annotations
 import contextlib
 import sys
 
-from ..common.compile import setup_compilation_cache  # noqa: F401 (the CLI's entry point)
 from ..common.errors import InputError
 
 

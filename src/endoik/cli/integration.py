@@ -25,7 +25,9 @@ def make_integrator(name: str, steps: int, system=None, argument: str = "--integ
 
     key = str(name).strip().lower()
     if key == "rk4":
-        return RK4(steps)
+        from ..common.resources import check_steps
+
+        return RK4(check_steps(steps, "--steps"))
     if key == "exact":
         if system is not None:
             check_system(system, argument)

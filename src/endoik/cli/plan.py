@@ -116,12 +116,20 @@ def _draw(result, report: dict, plot_path, gif_path) -> None:
 
 
 def scenes_command(
+    name: str | None = typer.Argument(
+        None, help="Print this built-in scene's TOML file (a template for your own)."
+    ),
     json_out: bool = typer.Option(False, "--json", help="Print a JSON array."),
 ):
-    """List the built-in scenes."""
+    """List the built-in scenes, or print one as a template: ``endoik scenes NAME > my.toml``."""
     from ..apps.planning import builtin_names, load_scene
     from .common import print_json
 
+    if name is not None:
+        from ..apps.planning.scene import builtin_text
+
+        typer.echo(builtin_text(name), nl=False)
+        return
     rows = []
     for name in builtin_names():
         s = load_scene(name)

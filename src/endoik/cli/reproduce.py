@@ -20,8 +20,8 @@ def register(app) -> None:
             True, "--study/--no-study", help="Run the iteration-count study (most of the time)."
         ),
     ):
-        """Reproduce the paper: Figs. 1–9, the results table, the singularity analysis and
-        every claim checked, into OUT (report.md, results.json, claims.json)."""
+        """Reproduce the paper (figures 1–9, the results table, the singularity analysis and
+        every claim checked) into OUT: report.md, results.json, claims.json."""
         from rich.console import Console
 
         from ..common.validate import integer_at_least

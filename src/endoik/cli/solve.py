@@ -12,7 +12,6 @@ import sys
 import time
 from dataclasses import dataclass
 
-import numpy as np
 import typer
 
 from ..common.errors import InputError
@@ -106,6 +105,8 @@ def _solve_report(entry, sol, wall, settings: _Settings, *, start, basis, invers
 
     ``start`` is ``(q0, target, λ0)`` as the user gave them, ``basis`` ``(fourier, harmonics)``.
     """
+    import numpy as np
+
     q0, target, lam0 = start
     fourier, harmonics = basis
     return {
@@ -167,14 +168,14 @@ def _fourier_basis(system, basis: str | None, settings: _Settings):
     from ..robots import registry
 
     harmonics = _harmonics(basis, system.n_inputs) or registry.default_harmonics(system)
-    fourier = FourierBasis(harmonics, settings.T)
-    check_problem(
+    check_problem(  # before the basis is built
         system.n_states,
         system.n_inputs,
-        fourier.size,
+        sum(1 + 2 * h for h in harmonics),
         settings.steps,
         names={"system": "--system", "basis": "--basis", "steps": "--steps"},
     )
+    fourier = FourierBasis(harmonics, settings.T)
     r = system.n_outputs
     if fourier.size < r:
         raise InputError(
@@ -188,6 +189,8 @@ def _fourier_basis(system, basis: str | None, settings: _Settings):
 
 def _start_and_target(entry, q0: str | None, target: str | None):
     """The initial state and the task-space target, in the coordinates the user wrote."""
+    import numpy as np
+
     from ..common.validate import coordinates
     from .common import parse_vector
 
@@ -248,6 +251,8 @@ def _right_inverse(inverse_name: str, system, fourier, eps: float):
 
 def _drawn_motion(entry, sol, report: dict, target_user, target_solver):
     """The motion to draw: for a transformed system the car's, its end state added to ``report``."""
+    import numpy as np
+
     from ..plotting.drawing import Motion
 
     if entry.transform is None:
@@ -367,6 +372,8 @@ def solve_command(
 
 def _draw(run: SolveRun, plot_path, gif_path, quiet: bool) -> None:
     """Write ``--plot`` and ``--animate``, named in the report, when the motion is finite."""
+    import numpy as np
+
     from ..plotting.drawing import animate_motion, plot_motion
 
     if plot_path is None and gif_path is None:

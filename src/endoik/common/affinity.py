@@ -4,7 +4,7 @@ A single solve of a small problem is bound by the runtime's cost per kernel,
 not by arithmetic. XLA's CPU runtime runs the solver's outer loop on a thread
 pool, so every iteration hands work between threads. Where waking a thread on
 another core is slow (small virtual machines), the hand-offs dominate. On the
-2-core machine of the README's "Performance" section, a process started
+2-core machine of docs/benchmarks.md, a process started
 pinned to one core (``taskset -c 0``) solved 2–4× faster. Pinning a running
 process with this function made its later solves 1.1–2.1× faster in three
 runs.

@@ -1,6 +1,6 @@
 """How the solver is compiled and run: XLA options, chunks and threads for batches.
 
-Measured facts behind each choice (see the README's "Performance" section):
+Measured facts behind each choice (see docs/benchmarks.md):
 
 * On a CPU, XLA's default copy insertion keeps a copy of the loop state of
   the integration loops that its simpler alias analysis cannot rule out; the
@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import functools
 import os
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -116,23 +115,3 @@ def map_in_chunks(fn, args, chunk: int | None):
 
     out = jax.lax.map(lambda a: jax.vmap(fn)(*a), jax.tree_util.tree_map(split, args))
     return jax.tree_util.tree_map(lambda y: y.reshape((count * chunk,) + y.shape[2:])[:size], out)
-
-
-def setup_compilation_cache() -> None:
-    """Let repeated command-line runs reuse compiled XLA programs.
-
-    The cache lives in ``$ENDOIK_CACHE_DIR`` (default ``~/.cache/endoik/jax``);
-    ``ENDOIK_CACHE_DIR=off`` disables it.
-    """
-    where = os.environ.get("ENDOIK_CACHE_DIR", str(Path.home() / ".cache" / "endoik" / "jax"))
-    if where.lower() == "off":
-        return
-    import jax
-
-    try:
-        Path(where).mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return
-    jax.config.update("jax_compilation_cache_dir", where)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)

@@ -130,13 +130,20 @@ def _check_caps(n: int, p: int, steps: int | None, names: dict[str, str]) -> Non
             "sensitivity to every coefficient, and the metric is p × p)",
             f"{p} coefficients",
         )
-    if steps is not None and steps > MAX_STEPS:
+    if steps is not None:
+        check_steps(steps, names["steps"])
+
+
+def check_steps(steps: int, name: str = "steps") -> int:
+    """Refuse more than :data:`MAX_STEPS` steps of a fixed-step integrator."""
+    if steps > MAX_STEPS:
         raise InputError(
-            names["steps"],
+            name,
             f"at most {MAX_STEPS} RK4 steps (the verification integrates twice as many, "
             "and the basis is tabulated on every step)",
-            steps,
+            steps if len(str(steps)) <= 20 else f"an integer of {len(str(steps))} digits",
         )
+    return steps
 
 
 def _check_memory(n: int, m: int, p: int, steps: int | None, batch: int, names: dict) -> None:

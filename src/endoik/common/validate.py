@@ -31,6 +31,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .errors import InputError
+from .resources import MAX_COEFFICIENTS
 
 MAX_COORDINATE = 1e6
 """Largest magnitude of a state, task-space coordinate or coefficient."""
@@ -44,11 +45,9 @@ EPS_RANGE = (0.0, 1e3)
 GAMMA_RANGE = (0.0, 2.0)
 """Range ``(low, high]`` of the step length ``γ`` of eq. (10)."""
 
-MAX_HARMONICS = 1_000
-"""Most harmonics (or polynomial degree) of one input of a basis."""
-
-MAX_STEPS = 1_000_000
-"""Most steps of a fixed-step integrator on ``[0, T]``."""
+MAX_HARMONICS = (MAX_COEFFICIENTS - 1) // 2
+"""Most harmonics (or polynomial degree) of one input of a basis: those whose ``1 + 2h``
+coefficients fit within :data:`~endoik.common.resources.MAX_COEFFICIENTS`."""
 
 MAX_ITERATIONS = 1_000_000_000
 """Largest iteration limit: beyond any solve that ends in reasonable time, within the

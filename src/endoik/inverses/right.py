@@ -30,10 +30,10 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import jax.scipy.linalg as jsl
-import numpy as np
 
 from ..common.errors import InputError
 from ..common.validate import number_leaf, positive
+from ..model import metric
 from .augmenting import AugmentingMap, as_augmenting_map
 
 INVERSE_NAMES = ("extended", "pseudo", "damped")
@@ -55,10 +55,6 @@ def _lu_solve(A, B):
     ad = jnp.abs(d)
     rcond = jnp.min(ad) / jnp.maximum(jnp.max(ad), jnp.finfo(ad.dtype).tiny)
     return jsl.lu_solve((lu, piv), B), det, rcond
-
-
-def _metric_inverse(problem):
-    return jnp.asarray(1.0 / np.diag(problem.basis.gram()))
 
 
 class RightInverse(eqx.Module):
@@ -95,8 +91,7 @@ class Pseudoinverse(RightInverse):
     measure_name: ClassVar[str] = "σ_min(J)"
 
     def __call__(self, problem, lam, J):
-        Minv = _metric_inverse(problem)
-        JMi = J * Minv  # J M⁻¹ (M diagonal)
+        JMi = metric.times_inverse(problem.basis, J)  # J M⁻¹
         W = JMi @ J.T
         evals = jnp.linalg.eigvalsh(W)
         X = jnp.linalg.solve(W, jnp.eye(W.shape[0]))
@@ -122,8 +117,7 @@ class DampedPseudoinverse(RightInverse):
         self.damping = number_leaf(self.damping, positive, "damping")
 
     def __call__(self, problem, lam, J):
-        Minv = _metric_inverse(problem)
-        JMi = J * Minv
+        JMi = metric.times_inverse(problem.basis, J)
         W = JMi @ J.T
         evals = jnp.linalg.eigvalsh(W)
         r = W.shape[0]

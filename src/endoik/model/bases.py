@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import jax.numpy as jnp
 import numpy as np
@@ -35,6 +36,10 @@ class Basis:
 
     sizes: tuple[int, ...]
     T: float
+
+    metric_is_diagonal: ClassVar[bool] = True
+    """Whether :meth:`gram` is diagonal (orthogonal functions); :mod:`endoik.model.metric`
+    takes the full matrix otherwise."""
 
     def __post_init__(self):
         enable_x64()
@@ -92,7 +97,8 @@ class Basis:
         return jnp.einsum("...mp,p->...m", self.matrix(t), jnp.asarray(lam))
 
     def gram(self) -> np.ndarray:
-        """The Gram matrix ``M = ∫_0^T P(t)ᵀ P(t) dt`` (diagonal), the metric of eq. (2)."""
+        """The Gram matrix ``M = ∫_0^T P(t)ᵀ P(t) dt``, the metric of eq. (2) (diagonal for
+        these orthogonal functions; a subclass that is not sets ``metric_is_diagonal``)."""
         return np.diag(np.concatenate([self.function_norms_squared(s) for s in self.sizes]))
 
     def check_lam(self, lam, name: str = "lam0"):

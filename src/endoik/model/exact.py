@@ -22,7 +22,7 @@ those of a 256-node rule to a few tens of units of round-off) gives
 ``O(G (p + n))`` flops instead of ``O(p^m)``: one small matrix-vector product
 for ``D(s_g)``, one for ``u2(s_g)``, the powers ``D^m/m!`` and one more
 product.  The Jacobian ``S = ∂q(T)/∂λ`` is the exact derivative of the same
-polynomial, written out (not autodiff, which is slower here; see the README).
+polynomial, written out (not autodiff, which is slower here; see docs/benchmarks.md).
 The nodes, weights and basis values are NumPy constants computed when the
 solver is traced and cached per ``(basis, n)``.
 

@@ -12,8 +12,8 @@ together, in one pass, as one fused state ``Z = [q; Sᵀ]`` of shape
 the direction ``(S_j, P_j)``, taken row by row with ``jvp`` (which keeps the
 sparsity of ``G``), and ``G(q)u`` is written as a sum over the inputs rather
 than a matrix product: on a CPU every stage is then one fused elementwise
-kernel instead of a chain of small matrix products (see the README's
-"Performance" section).
+kernel instead of a chain of small matrix products (see
+``docs/benchmarks.md``).
 
 :class:`RK4` (the default) is a fixed-step classical Runge–Kutta scheme.
 Because explicit Runge–Kutta methods commute with differentiation, its ``S(T)``
@@ -33,7 +33,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..common.validate import MAX_STEPS, integer_at_least, integer_in, positive
+from ..common.resources import check_steps
+from ..common.validate import integer_at_least, positive
 from ..common.x64 import enable_x64
 from .runge_kutta import CLASSICAL, rk_step
 
@@ -126,7 +127,7 @@ class RK4(Integrator):
 
     def __post_init__(self):
         enable_x64()
-        integer_in(self.steps, "steps", 1, MAX_STEPS)
+        check_steps(integer_at_least(self.steps, "steps", 1))
         integer_at_least(self.unroll, "unroll", 1)
 
     @property

@@ -1,6 +1,6 @@
 """The built-in systems and right inverses, by name.
 
->>> from endoik import registry
+>>> from endoik.robots import registry
 >>> registry.available()
 ('chained', 'chained-5', 'unicycle', 'car', 'car-chained', 'car-trailer', ...)
 >>> car = registry.get_system("car")            # a ControlSystem

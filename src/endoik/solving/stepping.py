@@ -33,9 +33,9 @@ from typing import ClassVar, NamedTuple, final
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from ..common.validate import integer_at_least, number_leaf, positive
+from ..model import metric
 from ..model.kinematics import endpoint
 
 
@@ -136,10 +136,9 @@ class AdaptiveStep(StepRule):
         self.agreement = number_leaf(self.agreement, _open_unit, "agreement")
 
     def __call__(self, problem, lam, direction, error) -> StepResult:
-        m = jnp.asarray(np.diag(problem.basis.gram()))
         norm_e = jnp.linalg.norm(error)
-        d_len = jnp.sqrt(jnp.sum(m * direction * direction))
-        cap = self.max_length * jnp.maximum(jnp.sqrt(jnp.sum(m * lam * lam)), 1.0)
+        d_len = metric.norm(problem.basis, direction)
+        cap = self.max_length * jnp.maximum(metric.norm(problem.basis, lam), 1.0)
         alpha0 = jnp.minimum(self.initial, cap / jnp.maximum(d_len, jnp.finfo(lam.dtype).tiny))
 
         def trial(alpha):

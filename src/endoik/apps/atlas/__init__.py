@@ -20,12 +20,32 @@ Example
 >>> open_atlas("atlas.zarr").iterations.sel(setting=0, q1=5.0, q4=5.0)
 """
 
-from .build import make_settings, make_spec
-from .driver import AtlasRun, run_atlas
-from .pictures import draw_pictures
-from .spec import AtlasSpec, Grid, Settings
-from .store import AtlasStore, open_atlas, read_spec
-from .summary import summarize
+from typing import TYPE_CHECKING
+
+from ...common.lazy import lazy_names
+
+if TYPE_CHECKING:
+    from .build import make_settings, make_spec
+    from .driver import AtlasRun, run_atlas
+    from .pictures import draw_pictures
+    from .spec import AtlasSpec, Grid, Settings
+    from .store import AtlasStore, open_atlas, read_spec
+    from .summary import summarize
+
+_HOMES = {
+    "make_settings": ".build",
+    "make_spec": ".build",
+    "AtlasRun": ".driver",
+    "run_atlas": ".driver",
+    "draw_pictures": ".pictures",
+    "AtlasSpec": ".spec",
+    "Grid": ".spec",
+    "Settings": ".spec",
+    "AtlasStore": ".store",
+    "open_atlas": ".store",
+    "read_spec": ".store",
+    "summarize": ".summary",
+}
 
 __all__ = [
     "AtlasRun",
@@ -41,3 +61,5 @@ __all__ = [
     "run_atlas",
     "summarize",
 ]
+
+__getattr__, __dir__ = lazy_names(__name__, _HOMES, __all__)

@@ -18,24 +18,11 @@ import numpy as np
 
 from ...common.errors import InputError
 from ...common.validate import as_vector, integer_at_least, non_negative, positive
+from .defaults import DEFAULTS
 from .spec import AtlasSpec, Grid, Settings
 
 STEPS = ("fixed", "adaptive")
 """Step rules: the Euler step γ of eq. (10), or :class:`~endoik.solving.stepping.AdaptiveStep`."""
-
-DEFAULTS = dict(
-    system="chained",
-    resolution=129,
-    extent=12.0,
-    chunk=1024,
-    gamma=1.0,
-    eps=1e-6,
-    steps=100,
-    tol=1e-6,
-    max_iter=500,
-)
-"""Defaults of the atlas command: the paper's plane (A–H on the circle of radius 10 inside
-the square), system and inverse, with γ = 1."""
 
 
 @cache

@@ -32,7 +32,7 @@ def basis_dict(basis) -> dict | None:
 
 
 def plan_dict(plan, samples: bool = True) -> dict:
-    """The keys of ``endoik plan --json`` (see the README's planning section)."""
+    """The keys of ``endoik plan --json`` (see docs/guides/planning.md)."""
     scene, c = plan.scene, plan.check
     s = scene.vehicle.system
     out = {

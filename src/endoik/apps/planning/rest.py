@@ -18,11 +18,16 @@ from ...model.bases import Basis, _array_module
 class RestBasis(Basis):
     """The functions of ``base`` that vanish at both ends of ``[0, T]``.
 
+    Its functions are not orthogonal: its metric (:meth:`gram`) is block-diagonal,
+    not diagonal.
+
     Parameters
     ----------
     base : Basis
         For instance ``FourierBasis((3, 4), T)``.
     """
+
+    metric_is_diagonal = False
 
     def __init__(self, base: Basis):
         blocks = []

@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from ...common.errors import InputError
+from ...common.textfile import read_text
 from ...common.validate import _brief, integer_at_least
 from ...common.validate import finite_number as _number
 from .geometry import Circle, HalfPlane, Polygon, box
@@ -146,13 +147,22 @@ def builtin_names() -> tuple[str, ...]:
     return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")))
 
 
+def builtin_text(name: str) -> str:
+    """The TOML text of a built-in scene (a template for a scene file of one's own)."""
+    if name not in builtin_names():
+        raise InputError(
+            "scene", f"one of the built-in scenes ({', '.join(builtin_names())})", repr(name)
+        )
+    return (resources.files(__package__) / "scenes" / f"{name}.toml").read_text()
+
+
 def load_scene(spec: str) -> Scene:
     """A built-in scene by name, a scene file by path, or a TPCAP case (``.csv``)."""
     text_spec = str(spec)
     if text_spec.lower().endswith(".csv"):
         return Scene.from_tpcap(text_spec)
     if text_spec in builtin_names():
-        text = (resources.files(__package__) / "scenes" / f"{text_spec}.toml").read_text()
+        text = builtin_text(text_spec)
         source = f"built-in:{text_spec}"
     else:
         path = Path(text_spec)
@@ -172,28 +182,6 @@ def load_scene(spec: str) -> Scene:
         raise InputError("scene", "a TOML file nested at most a few levels", source) from None
     default_name = text_spec if source.startswith("built-in") else Path(text_spec).stem
     return scene_from_dict(data, default_name, source)
-
-
-MAX_FILE_BYTES = 50_000_000
-"""Largest scene or case file read (bytes)."""
-
-
-def read_text(path, argument: str) -> str:
-    """The UTF-8 text of a file named by ``argument``; an :class:`InputError` that names
-    the file when it cannot be read, is too large or is not UTF-8."""
-    path = Path(path)
-    try:
-        if path.stat().st_size > MAX_FILE_BYTES:
-            raise InputError(argument, f"a file of at most {MAX_FILE_BYTES:,} bytes", str(path))
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InputError(argument, "a file that can be read", f"{path}: {exc.strerror}") from None
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise InputError(
-            argument, "a UTF-8 text file", f"{path}: byte {exc.start} is not UTF-8"
-        ) from None
 
 
 def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -> Scene:

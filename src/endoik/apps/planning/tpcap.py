@@ -42,7 +42,7 @@ MAX_VERTICES = 10_000
 def read_tpcap(path) -> dict:
     """The scene table (the TOML vocabulary) of a TPCAP case file."""
     path = Path(path)
-    from .scene import read_text
+    from ...common.textfile import read_text
 
     text = read_text(path, "scene")
     try:

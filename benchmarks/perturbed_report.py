@@ -1,0 +1,47 @@
+"""The perturbed-start and slot tables of the planning page, from
+``benchmarks/perturbed/plan_results.json`` (rendered by the documentation build)."""
+
+from __future__ import annotations
+
+
+def _cell(value, digits=2):
+    if value is None:
+        return "–"
+    return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+
+
+def render(results: dict) -> str:
+    """Markdown: one row per scene (perturbed starts), then the slot study."""
+    lines = [
+        "| scene | converged | median s | median path m | median reversals | failures |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, scene in results["scenes"].items():
+        p = scene.get("perturbed")
+        if not p:
+            continue
+        failures = ", ".join(f"{p['failures'].count(f)} × {f}" for f in sorted(set(p["failures"])))
+        lines.append(
+            f"| `{name}` | {p['successes']}/{p['starts']} | {_cell(p['median_seconds'])} "
+            f"| {_cell(p['median_path_length'], 1)} | {_cell(p['median_reversals'], 0)} "
+            f"| {failures or '–'} |"
+        )
+    study = results.get("slot_study")
+    if study and study.get("rows"):
+        lines += [
+            "",
+            "Parallel slot shortened to a ratio of the car's length (`parallel-parking`):",
+            "",
+            "| slot / car length | status | path m | reversals | clearance m | s |",
+            "|---|---|---|---|---|---|",
+        ]
+        for r in study["rows"]:
+            lines.append(
+                f"| {r['ratio']:g} | {r['status']} | {_cell(r.get('path_length'), 1)} "
+                f"| {_cell(r.get('reversals'))} | {_cell(r.get('min_clearance'), 3)} "
+                f"| {_cell(r.get('seconds'), 1)} |"
+            )
+        lines += ["", f"Shortest slot parked in: {_cell(study.get('shortest'))} car lengths."]
+    machine = results.get("machine", {})
+    lines += ["", f"Machine: {machine.get('cores', '?')} cores; times exclude compilation."]
+    return "\n".join(lines)

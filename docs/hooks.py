@@ -1,0 +1,82 @@
+"""Build-time content of the documentation site (an MkDocs hook).
+
+* ``scenes.md``: the built-in scenes planned by the current planner while the
+  site is built, its table and pictures made from the files the planning wrote
+  (:mod:`endoik.apps.planning.gallery`), so no number on that page is typed.
+* The benchmark pictures of ``benchmarks/`` under ``benchmarks/`` in the site.
+* ``<!-- results: NAME -->`` in a page: the table of a results file
+  (:data:`REPORTS`), rendered while the site is built.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import re
+import sys
+import tempfile
+from pathlib import Path
+
+from mkdocs.structure.files import File
+
+ROOT = Path(__file__).resolve().parents[1]
+
+REPORTS = {
+    "perturbed": ("benchmarks/perturbed/plan_results.json", "perturbed_report"),
+    "startup": ("benchmarks/startup_results.json", "startup_report"),
+}
+"""Tables a page may ask for: the results file and the module of ``benchmarks/`` that
+renders it."""
+
+HEADER = """# The built-in scenes, planned
+
+This page is made while the documentation is built: each built-in scene
+(`endoik scenes`) is planned by the current planner with its defaults, and the
+table and pictures below are made from the files that planning wrote
+(`python -m endoik.apps.planning.gallery DIR` writes the same files; `make demo`
+writes them into `results/plans/`). Times are of one plan, compilation included,
+on the machine that built this page.
+
+"""
+
+
+def on_files(files, config):
+    from endoik.apps.planning.gallery import plan_builtins, read_rows, render
+
+    for png in sorted((ROOT / "benchmarks").glob("*.png")):
+        files.append(
+            File(
+                f"benchmarks/{png.name}",
+                src_dir=str(ROOT),
+                dest_dir=config.site_dir,
+                use_directory_urls=config.use_directory_urls,
+            )
+        )
+    out = Path(tempfile.mkdtemp(prefix="endoik-docs-scenes-"))
+    plan_builtins(out)
+    rows = read_rows(out)
+    files.append(File.generated(config, "scenes.md", content=HEADER + render(rows, "img/scenes/")))
+    for row in rows:
+        files.append(
+            File.generated(
+                config, f"img/scenes/{row['picture']}", abs_src_path=str(out / row["picture"])
+            )
+        )
+    return files
+
+
+def _table(match) -> str:
+    name = match.group(1)
+    if name not in REPORTS:
+        raise ValueError(f"<!-- results: {name} -->: no such results table ({', '.join(REPORTS)})")
+    path, module = REPORTS[name]
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        render = importlib.import_module(module).render
+    finally:
+        sys.path.pop(0)
+    return render(json.loads((ROOT / path).read_text()))
+
+
+def on_page_markdown(markdown, page, config, files):
+    return re.sub(r"<!-- results: ([\w-]+) -->", _table, markdown)

@@ -1,0 +1,15 @@
+"""Defaults of the atlas command (a leaf module: the command line reads them for its help)."""
+
+DEFAULTS = dict(
+    system="chained",
+    resolution=129,
+    extent=12.0,
+    chunk=1024,
+    gamma=1.0,
+    eps=1e-6,
+    steps=100,
+    tol=1e-6,
+    max_iter=500,
+)
+"""Defaults of the atlas command: the paper's plane (A–H on the circle of radius 10 inside
+the square), system and inverse, with γ = 1."""

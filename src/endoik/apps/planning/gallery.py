@@ -1,0 +1,102 @@
+"""The built-in scenes planned into a folder: one JSON and one picture per scene.
+
+``make demo`` writes them into ``results/plans/``; the documentation build
+makes its scene table and pictures from the same files, so that a change to the
+planner that moves a number shows up there::
+
+    python -m endoik.apps.planning.gallery results/plans
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+SUMMARY = "summary.json"
+"""The file, beside the pictures, that holds one row per scene."""
+
+COLUMNS = ("status", "iterations", "T", "path_length", "reversals", "min_clearance")
+"""The keys of a row, besides ``scene``, ``wall_seconds`` and ``picture``."""
+
+
+def plan_builtins(out, progress=None) -> list[dict]:
+    """Plan every built-in scene; write ``<scene>.json``, ``<scene>.png`` and ``summary.json``.
+
+    Parameters
+    ----------
+    out : str or Path
+        The folder (created if missing).
+    progress : callable, optional
+        Called with the scene's name before each plan.
+
+    Returns
+    -------
+    list of dict
+        One row per scene: its name, the keys of :data:`COLUMNS`, ``wall_seconds``
+        and the picture's file name.
+    """
+    from ...common.jsonio import dumps
+    from ...common.output import check_writable, written_whole
+    from . import builtin_names, load_scene, plan
+    from .plot import plot_plan
+    from .report import plan_dict
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    check_writable(out / SUMMARY, "out")
+    rows = []
+    for name in builtin_names():
+        if progress is not None:
+            progress(name)
+        result = plan(load_scene(name))
+        report = plan_dict(result)
+        plot_plan(result, out / f"{name}.png")
+        with written_whole(out / f"{name}.json") as tmp:
+            tmp.write_text(dumps(report) + "\n")
+        row = {"scene": name} | {k: report.get(k) for k in COLUMNS}
+        rows.append(row | {"wall_seconds": report["wall_seconds"], "picture": f"{name}.png"})
+    with written_whole(out / SUMMARY) as tmp:
+        tmp.write_text(dumps(rows) + "\n")
+    return rows
+
+
+def render(rows: list[dict], pictures: str = "") -> str:
+    """The Markdown table of the rows of :func:`plan_builtins`, then the pictures."""
+
+    def cell(value, digits=2):
+        if value is None:
+            return "–"
+        return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+
+    lines = [
+        "| scene | status | iterations | T s | path m | reversals | clearance m | s |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| `{r['scene']}` | {r['status']} | {cell(r['iterations'])} | {cell(r['T'], 1)} "
+            f"| {cell(r['path_length'], 1)} | {cell(r['reversals'])} "
+            f"| {cell(r['min_clearance'], 3)} | {cell(r['wall_seconds'])} |"
+        )
+    lines.append("")
+    for r in rows:
+        lines += [f"![{r['scene']}]({pictures}{r['picture']})", ""]
+    return "\n".join(lines)
+
+
+def read_rows(folder) -> list[dict]:
+    """The rows that :func:`plan_builtins` wrote into ``folder``."""
+    return json.loads((Path(folder) / SUMMARY).read_text())
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    out = argv[0] if argv else "results/plans"
+    rows = plan_builtins(out, progress=lambda name: print(f"planning {name} ...", flush=True))
+    print(render(rows))
+    return 0 if all(r["status"] == "converged" for r in rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
