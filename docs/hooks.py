@@ -24,9 +24,11 @@ ROOT = Path(__file__).resolve().parents[1]
 REPORTS = {
     "perturbed": ("benchmarks/perturbed/plan_results.json", "perturbed_report"),
     "startup": ("benchmarks/startup_results.json", "startup_report"),
+    "peers": ("benchmarks/results.json", "peers_report"),
+    "throughput": ("benchmarks/results.json", "peers_report:render_throughput"),
 }
-"""Tables a page may ask for: the results file and the module of ``benchmarks/`` that
-renders it."""
+"""Tables a page may ask for: the results file and the function of ``benchmarks/`` that
+renders it (``module``, for its ``render``, or ``module:function``)."""
 
 HEADER = """# The built-in scenes, planned
 
@@ -69,10 +71,11 @@ def _table(match) -> str:
     name = match.group(1)
     if name not in REPORTS:
         raise ValueError(f"<!-- results: {name} -->: no such results table ({', '.join(REPORTS)})")
-    path, module = REPORTS[name]
+    path, target = REPORTS[name]
+    module, _, function = target.partition(":")
     sys.path.insert(0, str(ROOT / "benchmarks"))
     try:
-        render = importlib.import_module(module).render
+        render = getattr(importlib.import_module(module), function or "render")
     finally:
         sys.path.pop(0)
     return render(json.loads((ROOT / path).read_text()))

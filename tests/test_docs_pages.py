@@ -104,4 +104,4 @@ def test_every_results_table_of_the_site_renders_from_its_file():
     assert asked <= set(hooks.REPORTS)
     for name in asked:
         table = hooks.on_page_markdown(f"<!-- results: {name} -->", None, None, None)
-        assert table.startswith("|") and "<!--" not in table, name
+        assert "\n|" in "\n" + table and "<!--" not in table, name

@@ -13,8 +13,8 @@ import pytest
 import scipy.linalg as sla
 
 import endoik as ek
-from endoik.apps.planning.rest import RestBasis
 from endoik.model import metric
+from endoik.model.bases import RestBasis
 
 
 @pytest.fixture(scope="module")
@@ -90,3 +90,17 @@ def test_orthogonal_bases_keep_the_diagonal_path(basis):
     np.testing.assert_allclose(M, np.diag(np.diag(M)), atol=1e-12)
     x = np.random.default_rng(3).normal(size=basis.size)
     assert float(metric.norm(basis, x)) == pytest.approx(_quadrature_norm(basis, x), rel=1e-6)
+
+
+def test_the_exact_map_takes_a_rest_basis(rest_problem):
+    """The exact chained-form map on the rest-to-rest basis: the end point of RK4, and a
+    solve that reaches the same configuration."""
+    problem, lam = rest_problem
+    exact = problem.replace(integrator=ek.Exact())
+    fine = problem.replace(integrator=ek.RK4(4000))
+    np.testing.assert_allclose(ek.endpoint(exact, lam), ek.endpoint(fine, lam), atol=1e-10)
+    solver = ek.JacobianIK(ek.Pseudoinverse(), gamma=0.5, tol=1e-6)
+    lam0 = np.full(problem.basis.size, 0.1)
+    a, b = ek.solve(exact, solver, lam0), ek.solve(problem, solver, lam0)
+    assert a.status == b.status == ek.Status.CONVERGED
+    np.testing.assert_allclose(a.lam, b.lam, rtol=1e-5, atol=1e-5)

@@ -12,10 +12,9 @@ from helpers import run_cli as run
 
 from endoik.apps.planning import geometry as geo
 from endoik.apps.planning.checker import check, obstacle_clearance
-from endoik.apps.planning.rest import RestBasis
 from endoik.apps.planning.scene import load_scene
 from endoik.common.errors import InputError
-from endoik.model.bases import FourierBasis, LegendreBasis
+from endoik.model.bases import FourierBasis, LegendreBasis, RestBasis
 
 SCENE = """
 system = "car"

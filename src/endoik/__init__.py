@@ -19,7 +19,6 @@ from .common.version import __version__ as __version__
 
 if TYPE_CHECKING:
     from .apps.planning import Plan, PlannerSettings, PlanningError, Scene, plan
-    from .common.affinity import pin_to_one_core
     from .inverses.augmenting import AugmentingMap, CoefficientScaling, FunctionMap
     from .inverses.right import (
         ClosedFormExtendedInverse,
@@ -48,7 +47,6 @@ _HOMES = {
     "PlanningError": ".apps.planning",
     "Scene": ".apps.planning",
     "plan": ".apps.planning",
-    "pin_to_one_core": ".common.affinity",
     "AugmentingMap": ".inverses.augmenting",
     "CoefficientScaling": ".inverses.augmenting",
     "FunctionMap": ".inverses.augmenting",
@@ -127,7 +125,6 @@ __all__ = [
     "endpoint",
     "endpoint_and_jacobian",
     "jacobian",
-    "pin_to_one_core",
     "plan",
     "power_form",
     "solve",

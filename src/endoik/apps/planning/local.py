@@ -18,8 +18,7 @@ from .methods import LABELS, REACHED, iterate
 
 def make_basis(scene):
     """The scene's Fourier basis on ``[0, T]``, restricted to rest-to-rest when asked."""
-    from ...model.bases import FourierBasis
-    from .rest import RestBasis
+    from ...model.bases import FourierBasis, RestBasis
 
     harmonics = scene.harmonics or ((3, 3) if scene.vehicle.name == "unicycle" else (3, 4))
     base = FourierBasis(harmonics, scene.T)
