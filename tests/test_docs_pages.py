@@ -105,3 +105,18 @@ def test_every_results_table_of_the_site_renders_from_its_file():
     for name in asked:
         table = hooks.on_page_markdown(f"<!-- results: {name} -->", None, None, None)
         assert "\n|" in "\n" + table and "<!--" not in table, name
+
+
+def test_the_scene_table_shows_each_row_and_its_picture():
+    from endoik.apps.planning.gallery import render
+
+    rows = [
+        dict(scene="a", status="converged", iterations=3, T=10.0, path_length=8.25,
+             reversals=1, min_clearance=0.05, wall_seconds=0.5, picture="a.png"),
+        dict(scene="b", status="no_path", iterations=0, T=None, path_length=None,
+             reversals=None, min_clearance=None, wall_seconds=0.1, picture="b.png"),
+    ]  # fmt: skip
+    page = render(rows, "img/")
+    assert "| `a` | converged | 3 | 10.0 | 8.2 | 1 | 0.050 | 0.50 |" in page
+    assert "| `b` | no_path | 0 | – | – | – | – | 0.10 |" in page
+    assert "![a](img/a.png)" in page and "![" not in render(rows, None)

@@ -61,8 +61,9 @@ def plan_builtins(out, progress=None) -> list[dict]:
     return rows
 
 
-def render(rows: list[dict], pictures: str = "") -> str:
-    """The Markdown table of the rows of :func:`plan_builtins`, then the pictures."""
+def render(rows: list[dict], pictures: str | None = "") -> str:
+    """The Markdown table of the rows of :func:`plan_builtins`, then the pictures (their
+    folder as the prefix ``pictures``; ``None``: the table alone)."""
 
     def cell(value, digits=2):
         if value is None:
@@ -79,9 +80,10 @@ def render(rows: list[dict], pictures: str = "") -> str:
             f"| {cell(r['path_length'], 1)} | {cell(r['reversals'])} "
             f"| {cell(r['min_clearance'], 3)} | {cell(r['wall_seconds'])} |"
         )
-    lines.append("")
-    for r in rows:
-        lines += [f"![{r['scene']}]({pictures}{r['picture']})", ""]
+    if pictures is not None:
+        lines.append("")
+        for r in rows:
+            lines += [f"![{r['scene']}]({pictures}{r['picture']})", ""]
     return "\n".join(lines)
 
 
@@ -94,7 +96,7 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     out = argv[0] if argv else "results/plans"
     rows = plan_builtins(out, progress=lambda name: print(f"planning {name} ...", flush=True))
-    print(render(rows))
+    print(render(rows, pictures=None))
     return 0 if all(r["status"] == "converged" for r in rows) else 1
 
 
