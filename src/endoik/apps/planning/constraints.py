@@ -78,10 +78,10 @@ class Constraints:
         so that one scene's constraints compile once).
     margin : float
         Clearance kept from every obstacle in the plan (metres).
-    bound_margin : float
-        Fraction of each bound's width kept inside it.
     weight : float
         Penalty weight ``w``.
+    bound_margin : float
+        Fraction of each bound's width kept inside it.
     input_refine : int
         Inputs are checked on a grid this many times finer than the integrator's.
     between_points : bool
@@ -96,9 +96,9 @@ class Constraints:
     vehicle: object
     obstacles: tuple
     bounds: tuple
-    margin: float = 0.02
+    margin: float  # the scene's (Scene.margin): no second default here
+    weight: float  # the planner's (DEFAULT_WEIGHT, or the scene's override)
     bound_margin: float = 0.005
-    weight: float = 10.0
     input_refine: int = 4
     relax_length: float = 1.0
     between_points: bool = False

@@ -32,7 +32,7 @@ footprint overlaps an obstacle (named).
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 
@@ -186,6 +186,41 @@ def load_scene(spec: str) -> Scene:
 
 def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -> Scene:
     """Check a parsed scene table and build a :class:`Scene`."""
+    _check_keys(data)
+    system = data["system"]
+    if not isinstance(system, str):
+        raise InputError("system", "a built-in name such as 'car'", repr(system))
+    parameters = _table(data.get("parameters", {}), "parameters")
+    footprint = _table(data.get("footprint", {}), "footprint")
+    vehicle = make_vehicle(system, parameters, footprint)
+    T = _horizon(data)
+    start, goal, origin = _start_and_goal(data, vehicle)
+    bounds, overridden = _bounds(data, vehicle)
+    obstacles = _obstacles(data, origin)
+    scene = Scene(
+        name=_text(data.get("name", default_name), "name", 200),
+        vehicle=vehicle,
+        T=T,
+        start=start,
+        goal=goal,
+        bounds=bounds,
+        obstacles=obstacles,
+        description=_text(data.get("description", ""), "description", 10_000, "\n\t"),
+        source=source,
+        overridden=overridden,
+        origin=(float(origin[0]), float(origin[1])),
+        **_task_keys(data),
+        **_planner_keys(data, vehicle.system.n_inputs),
+    )
+    _check_start_goal(scene)
+    return scene
+
+
+_DEFAULTS = {f.name: f.default for f in fields(Scene)}
+"""The defaults of the optional scene keys: the :class:`Scene` fields' own."""
+
+
+def _check_keys(data) -> None:
     if not isinstance(data, dict):
         raise InputError("scene", "a table of scene keys (a dict)", type(data).__name__)
     for key in REQUIRED:
@@ -194,20 +229,22 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
     for key in data:
         if key not in REQUIRED + OPTIONAL:
             raise InputError(key, f"a scene key ({', '.join(REQUIRED + OPTIONAL)})", repr(key))
-    system = data["system"]
-    if not isinstance(system, str):
-        raise InputError("system", "a built-in name such as 'car'", repr(system))
-    parameters = _table(data.get("parameters", {}), "parameters")
-    footprint = _table(data.get("footprint", {}), "footprint")
-    vehicle = make_vehicle(system, parameters, footprint)
-    T = None
-    if "T" in data:
-        T = _number(data["T"], "T")
-        if not 1e-3 <= T <= 1e5:
-            raise InputError("T", "a horizon within [1e-3, 1e5] s (or no T: the shortest)", T)
-    sysm = vehicle.system
-    start = _vector(data["start"], "start", sysm.n_states, sysm.state_names, MAX_WORLD)
-    goal = _vector(data["goal"], "goal", sysm.n_outputs, sysm.output_names, MAX_WORLD)
+
+
+def _horizon(data: dict) -> float | None:
+    if "T" not in data:
+        return None
+    T = _number(data["T"], "T")
+    if not 1e-3 <= T <= 1e5:
+        raise InputError("T", "a horizon within [1e-3, 1e5] s (or no T: the shortest)", T)
+    return T
+
+
+def _start_and_goal(data: dict, vehicle):
+    """Start and goal in the local frame, and the frame's origin (the start's position)."""
+    s = vehicle.system
+    start = _vector(data["start"], "start", s.n_states, s.state_names, MAX_WORLD)
+    goal = _vector(data["goal"], "goal", s.n_outputs, s.output_names, MAX_WORLD)
     origin = np.array([start[0], start[1]])
     start[:2] -= origin
     goal[:2] -= origin
@@ -215,14 +252,19 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
         raise InputError(
             "goal", f"a position within {MAX_EXTENT:g} m of the start", goal[:2].tolist()
         )
+    return start, goal, origin
 
+
+def _bounds(data: dict, vehicle) -> tuple[dict, tuple[str, ...]]:
+    """The vehicle's default bounds with the scene's ``[bounds]``, and the names overridden."""
     bounds = dict(vehicle.default_bounds)
     overridden = []
     for name, value in _table(data.get("bounds", {}), "bounds").items():
         if name not in vehicle.bound_names:
             raise InputError(
                 f"bounds.{name}",
-                f"an input, state or hitch name of {system} ({', '.join(vehicle.bound_names)})",
+                f"an input, state or hitch name of {vehicle.name} "
+                f"({', '.join(vehicle.bound_names)})",
                 repr(name),
             )
         pair = _vector(value, f"bounds.{name}", 2, ("low", "high"))
@@ -231,37 +273,48 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
         if name in bounds:
             overridden.append(name)
         bounds[name] = (float(pair[0]), float(pair[1]))
+    return bounds, tuple(overridden)
 
+
+def _obstacles(data: dict, origin) -> tuple:
     raw = data.get("obstacles", [])
     if not isinstance(raw, list):
         raise InputError("obstacles", "an array of tables [[obstacles]]", type(raw).__name__)
     if len(raw) > MAX_OBSTACLES:
         raise InputError("obstacles", f"at most {MAX_OBSTACLES} obstacles", len(raw))
-    obstacles = tuple(p for i, o in enumerate(raw) for p in _obstacle(o, i, origin))
+    return tuple(p for i, o in enumerate(raw) for p in _obstacle(o, i, origin))
 
+
+def _task_keys(data: dict) -> dict:
+    """``rest``, ``tol`` and ``margin``, checked."""
+    rest = data.get("rest", _DEFAULTS["rest"])
+    if not isinstance(rest, bool):
+        raise InputError("rest", "true or false", repr(rest))
+    tol = _number(data.get("tol", _DEFAULTS["tol"]), "tol")
+    margin = _number(data.get("margin", _DEFAULTS["margin"]), "margin")
+    if not 1e-9 <= tol <= 0.1:
+        raise InputError("tol", "a goal tolerance within [1e-9, 0.1]", tol)
+    if not 0 <= margin <= 10:
+        raise InputError("margin", "a clearance within [0, 10] m", margin)
+    return dict(rest=rest, tol=tol, margin=margin)
+
+
+def _planner_keys(data: dict, n_inputs: int) -> dict:
+    """The overrides of the planner's settings a scene may hold, checked (absent: None)."""
     harmonics = data.get("harmonics")
     if harmonics is not None and (
         not isinstance(harmonics, list)
-        or len(harmonics) != sysm.n_inputs
+        or len(harmonics) != n_inputs
         or not all(
             isinstance(h, int) and not isinstance(h, bool) and 1 <= h <= 50 for h in harmonics
         )
     ):
-        raise InputError("harmonics", f"{sysm.n_inputs} integers within 1..50", repr(harmonics))
+        raise InputError("harmonics", f"{n_inputs} integers within 1..50", repr(harmonics))
     steps = data.get("steps")
     if steps is not None:
         steps = integer_at_least(steps, "steps", 10)
         if steps > 20_000:
             raise InputError("steps", "an integer within 10..20000", steps)
-    rest = data.get("rest", False)
-    if not isinstance(rest, bool):
-        raise InputError("rest", "true or false", repr(rest))
-    tol = _number(data.get("tol", 1e-3), "tol")
-    margin = _number(data.get("margin", 0.02), "margin")
-    if not 1e-9 <= tol <= 0.1:
-        raise InputError("tol", "a goal tolerance within [1e-9, 0.1]", tol)
-    if not 0 <= margin <= 10:
-        raise InputError("margin", "a clearance within [0, 10] m", margin)
     weight = data.get("weight")
     if weight is not None:
         weight = _number(weight, "weight")
@@ -275,31 +328,13 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
     lam0 = data.get("lam0")
     if lam0 is not None:
         lam0 = tuple(float(v) for v in _vector(lam0, "lam0", None, None))
-    name = _text(data.get("name", default_name), "name", 200)
-    description = _text(data.get("description", ""), "description", 10_000, "\n\t")
-    scene = Scene(
-        name=name,
-        vehicle=vehicle,
-        T=T,
-        start=start,
-        goal=goal,
-        bounds=bounds,
-        obstacles=obstacles,
-        rest=rest,
-        tol=tol,
+    return dict(
         harmonics=None if harmonics is None else tuple(harmonics),
         steps=steps,
-        margin=margin,
         weight=weight,
         starts=starts,
-        description=description,
         lam0=lam0,
-        source=source,
-        overridden=tuple(overridden),
-        origin=(float(origin[0]), float(origin[1])),
     )
-    _check_start_goal(scene)
-    return scene
 
 
 def _check_start_goal(scene: Scene):
