@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from ...solving.status import Status
 from .geometry import Circle, HalfPlane, Rectangle
 
 BOUND_TOL = 1e-6
@@ -73,6 +74,11 @@ class Check:
     u: np.ndarray
     path_length: float
     reversals: int
+
+    @property
+    def status(self) -> Status:
+        """The verdict as a member of the one status vocabulary."""
+        return Status[self.verdict.upper()]
 
     def summary(self) -> dict:
         """The verdict and the measures of a plan as plain values (a benchmark row)."""
@@ -372,7 +378,9 @@ def check(scene, basis, lam, steps: int, tol: float | None = None) -> Check:
     samples = sample_count(steps)
     t, q, u = integrate(s, basis, scene.start, lam, samples)
     if not np.all(np.isfinite(q)):
-        return Check("not_reached", float("inf"), {}, float("nan"), "integration", t, q, u, 0.0, 0)
+        return Check(
+            Status.NOT_REACHED.label, float("inf"), {}, float("nan"), "integration", t, q, u, 0.0, 0
+        )
     goal_error = float(np.linalg.norm(goal_offset(s, q[-1], scene.goal)))
     viol = {}
     for name, (lo, hi) in scene.bounds.items():
@@ -397,11 +405,11 @@ def check(scene, basis, lam, steps: int, tol: float | None = None) -> Check:
         elif worst == "swept_collision":
             worst = f"collision with {swept_obstacle} between samples"
     if goal_error >= tol:
-        verdict = "not_reached"
+        verdict = Status.NOT_REACHED.label
     elif broken:
-        verdict = "infeasible"
+        verdict = Status.INFEASIBLE.label
     else:
-        verdict = "converged"
+        verdict = Status.CONVERGED.label
     return Check(
         verdict,
         goal_error,

@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...solving.status import Status
 from .checker import check
 from .constraints import Constraints
-from .methods import LABELS, REACHED, iterate
+from .methods import REACHED, iterate
 
 
 def make_basis(scene):
@@ -118,6 +119,9 @@ def plan_local(scene, method: str = "stacked", max_iter: int = 300, continuation
     passes is kept.  A plan the checker finds ``infeasible`` (a corner cut
     between grid points) is refined once with more clearance (:data:`REFINE`).
     ``iterations`` counts every iteration of every loop.
+
+    Returns ``(status, λ, basis, check, iterations, goal error, violation)``, the
+    status a :class:`~endoik.solving.status.Status`.
     """
     from ...common.errors import InputError
 
@@ -139,13 +143,13 @@ def plan_local(scene, method: str = "stacked", max_iter: int = 300, continuation
         """The check of one plan, refined once if it is infeasible."""
         nonlocal total
         result = verdict(lam)
-        if int(code) == REACHED and result.verdict == "infeasible":
+        if int(code) == REACHED and result.status == Status.INFEASIBLE:
             lam2, code2, k, goal2, viol2 = iterate(
                 problem, cons, lam, method, tol, max_iter, weight, relax=REFINE
             )
             total += int(k)
             result2 = verdict(lam2)
-            if result2.verdict == "converged":
+            if result2.status == Status.CONVERGED:
                 return result2, lam2, code2, goal2, viol2
         return result, lam, code, goal, viol
 
@@ -165,9 +169,9 @@ def plan_local(scene, method: str = "stacked", max_iter: int = 300, continuation
         if int(code) != REACHED and continuation:
             break  # not checked: the continuation follows
         result, lam, code, goal, viol = finish(lam, code, goal, viol, cons.weight)
-        if result.verdict == "converged":
+        if result.status == Status.CONVERGED:
             break
-    if continuation and (result is None or result.verdict != "converged"):
+    if continuation and (result is None or result.status != Status.CONVERGED):
         for guess, weight in _attempts(cons.weight):
             lam = guesses[guess]
             for relax in RELAXATION:
@@ -176,13 +180,13 @@ def plan_local(scene, method: str = "stacked", max_iter: int = 300, continuation
                 )
                 total += int(k)
             result, lam, code, goal, viol = finish(lam, code, goal, viol, weight)
-            if result.verdict == "converged":
+            if result.status == Status.CONVERGED:
                 break
     if result is None:
         result = verdict(lam)
     code = int(code)
-    if code == REACHED or result.verdict == "converged":
-        status = result.verdict  # the checker found it feasible after all, or not
+    if code == REACHED or result.status == Status.CONVERGED:
+        status = result.status  # the checker found it feasible after all, or not
     else:
-        status = LABELS[code]
+        status = Status(code)
     return status, np.asarray(lam), basis, result, total, float(goal), float(viol)

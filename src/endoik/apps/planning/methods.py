@@ -30,15 +30,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ...solving.status import Status
+
 METHODS = ("stacked", "penalty", "priority")
 
-REACHED, RUNNING, MAX_ITERATIONS, STALLED, NON_FINITE = 0, 1, 2, 3, 4
-LABELS = {
-    REACHED: "reached",
-    MAX_ITERATIONS: "max_iterations",
-    STALLED: "stalled",
-    NON_FINITE: "non_finite",
-}
+# The loop's codes are the values of the one status vocabulary (``Status``): ``REACHED``
+# is ``converged`` of the discrete iteration (goal and constraints within tolerance on the
+# grid); only the independent check makes a plan ``converged``.
+REACHED = int(Status.CONVERGED)
+RUNNING = int(Status.RUNNING)
+MAX_ITERATIONS = int(Status.MAX_ITERATIONS)
+STALLED = int(Status.STALLED)
+NON_FINITE = int(Status.NON_FINITE)
 
 
 def iterate(

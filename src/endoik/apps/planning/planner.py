@@ -239,8 +239,7 @@ def _plan_local(scene, settings) -> Plan:
     from .local import plan_local
 
     method = "stacked" if settings.method == "local" else settings.method
-    label, lam, basis, result, k, _, _ = plan_local(scene, method, settings.max_iter)
-    status = Status[label.upper()]
+    status, lam, basis, result, k, _, _ = plan_local(scene, method, settings.max_iter)
     return Plan(status, status.message, scene, "local", lam, basis, k, 0.0, 0.0, result)
 
 
@@ -437,7 +436,7 @@ def _stage(problem, cons, lam, settings, tol, deadline, **options):
 def _refine(scene, settings, seed: Seed, deadline: float):
     """Refine ``seed`` to the exact goal within the constraints, retime it, check it."""
     from .local import constraints_of, make_problem
-    from .methods import LABELS, REACHED
+    from .methods import REACHED
     from .timing import scalable_bounds
 
     v = scene.vehicle
@@ -464,7 +463,7 @@ def _refine(scene, settings, seed: Seed, deadline: float):
         if int(code) == REACHED or time.perf_counter() > deadline:
             break
     if int(code) != REACHED:
-        status = Status[LABELS[int(code)].upper()]
+        status = Status(int(code))
         result = check(scene, seed.basis, lam, seed.steps)
         return Plan(
             status,
@@ -479,22 +478,26 @@ def _refine(scene, settings, seed: Seed, deadline: float):
             result,
         ), k_total
     basis, lam_t, result = _retime_and_check(scene, seed, problem, lam, scalable)
-    if result.verdict == "infeasible" and scene.T is not None and time.perf_counter() < deadline:
+    if (
+        result.status == Status.INFEASIBLE
+        and scene.T is not None
+        and time.perf_counter() < deadline
+    ):
         basis2, lam2, result2, k = _at_horizon(scene, settings, seed, lam, tol, deadline, near)
         k_total += k
         if result2 is not None:
             basis, lam_t, result = basis2, lam2, result2
     fine = replace(cons, between_points=True)
     for repair, relax in ((fine, 0.0), (cons, REFINE)):
-        if result.verdict != "infeasible" or time.perf_counter() > deadline:
+        if result.status != Status.INFEASIBLE or time.perf_counter() > deadline:
             break
         lam2, code2, k = _stage(problem, repair, lam, settings, tol, deadline, relax=relax)
         k_total += k
         if int(code2) == REACHED:
             b2, l2, r2 = _retime_and_check(scene, seed, problem, lam2, scalable)
-            if r2.verdict == "converged":
+            if r2.status == Status.CONVERGED:
                 basis, lam_t, result = b2, l2, r2
-    status = Status[result.verdict.upper()]
+    status = result.status
     msg = status.message if result.worst is None else f"{status.message}: {result.worst}"
     if status == Status.CONVERGED:
         msg = CONVERGED_MESSAGE
