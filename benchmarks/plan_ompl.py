@@ -124,12 +124,12 @@ def vector_field(vehicle):
     """``f(q, u)`` of the scene's vehicle in plain floats (the equations of ``casadi_plan``)."""
     if vehicle.name == "unicycle":
         return lambda q, u: (u[0] * math.cos(q[2]), u[0] * math.sin(q[2]), u[1])
-    l = vehicle.parameters["wheelbase"]
+    wheelbase = vehicle.parameters["wheelbase"]
     d = vehicle.parameters.get("hitch_length")
 
     def f(q, u):
         v = u[0] * math.cos(q[3])
-        out = [v * math.cos(q[2]), v * math.sin(q[2]), u[0] * math.sin(q[3]) / l, u[1]]
+        out = [v * math.cos(q[2]), v * math.sin(q[2]), u[0] * math.sin(q[3]) / wheelbase, u[1]]
         if d is not None:
             out.append(v * math.sin(q[2] - q[4]) / d)
         return out
@@ -470,7 +470,7 @@ def car_controls(scene, segments):
     its wheels at the bound rate ``w`` (the footprint does not move), so ``φ``
     stays continuous.  Returns ``(durations, controls)``.
     """
-    l = scene.vehicle.parameters["wheelbase"]
+    wheelbase = scene.vehicle.parameters["wheelbase"]
     v_lo, v_hi = scene.bounds["v"]
     w_lo, w_hi = scene.bounds["w"]
     durations, controls = [], []
@@ -486,7 +486,7 @@ def car_controls(scene, segments):
     for direction, kappa, length in segments:
         if length <= 0.0:
             continue
-        phi = steer(math.atan(l * kappa))
+        phi = steer(math.atan(wheelbase * kappa))
         v = v_hi if direction > 0 else v_lo
         durations.append(length / (abs(v) * math.cos(phi)))
         controls.append((v, 0.0))

@@ -72,12 +72,12 @@ def casadi_plan(scene, N: int = 80, kappa: float = 20.0, max_iter: int = 1000, g
 
     q = ca.SX.sym("q", n)
     u = ca.SX.sym("u", m)
-    l = veh.parameters.get("wheelbase", 1.0)
+    wheelbase = veh.parameters.get("wheelbase", 1.0)
     th = q[2]
     if veh.name == "unicycle":
         f = ca.vertcat(u[0] * ca.cos(th), u[0] * ca.sin(th), u[1])
     else:
-        drive = [ca.cos(th) * ca.cos(q[3]), ca.sin(th) * ca.cos(q[3]), ca.sin(q[3]) / l, 0]
+        drive = [ca.cos(th) * ca.cos(q[3]), ca.sin(th) * ca.cos(q[3]), ca.sin(q[3]) / wheelbase, 0]
         if veh.name == "car-trailer":
             d = veh.parameters["hitch_length"]
             drive.append(ca.cos(q[3]) * ca.sin(th - q[4]) / d)

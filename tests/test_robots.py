@@ -75,10 +75,10 @@ def test_unicycle_sinusoidal_controls(th0, a, b, c, s):
 @settings(max_examples=20, deadline=None)
 @given(th0=angles, phi0=st.floats(0.1, 1.2, allow_subnormal=False), v=small)
 def test_car_constant_speed_fixed_steering_drives_a_circle(th0, phi0, v):
-    l = 1.0
-    t, q, _ = motion(car(l), [1.0, 2.0, th0, phi0], [v, 0, 0, 0, 0, 0])
-    th = th0 + v * math.sin(phi0) / l * t
-    R = l / math.tan(phi0)
+    wheelbase = 1.0
+    t, q, _ = motion(car(wheelbase), [1.0, 2.0, th0, phi0], [v, 0, 0, 0, 0, 0])
+    th = th0 + v * math.sin(phi0) / wheelbase * t
+    R = wheelbase / math.tan(phi0)
     np.testing.assert_allclose(q[:, 2], th, atol=1e-9)
     np.testing.assert_allclose(q[:, 0], 1.0 + R * (np.sin(th) - np.sin(th0)), atol=1e-9)
     np.testing.assert_allclose(q[:, 1], 2.0 - R * (np.cos(th) - np.cos(th0)), atol=1e-9)
@@ -87,15 +87,15 @@ def test_car_constant_speed_fixed_steering_drives_a_circle(th0, phi0, v):
 
 def test_car_constant_speed_and_steering_rate():
     # φ = φ0 + w t and θ = θ0 + v (cos φ0 − cos φ)/(l w) in closed form; x, y by quadrature.
-    l, v, w, th0, phi0 = 1.5, 1.3, 0.9, 0.2, -0.4
-    t, q, _ = motion(car(l), [0.0, 0.0, th0, phi0], [v, 0, 0, w, 0, 0])
+    wheelbase, v, w, th0, phi0 = 1.5, 1.3, 0.9, 0.2, -0.4
+    t, q, _ = motion(car(wheelbase), [0.0, 0.0, th0, phi0], [v, 0, 0, w, 0, 0])
     phi = phi0 + w * t
-    th = th0 + v * (math.cos(phi0) - np.cos(phi)) / (l * w)
+    th = th0 + v * (math.cos(phi0) - np.cos(phi)) / (wheelbase * w)
     np.testing.assert_allclose(q[:, 3], phi, atol=1e-10)
     np.testing.assert_allclose(q[:, 2], th, atol=1e-9)
 
     def theta(s):
-        return th0 + v * (math.cos(phi0) - math.cos(phi0 + w * s)) / (l * w)
+        return th0 + v * (math.cos(phi0) - math.cos(phi0 + w * s)) / (wheelbase * w)
 
     x = quad(lambda s: v * math.cos(theta(s)) * math.cos(phi0 + w * s), 0, T, epsabs=1e-13)[0]
     y = quad(lambda s: v * math.sin(theta(s)) * math.cos(phi0 + w * s), 0, T, epsabs=1e-13)[0]
@@ -106,15 +106,15 @@ def test_car_constant_speed_and_steering_rate():
 @given(th0=angles, phi0=st.floats(0.1, 1.2, allow_subnormal=False), a=small, b=small)
 def test_car_sinusoidal_controls(th0, phi0, a, b):
     # v = a sin ωt with the wheels held: a back-and-forth arc of radius l / tan φ0.
-    l = 1.0
-    t, q, _ = motion(car(l), [0.0, 0.0, th0, phi0], [0, a, 0, 0, 0, 0])
-    th = th0 + a * math.sin(phi0) / l * (1.0 - np.cos(OMEGA * t)) / OMEGA
-    R = l / math.tan(phi0)
+    wheelbase = 1.0
+    t, q, _ = motion(car(wheelbase), [0.0, 0.0, th0, phi0], [0, a, 0, 0, 0, 0])
+    th = th0 + a * math.sin(phi0) / wheelbase * (1.0 - np.cos(OMEGA * t)) / OMEGA
+    R = wheelbase / math.tan(phi0)
     np.testing.assert_allclose(q[:, 2], th, atol=1e-9)
     np.testing.assert_allclose(q[:, 0], R * (np.sin(th) - np.sin(th0)), atol=1e-9)
     np.testing.assert_allclose(q[:, 1], -R * (np.cos(th) - np.cos(th0)), atol=1e-9)
     # w = b cos ωt standing still: only the steering moves, φ = φ0 + b sin(ωt)/ω.
-    t, q, _ = motion(car(l), [0.5, 0.5, th0, phi0], [0, 0, 0, 0, 0, b])
+    t, q, _ = motion(car(wheelbase), [0.5, 0.5, th0, phi0], [0, 0, 0, 0, 0, b])
     np.testing.assert_allclose(q[:, 3], phi0 + b * np.sin(OMEGA * t) / OMEGA, atol=1e-10)
     np.testing.assert_allclose(q[:, :3], np.broadcast_to([0.5, 0.5, th0], (len(t), 3)), atol=1e-14)
 
@@ -122,12 +122,12 @@ def test_car_sinusoidal_controls(th0, phi0, a, b):
 @settings(max_examples=30, deadline=None)
 @given(th=angles, phi=st.floats(-1.5, 1.5), v=small, w=small)
 def test_car_wheels_do_not_slip_sideways(th, phi, v, w):
-    l = 1.3
+    wheelbase = 1.3
     q = jnp.array([0.4, -0.7, th, phi])
-    qdot = car_vector_fields(q, l) @ jnp.array([v, w])
+    qdot = car_vector_fields(q, wheelbase) @ jnp.array([v, w])
 
     def front(q):
-        return q[:2] + l * jnp.array([jnp.cos(q[2]), jnp.sin(q[2])])
+        return q[:2] + wheelbase * jnp.array([jnp.cos(q[2]), jnp.sin(q[2])])
 
     front_velocity = jax.jvp(front, (q,), (qdot,))[1]
     rear_normal = np.array([-math.sin(th), math.cos(th)])
@@ -162,12 +162,14 @@ def test_inverse_transformation_then_transformation_is_identity(z):
 @given(th=st.floats(-1.4, 1.4), phi=st.floats(-1.4, 1.4), u1=small, u2=small)
 def test_chained_velocities_match_the_cars(th, phi, u1, u2):
     """d/dt T(q) = G_chained(T(q)) u when the car is driven by v = V(q) u (eq. 16)."""
-    l = TRANSFORM.wheelbase
+    wheelbase = TRANSFORM.wheelbase
     q = jnp.array([0.3, -1.2, th, phi])
     u = jnp.array([u1, u2])
     v = TRANSFORM.car_inputs(q, u)
-    np.testing.assert_allclose(np.asarray(feedback_matrix(q, l) @ u), v, rtol=1e-12, atol=1e-12)
-    zdot = TRANSFORM.jacobian(q) @ (car_vector_fields(q, l) @ v)
+    np.testing.assert_allclose(
+        np.asarray(feedback_matrix(q, wheelbase) @ u), v, rtol=1e-12, atol=1e-12
+    )
+    zdot = TRANSFORM.jacobian(q) @ (car_vector_fields(q, wheelbase) @ v)
     chained = ek.chained_form().vector_fields(jnp.asarray(TRANSFORM.to_chained(q))) @ u
     np.testing.assert_allclose(np.asarray(zdot), np.asarray(chained), rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(TRANSFORM.chained_inputs(q, v), u, rtol=1e-9, atol=1e-9)

@@ -113,10 +113,10 @@ def _chained():
 
 @partial(jax.jit, static_argnums=(3,))
 def _e_and_sigma(problem, lam, q0, aug):
-    def one(l, q):
+    def one(lam_k, q):
         p = problem.replace(q0=q)
-        _, J = endpoint_and_jacobian(p, l)
-        return E_matrix(l, J, aug), Pseudoinverse()(p, l, J).measure
+        _, J = endpoint_and_jacobian(p, lam_k)
+        return E_matrix(lam_k, J, aug), Pseudoinverse()(p, lam_k, J).measure
 
     return jax.vmap(one)(lam, q0)
 

@@ -107,8 +107,8 @@ def _poses(motion: Motion) -> np.ndarray:
     if motion.vehicle.get("kind") == "chained-car":
         from ..robots.chained_car import from_chained_unchecked
 
-        l = motion.vehicle.get("wheelbase", 1.0)
-        return np.asarray(from_chained_unchecked(np.asarray(motion.states), l))
+        wheelbase = motion.vehicle.get("wheelbase", 1.0)
+        return np.asarray(from_chained_unchecked(np.asarray(motion.states), wheelbase))
     return np.asarray(motion.states)
 
 
@@ -147,20 +147,20 @@ def _draw_vehicle(ax, motion: Motion, pose, size: float, alpha: float, color: st
         out.append(line)
         return out
     if kind in ("car", "chained-car", "trailers"):
-        l = float(motion.vehicle.get("wheelbase", 1.0))
+        wheelbase = float(motion.vehicle.get("wheelbase", 1.0))
         x, y, th, ph = (float(v) for v in pose[:4])
         c, s = math.cos(th), math.sin(th)
         from matplotlib.colors import to_rgba
 
         body = dict(fc=to_rgba(color, 0.45 * alpha), ec=to_rgba("k", alpha), lw=0.8)
         wheel = dict(fc=to_rgba("k", alpha), ec=to_rgba("k", alpha), lw=0.5)
-        mid = (x + 0.5 * l * c, y + 0.5 * l * s)
-        out.append(_box(ax, mid, th, 1.5 * l, 0.6 * l, **body))
+        mid = (x + 0.5 * wheelbase * c, y + 0.5 * wheelbase * s)
+        out.append(_box(ax, mid, th, 1.5 * wheelbase, 0.6 * wheelbase, **body))
         for side in (-1.0, 1.0):
-            nx, ny = -s * side * 0.3 * l, c * side * 0.3 * l
-            out.append(_box(ax, (x + nx, y + ny), th, 0.3 * l, 0.08 * l, **wheel))
-            front = (x + l * c + nx, y + l * s + ny)
-            out.append(_box(ax, front, th + ph, 0.3 * l, 0.08 * l, **wheel))
+            nx, ny = -s * side * 0.3 * wheelbase, c * side * 0.3 * wheelbase
+            out.append(_box(ax, (x + nx, y + ny), th, 0.3 * wheelbase, 0.08 * wheelbase, **wheel))
+            front = (x + wheelbase * c + nx, y + wheelbase * s + ny)
+            out.append(_box(ax, front, th + ph, 0.3 * wheelbase, 0.08 * wheelbase, **wheel))
         if kind == "trailers":
             hitch = (x, y)
             for i, d in enumerate(motion.vehicle.get("lengths", ())):
@@ -171,7 +171,7 @@ def _draw_vehicle(ax, motion: Motion, pose, size: float, alpha: float, color: st
                 bar.set_alpha(alpha)
                 out.append(bar)
                 centre = (axle[0] + 0.25 * d * ct, axle[1] + 0.25 * d * st)
-                out.append(_box(ax, centre, ti, 0.8 * d, 0.55 * l, **body))
+                out.append(_box(ax, centre, ti, 0.8 * d, 0.55 * wheelbase, **body))
                 hitch = axle
         return out
     (dot,) = ax.plot([pose[0]], [pose[1]], "o", color=color, alpha=alpha, ms=7, mec="k")
@@ -192,8 +192,8 @@ def _plot_path(ax, motion: Motion, poses, xy, labels, instants: int = 5):
         if motion.vehicle.get("kind") == "chained-car":
             from ..robots.chained_car import from_chained_unchecked
 
-            l = motion.vehicle.get("wheelbase", 1.0)
-            target = np.asarray(from_chained_unchecked(target, l))
+            wheelbase = motion.vehicle.get("wheelbase", 1.0)
+            target = np.asarray(from_chained_unchecked(target, wheelbase))
         if np.all(np.isfinite(target[:2])):
             ax.plot(*target[:2], "x", color="k", ms=10, label="target")
     size = _vehicle_size(xy)

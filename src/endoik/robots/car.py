@@ -62,10 +62,10 @@ def car(wheelbase: float = 1.0) -> ControlSystem:
 
 
 @functools.lru_cache(maxsize=32)
-def _car(l: float) -> ControlSystem:
+def _car(wheelbase: float) -> ControlSystem:
 
     def G(q):
-        return car_vector_fields(q, l)
+        return car_vector_fields(q, wheelbase)
 
     return ControlSystem.from_functions(
         G,
@@ -76,6 +76,8 @@ def _car(l: float) -> ControlSystem:
         output_names=("x", "y", "theta", "phi"),
         default_lam0=CAR_LAM0,
         default_harmonics=CAR_HARMONICS,
-        description=f"kinematic car (x, y, θ, φ), wheelbase {l:g}; inputs speed v, steering rate w",
-        extras={"drawing": {"kind": "car", "wheelbase": l}, "default_inverse": "pseudo"},
+        description=(
+            f"kinematic car (x, y, θ, φ), wheelbase {wheelbase:g}; inputs speed v, steering rate w"
+        ),
+        extras={"drawing": {"kind": "car", "wheelbase": wheelbase}, "default_inverse": "pseudo"},
     )

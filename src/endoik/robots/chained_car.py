@@ -56,37 +56,36 @@ def from_chained_unchecked(z, wheelbase: float = 1.0):
 
 def feedback_matrix(q, wheelbase: float = 1.0):
     """``V(q)`` with ``(v, w) = V(q) (u1, u2)``: chained inputs to car inputs, ``(2, 2)``."""
-    l = wheelbase
     th, ph = q[2], q[3]
     c, s = jnp.cos(th), jnp.sin(th)
     sp, cp = jnp.sin(ph), jnp.cos(ph)
     return jnp.array(
         [
             [1.0 / (c * cp), 0.0],
-            [-3.0 * s * sp**2 / (l * c**2), l * c**3 * cp**2],
+            [-3.0 * s * sp**2 / (wheelbase * c**2), wheelbase * c**3 * cp**2],
         ]
     )
 
 
 def chained_inputs_unchecked(q, v, wheelbase: float = 1.0):
     """``(u1, u2)`` from the car's ``(v, w)`` at ``q`` (the feedback, forward direction)."""
-    l = wheelbase
     th, ph = q[..., 2], q[..., 3]
     c, s = jnp.cos(th), jnp.sin(th)
     sp, cp = jnp.sin(ph), jnp.cos(ph)
     u1 = v[..., 0] * c * cp
-    u2 = v[..., 1] / (l * c**3 * cp**2) + 3.0 * v[..., 0] * s * sp**2 / (l**2 * c**4 * cp)
+    u2 = v[..., 1] / (wheelbase * c**3 * cp**2) + 3.0 * v[..., 0] * s * sp**2 / (
+        wheelbase**2 * c**4 * cp
+    )
     return jnp.stack([u1, u2], axis=-1)
 
 
 def car_inputs_unchecked(q, u, wheelbase: float = 1.0):
     """``(v, w)`` from the chained inputs ``(u1, u2)`` at ``q``; ``q, u`` of shape ``(..., ·)``."""
-    l = wheelbase
     th, ph = q[..., 2], q[..., 3]
     c, s = jnp.cos(th), jnp.sin(th)
     sp, cp = jnp.sin(ph), jnp.cos(ph)
     v = u[..., 0] / (c * cp)
-    w = l * c**3 * cp**2 * u[..., 1] - 3.0 * u[..., 0] * s * sp**2 / (l * c**2)
+    w = wheelbase * c**3 * cp**2 * u[..., 1] - 3.0 * u[..., 0] * s * sp**2 / (wheelbase * c**2)
     return jnp.stack([v, w], axis=-1)
 
 
@@ -174,10 +173,10 @@ class CarChainedForm:
         chained-form trajectory from ``T(q0)``.  Integrating it checks that a
         chained-form solution is a car motion.
         """
-        l = self.wheelbase
+        wheelbase = self.wheelbase
 
         def G(q):
-            return car_vector_fields(q, l) @ feedback_matrix(q, l)
+            return car_vector_fields(q, wheelbase) @ feedback_matrix(q, wheelbase)
 
         return ControlSystem.from_functions(
             G,
@@ -186,7 +185,7 @@ class CarChainedForm:
             state_names=("x", "y", "theta", "phi"),
             input_names=("u1", "u2"),
             description="kinematic car under the chained-form feedback",
-            extras={"drawing": {"kind": "car", "wheelbase": l}},
+            extras={"drawing": {"kind": "car", "wheelbase": wheelbase}},
         )
 
     def jacobian(self, q):

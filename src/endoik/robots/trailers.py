@@ -73,22 +73,22 @@ def car_trailers(
             "compilation time grows with n)",
             n,
         )
-    l = positive(wheelbase, "wheelbase")
+    wheelbase = positive(wheelbase, "wheelbase")
     if isinstance(lengths, int | float):
         lengths = (float(lengths),) * n
     lengths = tuple(positive(d, "lengths") for d in lengths)
     if len(lengths) != n:
         raise InputError("lengths", f"{n} trailer lengths", len(lengths))
-    return _car_trailers(n, l, lengths)
+    return _car_trailers(n, wheelbase, lengths)
 
 
 @functools.lru_cache(maxsize=32)
-def _car_trailers(n: int, l: float, lengths: tuple[float, ...]) -> ControlSystem:
+def _car_trailers(n: int, wheelbase: float, lengths: tuple[float, ...]) -> ControlSystem:
     def G(q):
         th, ph = q[2], q[3]
         zero = jnp.zeros_like(th)
         cp = jnp.cos(ph)
-        drive = [jnp.cos(th) * cp, jnp.sin(th) * cp, jnp.sin(ph) / l, zero]
+        drive = [jnp.cos(th) * cp, jnp.sin(th) * cp, jnp.sin(ph) / wheelbase, zero]
         speed = cp  # v_i / v
         ahead = th
         for i in range(n):
@@ -112,7 +112,7 @@ def _car_trailers(n: int, l: float, lengths: tuple[float, ...]) -> ControlSystem
         default_harmonics=trailers_harmonics(n),
         description=f"kinematic car with {n} {plural} (x, y, θ, φ, θ1…); inputs v, w",
         extras={
-            "drawing": {"kind": "trailers", "wheelbase": l, "lengths": lengths},
+            "drawing": {"kind": "trailers", "wheelbase": wheelbase, "lengths": lengths},
             "default_inverse": "damped",
         },
     )

@@ -86,12 +86,12 @@ def draw_vehicle(ax, scene, q, color="C0", alpha=1.0):
         ax.add_patch(PolygonPatch(np.asarray(b.exterior.coords), fc="none", ec=color, alpha=alpha))
     if isinstance(vehicle.bodies[0], Rectangle) and "wheelbase" in vehicle.parameters:
         x, y, th, phi = q[0], q[1], q[2], q[3]
-        l, w = vehicle.parameters["wheelbase"], vehicle.bodies[0].width
+        wheelbase, w = vehicle.parameters["wheelbase"], vehicle.bodies[0].width
         R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
         for side in (-1, 1):
             rear = np.array([x, y]) + R @ np.array([0.0, side * (0.5 * w - 0.2)])
             _wheel(ax, rear, th, color, alpha, front_dot=False)
-            front = np.array([x, y]) + R @ np.array([l, side * (0.5 * w - 0.2)])
+            front = np.array([x, y]) + R @ np.array([wheelbase, side * (0.5 * w - 0.2)])
             _wheel(ax, front, th + phi, color, alpha, front_dot=True)
     if isinstance(vehicle.bodies[0], Rectangle) or True:
         x, y, th = q[0], q[1], q[2]

@@ -147,6 +147,10 @@ def _fit_integral(basis, t, target, ridge: float = 1e-6) -> np.ndarray:
     """Coefficients of the second input whose running integral fits ``target`` on ``t``."""
     P = basis.matrix(t)[:, 1, basis.offset(1) :]  # (N, p1)
     h = np.diff(t)[:, None]
-    I = np.concatenate([np.zeros((1, P.shape[1])), np.cumsum(0.5 * h * (P[1:] + P[:-1]), axis=0)])
-    A = I.T @ I + ridge * np.trace(I.T @ I) / I.shape[1] * np.eye(I.shape[1])
-    return np.linalg.solve(A, I.T @ target)
+    integral = np.concatenate(
+        [np.zeros((1, P.shape[1])), np.cumsum(0.5 * h * (P[1:] + P[:-1]), axis=0)]
+    )
+    A = integral.T @ integral + ridge * np.trace(integral.T @ integral) / integral.shape[
+        1
+    ] * np.eye(integral.shape[1])
+    return np.linalg.solve(A, integral.T @ target)

@@ -137,24 +137,24 @@ def make_vehicle(name: str, parameters: dict, footprint: dict | None) -> Vehicle
         radius = _positive(footprint.pop("radius", 0.3), "footprint.radius")
         _no_more(footprint, "footprint", ("radius",))
         return Vehicle(name, unicycle(), (Discs(radius),), {})
-    l = _positive(parameters.get("wheelbase", 2.7), "parameters.wheelbase")
+    wheelbase = _positive(parameters.get("wheelbase", 2.7), "parameters.wheelbase")
     trailer_prints = footprint.pop("trailers", None)
-    body = _rectangle(footprint, "footprint", l)
+    body = _rectangle(footprint, "footprint", wheelbase)
     bounds = {"phi": (-DEFAULT_STEERING_LIMIT, DEFAULT_STEERING_LIMIT)}
     if name == "car":
         if trailer_prints is not None:
             raise InputError(
                 "footprint.trailers", "no trailer for system = 'car' (use 'car-trailer')"
             )
-        return Vehicle(name, car(l), (body,), {"wheelbase": l}, bounds)
+        return Vehicle(name, car(wheelbase), (body,), {"wheelbase": wheelbase}, bounds)
     d = _positive(parameters.get("hitch_length", 3.0), "parameters.hitch_length")
     trailer_prints = trailer_prints if trailer_prints is not None else [{}]
     if not isinstance(trailer_prints, list) or len(trailer_prints) != 1:
         raise InputError("footprint.trailers", "one [[footprint.trailers]] table")
     trailer = _rectangle(dict(trailer_prints[0]), "footprint.trailers", d, trailer=True)
     bounds["hitch1"] = (-DEFAULT_HITCH_LIMIT, DEFAULT_HITCH_LIMIT)
-    params = {"wheelbase": l, "hitch_length": d, "hitch_lengths": (d,)}
-    return Vehicle(name, car_trailers(1, l, d), (body, trailer), params, bounds)
+    params = {"wheelbase": wheelbase, "hitch_length": d, "hitch_lengths": (d,)}
+    return Vehicle(name, car_trailers(1, wheelbase, d), (body, trailer), params, bounds)
 
 
 def _rectangle(table: dict, where: str, scale: float, trailer: bool = False) -> Rectangle:

@@ -221,9 +221,10 @@ def _symbolic_vs_numerical(steps: int, count: int = 6, seed: int = 0) -> dict:
     lam = rng.normal(size=(count, 8))
     q0 = rng.normal(size=(count, 4))
     E_sym = np.array(
-        [e_matrix_function()(l, q, PAPER_EPS, 1.0) for l, q in zip(lam, q0, strict=True)], float
+        [e_matrix_function()(lam_k, q, PAPER_EPS, 1.0) for lam_k, q in zip(lam, q0, strict=True)],
+        float,
     )
-    det_sym = np.array([det_e_function()(*l[:3], 1.0) for l in lam], float)
+    det_sym = np.array([det_e_function()(*lam_k[:3], 1.0) for lam_k in lam], float)
     E_num = e_matrix_numerical(lam, q0, PAPER_EPS, FourierBasis((1, 2), 1.0), _rk4(steps))
     det_num = np.linalg.det(E_num)
     return dict(
@@ -335,7 +336,7 @@ def _pointwise_checks(steps: int) -> dict:
     finer = Problem.create(_chained(), initial_state("A"), basis=basis, integrator=_rk4(2 * steps))
     lams = _pointwise_configurations()
     checks = _pointwise_measures(problem, finer, H)
-    raw = [checks(jnp.asarray(l)) for l in lams]
+    raw = [checks(jnp.asarray(lam_k)) for lam_k in lams]
     paper_route = [
         _paper_route(
             problem,

@@ -64,9 +64,9 @@ def _endpoint(system, basis, q0, lam, par, length):
 
 
 def _endpoint_and_jacobian(problem, lam, par, length):
-    def K(l):
+    def K(lam_k):
         return problem.system.output(
-            _endpoint(problem.system, problem.basis, problem.q0, l, par, length)
+            _endpoint(problem.system, problem.basis, problem.q0, lam_k, par, length)
         )
 
     return K(lam), jax.jacfwd(K)(lam)
@@ -200,7 +200,7 @@ def run_batch(problem, scheme, sizes, lam0, par, gamma, tol):
     """``vmap`` of :func:`iterate` over ``problem.q0``, ``lam0`` and ``par`` (batched)."""
     cap, length = sizes
 
-    def one(q, l, p):
-        return iterate(problem.replace(q0=q, target=q), l, p, scheme, cap, length, gamma, tol)
+    def one(q, lam_k, p):
+        return iterate(problem.replace(q0=q, target=q), lam_k, p, scheme, cap, length, gamma, tol)
 
     return jax.vmap(one)(problem.q0, lam0, par)
