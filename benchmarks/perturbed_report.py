@@ -3,11 +3,7 @@
 
 from __future__ import annotations
 
-
-def _cell(value, digits=2):
-    if value is None:
-        return "–"
-    return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+from endoik.apps.planning.gallery import cell
 
 
 def render(results: dict) -> str:
@@ -22,8 +18,8 @@ def render(results: dict) -> str:
             continue
         failures = ", ".join(f"{p['failures'].count(f)} × {f}" for f in sorted(set(p["failures"])))
         lines.append(
-            f"| `{name}` | {p['successes']}/{p['starts']} | {_cell(p['median_seconds'])} "
-            f"| {_cell(p['median_path_length'], 1)} | {_cell(p['median_reversals'], 0)} "
+            f"| `{name}` | {p['successes']}/{p['starts']} | {cell(p['median_seconds'])} "
+            f"| {cell(p['median_path_length'], 1)} | {cell(p['median_reversals'], 0)} "
             f"| {failures or '–'} |"
         )
     study = results.get("slot_study")
@@ -37,11 +33,11 @@ def render(results: dict) -> str:
         ]
         for r in study["rows"]:
             lines.append(
-                f"| {r['ratio']:g} | {r['status']} | {_cell(r.get('path_length'), 1)} "
-                f"| {_cell(r.get('reversals'))} | {_cell(r.get('min_clearance'), 3)} "
-                f"| {_cell(r.get('seconds'), 1)} |"
+                f"| {r['ratio']:g} | {r['status']} | {cell(r.get('path_length'), 1)} "
+                f"| {cell(r.get('reversals'))} | {cell(r.get('min_clearance'), 3)} "
+                f"| {cell(r.get('seconds'), 1)} |"
             )
-        lines += ["", f"Shortest slot parked in: {_cell(study.get('shortest'))} car lengths."]
+        lines += ["", f"Shortest slot parked in: {cell(study.get('shortest'))} car lengths."]
     machine = results.get("machine", {})
     lines += ["", f"Machine: {machine.get('cores', '?')} cores; times exclude compilation."]
     return "\n".join(lines)

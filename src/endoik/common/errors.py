@@ -33,3 +33,11 @@ class SolveError(EndoikError, RuntimeError):
     def __init__(self, message: str, solution: object):
         self.solution = solution
         super().__init__(message)
+
+
+def brief(value) -> str:
+    """A short, printable picture of a refused value (for the ``got`` of an error)."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**18:
+        return f"an integer of {len(str(abs(value)))} digits"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."

@@ -52,6 +52,18 @@ def written_whole(path):
         tmp.unlink(missing_ok=True)
 
 
+def save_figure(fig, path, dpi: int) -> None:
+    """``fig.savefig`` into ``path``, written whole (:func:`written_whole`)."""
+    with written_whole(path) as tmp:
+        fig.savefig(tmp, dpi=dpi)
+
+
+def write_text(path, text: str) -> None:
+    """``text`` into ``path``, written whole (:func:`written_whole`)."""
+    with written_whole(path) as tmp:
+        tmp.write_text(text)
+
+
 def discard_partial() -> None:
     """Delete the temporary files of every output still being written."""
     with _LOCK:

@@ -32,7 +32,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .errors import InputError
+from .errors import InputError, brief
 
 MAX_STEPS = 1_000_000
 """RK4 steps on ``[0, T]``; the verification integrates with twice as many."""
@@ -141,7 +141,7 @@ def check_steps(steps: int, name: str = "steps") -> int:
             name,
             f"at most {MAX_STEPS} RK4 steps (the verification integrates twice as many, "
             "and the basis is tabulated on every step)",
-            steps if len(str(steps)) <= 20 else f"an integer of {len(str(steps))} digits",
+            brief(steps),
         )
     return steps
 

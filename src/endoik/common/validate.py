@@ -30,7 +30,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, brief
 from .resources import MAX_COEFFICIENTS
 
 MAX_COORDINATE = 1e6
@@ -162,7 +162,7 @@ def integer_in(value: int, name: str, low: int, high: int) -> int:
         or not isinstance(value, int | np.integer)
         or not low <= value <= high
     ):
-        raise InputError(name, f"an integer within [{low}, {high}]", _brief(value))
+        raise InputError(name, f"an integer within [{low}, {high}]", brief(value))
     return int(value)
 
 
@@ -175,9 +175,9 @@ def int_tuple(
     try:
         items = tuple(value)
     except TypeError:
-        raise InputError(name, expected, _brief(value)) from None
+        raise InputError(name, expected, brief(value)) from None
     if not items or len(items) > 1_000:
-        raise InputError(name, expected, _brief(value))
+        raise InputError(name, expected, brief(value))
     for v in items:
         integer_in(v, name, low, high)
     return tuple(int(v) for v in items)
@@ -187,7 +187,7 @@ def finite_number(value, name: str) -> float:
     """A finite real number given as such (an int or a float, not a bool or a string);
     an integer beyond float64 is refused, not an ``OverflowError``."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise InputError(name, "a finite number", _brief(value))
+        raise InputError(name, "a finite number", brief(value))
     try:
         out = float(value)
     except OverflowError:
@@ -195,14 +195,6 @@ def finite_number(value, name: str) -> float:
     if not math.isfinite(out):
         raise InputError(name, "a finite number", out)
     return out
-
-
-def _brief(value) -> str:
-    """A short, printable picture of a refused value."""
-    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**18:
-        return f"an integer of {len(str(abs(value)))} digits"
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def iteration_limit(value: int, name: str = "max_iter") -> int:

@@ -334,13 +334,13 @@ class RestBasis(Basis):
         return xp.stack(rows, axis=-2)
 
     def gram(self) -> np.ndarray:
-        """``∫ P(t)ᵀ P(t) dt`` by the base's Gram matrix (block-diagonal, not diagonal)."""
-        g = np.diag(self.base.gram())
+        """``∫ P(t)ᵀ P(t) dt = Nᵀ M_base N`` block by block (block-diagonal, not diagonal)."""
+        g = np.asarray(self.base.gram())
         out = np.zeros((self.size, self.size))
         for i, null in enumerate(self.null_spaces):
-            gi = g[self.base.offset(i) : self.base.offset(i) + null.shape[0]]
-            o = self.offset(i)
-            out[o : o + null.shape[1], o : o + null.shape[1]] = null.T @ (gi[:, None] * null)
+            b, o = self.base.offset(i), self.offset(i)
+            block = g[b : b + null.shape[0], b : b + null.shape[0]]
+            out[o : o + null.shape[1], o : o + null.shape[1]] = null.T @ block @ null
         return out
 
     def __repr__(self):

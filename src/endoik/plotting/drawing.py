@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common.errors import InputError
-from ..common.output import check_writable, written_whole
+from ..common.output import check_writable, save_figure, written_whole
 
 PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 
@@ -238,8 +238,7 @@ def plot_motion(motion: Motion, path) -> Path:
     ax_e.grid(True, which="both", alpha=0.3)
     if motion.title:
         fig.suptitle(motion.title)
-    with written_whole(path) as tmp:
-        fig.savefig(tmp, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path
 
 

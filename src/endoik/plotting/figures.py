@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..common.output import written_whole
+from ..common.output import save_figure
 
 
 def _pyplot():
@@ -50,8 +50,7 @@ def plot_drift(runs: dict, path) -> Path:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    with written_whole(path) as tmp:
-        fig.savefig(tmp, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return Path(path)
 
@@ -85,8 +84,7 @@ def plot_configuration_paths(runs: dict, basis, path) -> Path:
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    with written_whole(path) as tmp:
-        fig.savefig(tmp, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return Path(path)
 
@@ -114,8 +112,7 @@ def plot_convergence(histories: dict, points: str, path) -> Path:
     axes[0][0].legend(fontsize=7)
     fig.suptitle("Fixed Euler step γ = 0.2 against the adaptive step")
     fig.tight_layout()
-    with written_whole(path) as tmp:
-        fig.savefig(tmp, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return Path(path)
 
@@ -147,7 +144,6 @@ def plot_escape(traces: dict, point: str, path) -> Path:
     axes[1].legend(fontsize=6)
     fig.suptitle(f"From point {point}")
     fig.tight_layout()
-    with written_whole(path) as tmp:
-        fig.savefig(tmp, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return Path(path)

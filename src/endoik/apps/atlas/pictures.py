@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...common.output import written_whole
+from ...common.output import save_figure
 from ...solving.status import Status
 from .spec import AtlasSpec
 from .store import NOT_COMPUTED, open_atlas, read_spec
@@ -92,8 +92,7 @@ def draw_pictures(path, out_dir) -> list[Path]:
 def _save(fig, file: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    with written_whole(file) as tmp:
-        fig.savefig(tmp, dpi=110)
+    save_figure(fig, file, dpi=110)
     plt.close(fig)
     return file
 

@@ -147,9 +147,9 @@ def integrate(system, basis, q0, lam, samples: int):
                     args=(last,),
                 )
             except _OverBudget:  # controls so large that no answer comes in bounded time
-                return t, nan, basis.matrix(t) @ lam
-        y = np.asarray(sol.y, dtype=float).reshape(len(q), -1)  # a piece may hold no sample
-        if not sol.success or y.shape[1] != inside.size:
+                sol = None
+        y = None if sol is None else np.asarray(sol.y, dtype=float).reshape(len(q), -1)
+        if sol is None or not sol.success or y.shape[1] != inside.size:  # a piece may hold none
             return t, nan, basis.matrix(t) @ lam
         rows.append(y.T)
         q = sol.sol(b)

@@ -37,7 +37,7 @@ def plan_builtins(out, progress=None) -> list[dict]:
         and the picture's file name.
     """
     from ...common.jsonio import dumps
-    from ...common.output import check_writable, written_whole
+    from ...common.output import check_writable, write_text
     from . import builtin_names, load_scene, plan
     from .plot import plot_plan
     from .report import plan_dict
@@ -52,24 +52,23 @@ def plan_builtins(out, progress=None) -> list[dict]:
         result = plan(load_scene(name))
         report = plan_dict(result)
         plot_plan(result, out / f"{name}.png")
-        with written_whole(out / f"{name}.json") as tmp:
-            tmp.write_text(dumps(report) + "\n")
+        write_text(out / f"{name}.json", dumps(report) + "\n")
         row = {"scene": name} | {k: report.get(k) for k in COLUMNS}
         rows.append(row | {"wall_seconds": report["wall_seconds"], "picture": f"{name}.png"})
-    with written_whole(out / SUMMARY) as tmp:
-        tmp.write_text(dumps(rows) + "\n")
+    write_text(out / SUMMARY, dumps(rows) + "\n")
     return rows
+
+
+def cell(value, digits: int = 2) -> str:
+    """One cell of a results table: a float to ``digits`` decimals, a missing value "–"."""
+    if value is None:
+        return "–"
+    return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
 
 
 def render(rows: list[dict], pictures: str | None = "") -> str:
     """The Markdown table of the rows of :func:`plan_builtins`, then the pictures (their
     folder as the prefix ``pictures``; ``None``: the table alone)."""
-
-    def cell(value, digits=2):
-        if value is None:
-            return "–"
-        return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
-
     lines = [
         "| scene | status | iterations | T s | path m | reversals | clearance m | s |",
         "|---|---|---|---|---|---|---|---|",

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...common.output import written_whole
+from ...common.output import save_figure, written_whole
 from .checker import body_polygons
 from .geometry import Circle, HalfPlane, Rectangle
 
@@ -169,8 +169,7 @@ def plot_plan(plan, path, instants: int = 6) -> Path:
         if i == len(signals) - 1:
             a.set_xlabel("t (s)")
     path = Path(path)
-    with written_whole(path) as tmp:
-        fig.savefig(tmp, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path
 
 

@@ -38,10 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ...common.errors import InputError
+from ...common.errors import InputError, brief
 from ...common.textfile import read_text
-from ...common.validate import _brief, integer_at_least
 from ...common.validate import finite_number as _number
+from ...common.validate import integer_at_least
 from .geometry import Circle, HalfPlane, Polygon, box
 from .polygons import convex_pieces, simple_polygon
 from .vehicles import Vehicle, make_vehicle
@@ -134,7 +134,7 @@ class Scene:
         try:
             values = np.asarray(start, dtype=float).tolist()
         except (TypeError, ValueError, OverflowError):
-            raise InputError("start", "an array of numbers", _brief(start)) from None
+            raise InputError("start", "an array of numbers", brief(start)) from None
         q = _vector(values, "start", s.n_states, s.state_names, MAX_EXTENT)
         new = replace(self, start=q)
         _check_start_goal(new)
@@ -431,7 +431,7 @@ def _text(value, where: str, longest: int, allowed: str = "") -> str:
     import unicodedata
 
     if not isinstance(value, str) or len(value) > longest:
-        raise InputError(where, f"a string of at most {longest} characters", _brief(value))
+        raise InputError(where, f"a string of at most {longest} characters", brief(value))
     bad = [c for c in value if unicodedata.category(c).startswith("C") and c not in allowed]
     if bad:
         raise InputError(where, "printable text (no control characters)", ascii(bad[0]))
@@ -448,13 +448,11 @@ def _vector(value, where, length, names, limit=None):
     if not isinstance(value, list) or not all(
         isinstance(v, int | float) and not isinstance(v, bool) for v in value
     ):
-        raise InputError(where, "an array of numbers", _brief(value))
+        raise InputError(where, "an array of numbers", brief(value))
     arr = np.asarray([_number(v, where) for v in value], dtype=float)
     if length is not None and arr.shape != (length,):
         spelled = f" ({', '.join(names)})" if names else ""
         raise InputError(where, f"{length} numbers{spelled}", len(value))
-    if not np.all(np.isfinite(arr)):
-        raise InputError(where, "finite numbers", repr(value))
     if limit is not None and np.any(np.abs(arr) > limit):
-        raise InputError(where, f"numbers with |x| <= {limit:g}", _brief(value))
+        raise InputError(where, f"numbers with |x| <= {limit:g}", brief(value))
     return arr

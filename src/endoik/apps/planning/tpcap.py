@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ...common.errors import InputError
+from ...common.textfile import read_text
 
 VEHICLE = {"wheelbase": 2.8, "front_overhang": 0.96, "rear_overhang": 0.929, "width": 1.942}
 """The competition's vehicle (metres)."""
@@ -42,8 +43,6 @@ MAX_VERTICES = 10_000
 def read_tpcap(path) -> dict:
     """The scene table (the TOML vocabulary) of a TPCAP case file."""
     path = Path(path)
-    from ...common.textfile import read_text
-
     text = read_text(path, "scene")
     try:
         V = [float(v) for v in text.replace("\n", ",").split(",") if v.strip()]

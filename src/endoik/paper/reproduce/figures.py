@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...common.output import written_whole
+from ...common.output import save_figure
 from ..experiment import PAPER_TOL
 
 CAPTION = (
@@ -62,8 +62,7 @@ def draw_all(r, out: Path) -> list[str]:
 
 
 def _save(plt, fig, path: Path, written: list[str]) -> None:
-    with written_whole(path) as tmp:
-        fig.savefig(tmp, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     written.append(path.name)
 
