@@ -1,7 +1,7 @@
 """Planning benchmark (``make bench-plan``): the six built-in scenes, perturbed starts, tight slots.
 
     python benchmarks/bench_plan.py [--starts 20] [--out benchmarks] [--scenes a,b]
-        [--methods stacked,penalty,priority] [--peers casadi,ompl] [--ompl-time 20]
+        [--methods stacked,penalty] [--peers casadi,ompl] [--ompl-time 20]
         [--slots 1.6,1.5,...] [--no-picture]
 
 For every built-in scene:
@@ -147,7 +147,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--starts", type=int, default=20)
     ap.add_argument("--out", default=str(HERE))
-    ap.add_argument("--methods", default="stacked,penalty,priority")
+    ap.add_argument("--methods", default="stacked,penalty")
     ap.add_argument("--scenes", default="")
     ap.add_argument("--slots", default="1.6,1.5,1.4,1.35,1.3,1.25,1.2,1.15,1.1")
     ap.add_argument("--peers", default="casadi,ompl", help="casadi, ompl, or empty for none")

@@ -90,16 +90,11 @@ def ompl_row(scene, time_limit: float, first: bool) -> dict | None:
     import ompl.util as ou
 
     from endoik.apps.planning.collision import Collider
-    from endoik.apps.planning.planner import (
-        PlannerSettings,
-        search_box,
-        search_pad,
-        search_settings,
-    )
+    from endoik.apps.planning.region import search_box, search_pad, search_settings
 
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(1)
-    S, curvature = search_settings(scene, PlannerSettings())
+    S, curvature = search_settings(scene)
     lo, hi = search_box(scene, search_pad(scene, curvature))
     collider = Collider(scene.vehicle.bodies[0], scene.obstacles, S.margin)
     space = ob.ReedsSheppStateSpace(1.0 / curvature)

@@ -1,7 +1,29 @@
-"""The peer and throughput tables of the performance page, from ``benchmarks/results.json``
-(``make bench-peers`` and ``make bench`` write it; the documentation build renders it)."""
+"""The peer, throughput and target tables of the performance page, from
+``benchmarks/results.json`` (``make bench-peers`` writes it; the documentation build
+renders it)."""
 
 from __future__ import annotations
+
+TARGETS = {
+    "faster_than_casadi": 1.0,  # single solve at γ = 1 against the fastest CasADi configuration
+    "ratio_to_ipopt": 10.0,  # single RK4 solve at γ = 1 against CasADi + IPOPT
+    "paper_ms": 10.0,  # a solve at the paper's settings
+    "throughput": 20_000.0,  # RK4 batch solves per second at γ = 1
+    "compile_s": 5.0,  # compilation for a new problem shape
+    "exact_ratio_to_ipopt": 50.0,  # single solve with the exact map against CasADi + IPOPT
+    "exact_throughput": 500_000.0,  # exact-map batch solves per second
+}
+"""The targets the tables are judged against (inputs, not measurements)."""
+
+IPOPT = "CasADi + IPOPT"
+SQP = "CasADi sqpmethod"
+QRQP = "CasADi sqpmethod (qrqp)"
+PAPER = "endoik γ = 0.2 (paper)"
+SINGLE = "endoik γ = 1"
+NO_HISTORIES = "endoik γ = 1, no histories"
+BATCH = "endoik batch of 8, γ = 1"
+EXACT = "endoik exact γ = 1, no hist."
+EXACT_BATCH = "endoik exact batch 8, γ = 1"
 
 
 def render(results: dict) -> str:
@@ -34,4 +56,133 @@ def render_throughput(results: dict) -> str:
             f"| {r['states']:,} | {r['integrator']} | {r['threads']} "
             f"| {r['solves_per_s']:,.0f} | {r['memory_peak_mb']:,.0f} MB | {r['converged']:,} |"
         )
+    return "\n".join(lines)
+
+
+def _solvers(results: dict) -> dict:
+    return {s["name"]: s for s in results["solvers"]}
+
+
+def _ms(solver: dict | None) -> str:
+    return "–" if solver is None else f"{solver['median_ms']:.3f} ms"
+
+
+def _ratio(slow: dict | None, fast: dict | None) -> float | None:
+    if slow is None or fast is None:
+        return None
+    return slow["median_ms"] / fast["median_ms"]
+
+
+def _times(x: float | None) -> str:
+    return "–" if x is None else f"{x:.1f}×"
+
+
+def _verdict(met: bool | None, otherwise: str = "**no**") -> str:
+    return "–" if met is None else ("yes" if met else otherwise)
+
+
+def _batches(results: dict, exact: bool) -> list[dict]:
+    """Throughput rows on every thread of the run, of the RK4 or the exact map."""
+    rows = results.get("throughput") or []
+    if not rows:
+        return []
+    threads = max(r["threads"] for r in rows)
+    return [r for r in rows if r["threads"] == threads and (r["integrator"] == "exact") == exact]
+
+
+def _span(values: list[float], fmt: str = "{:,.0f}") -> str:
+    if not values:
+        return "–"
+    lo, hi = min(values), max(values)
+    return (
+        fmt.format(lo) if fmt.format(lo) == fmt.format(hi) else f"{fmt.format(lo)}–{fmt.format(hi)}"
+    )
+
+
+def render_targets(results: dict) -> str:
+    """The targets of the RK4 solver, judged on this run."""
+    s = _solvers(results)
+    ipopt, single = s.get(IPOPT), s.get(SINGLE)
+    casadi = [x for x in (s.get(SQP), s.get(QRQP)) if x is not None]
+    fastest = min((x["median_ms"] for x in casadi), default=None)
+    against = " and ".join(
+        f"{_ms(x)} (`{'qrqp' if x['name'] == QRQP else 'sqpmethod'}`, {x['converged']}/8)"
+        for x in casadi
+    )
+    faster = None if single is None or fastest is None else single["median_ms"] < fastest
+    ratio = _ratio(ipopt, single)
+    ratio_ok = None if ratio is None else ratio >= TARGETS["ratio_to_ipopt"]
+    paper = s.get(PAPER)
+    paper_ok = None if paper is None else paper["median_ms"] <= TARGETS["paper_ms"]
+    rk4 = _batches(results, exact=False)
+    exact = _batches(results, exact=True)
+    rates = "; ".join(f"{r['solves_per_s']:,.0f} ({r['states']:,} states)" for r in rk4) or "–"
+    rates_ok = bool(rk4) and all(r["solves_per_s"] >= TARGETS["throughput"] for r in rk4)
+    builds = [x["build_s"] for x in results["solvers"] if x["kind"] == "endoik"]
+    builds_ok = bool(builds) and max(builds) <= TARGETS["compile_s"]
+    lines = [
+        "| target | this run | met |",
+        "|---|---|---|",
+        f"| single solve at γ = 1 faster than the fastest CasADi configuration "
+        f"| {_ms(single)} against {against or '–'} | {_verdict(faster)} |",
+        f"| single solve at γ = 1 at least {TARGETS['ratio_to_ipopt']:g}× faster than "
+        f"CasADi + IPOPT | RK4: {_times(ratio)} ({_times(_ratio(ipopt, s.get(NO_HISTORIES)))} "
+        f"without histories, {_times(_ratio(ipopt, s.get(BATCH)))} per point in a batch of 8); "
+        f"exact map: {_times(_ratio(ipopt, s.get(EXACT)))}, "
+        f"{_times(_ratio(ipopt, s.get(EXACT_BATCH)))} per point in a batch of 8 "
+        f"| {_verdict(ratio_ok, '**no** for a single RK4 solve')} |",
+        f"| paper's settings (γ = 0.2) ≤ {TARGETS['paper_ms']:g} ms | {_ms(paper)} pinned "
+        f"| {_verdict(paper_ok)} |",
+        f"| batch throughput ≥ {TARGETS['throughput']:,.0f} solves/s at γ = 1 | {rates} with "
+        f"RK4; {_span([r['solves_per_s'] for r in exact])} exact "
+        f"| {'yes in this run' if rates_ok else '**no**'} |",
+        f"| compilation for a new problem shape ≤ {TARGETS['compile_s']:g} s "
+        f"| {_span(builds, '{:.1f}')} s per configuration | {_verdict(builds_ok)} |",
+    ]
+    return "\n".join(lines)
+
+
+def render_exact(results: dict) -> str:
+    """RK4(100) against the exact end-point map, in the same run."""
+    s = _solvers(results)
+    ipopt = s.get(IPOPT)
+    lines = [
+        "| what | RK4(100) | exact |",
+        "|---|---:|---:|",
+        f"| the eight points, γ = 1, no histories, pinned (CasADi + IPOPT {_ms(ipopt)} in "
+        f"that run) | {_ms(s.get(NO_HISTORIES))} | {_ms(s.get(EXACT))} |",
+        f"| the eight points as one batch, per point, pinned | {_ms(s.get(BATCH))} "
+        f"| {_ms(s.get(EXACT_BATCH))} |",
+    ]
+    rk4 = {r["states"]: r for r in _batches(results, exact=False)}
+    exact = {r["states"]: r for r in _batches(results, exact=True)}
+    for states in sorted(set(rk4) | set(exact)):
+        cells = [
+            "–" if r is None else f"{r['solves_per_s']:,.0f} /s ({r['memory_peak_mb']:,.0f} MB)"
+            for r in (rk4.get(states), exact.get(states))
+        ]
+        lines.append(
+            f"| {states:,} random states, γ = 1, a fresh process | {cells[0]} | {cells[1]} |"
+        )
+    return "\n".join(lines)
+
+
+def render_exact_targets(results: dict) -> str:
+    """The targets of the exact end-point map, judged on this run."""
+    s = _solvers(results)
+    ipopt, exact, batch = s.get(IPOPT), s.get(EXACT), s.get(EXACT_BATCH)
+    ratio = _ratio(ipopt, exact)
+    ratio_ok = None if ratio is None else ratio >= TARGETS["exact_ratio_to_ipopt"]
+    rates = [r["solves_per_s"] for r in _batches(results, exact=True)]
+    rates_ok = bool(rates) and min(rates) >= TARGETS["exact_throughput"]
+    cores = results["machine"]["cores"]
+    lines = [
+        "| target | this run | met |",
+        "|---|---|---|",
+        f"| single solve ≥ {TARGETS['exact_ratio_to_ipopt']:g}× faster than CasADi + IPOPT "
+        f"(same run) | {_times(ratio)} ({_ms(exact)} against {_ms(ipopt)}); "
+        f"{_times(_ratio(ipopt, batch))} per point in a batch of 8 | {_verdict(ratio_ok)} |",
+        f"| batch ≥ {TARGETS['exact_throughput']:,.0f} solves/s | {_span(rates)} solves/s on "
+        f"{cores} cores | {_verdict(rates_ok)} |",
+    ]
     return "\n".join(lines)

@@ -151,7 +151,7 @@ def rk4(f, q, u, h):
 
 def state_box(scene, room: float = 5.0):
     """Lower and upper bounds of the state for OMPL's space (see the module docstring)."""
-    from endoik.apps.planning.planner import scene_region
+    from endoik.apps.planning.region import scene_region
 
     s = scene.vehicle.system
     lo, hi = scene_region(scene, room)

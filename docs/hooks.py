@@ -26,6 +26,9 @@ REPORTS = {
     "startup": ("benchmarks/startup_results.json", "startup_report"),
     "peers": ("benchmarks/results.json", "peers_report"),
     "throughput": ("benchmarks/results.json", "peers_report:render_throughput"),
+    "targets": ("benchmarks/results.json", "peers_report:render_targets"),
+    "exact": ("benchmarks/results.json", "peers_report:render_exact"),
+    "exact-targets": ("benchmarks/results.json", "peers_report:render_exact_targets"),
 }
 """Tables a page may ask for: the results file and the function of ``benchmarks/`` that
 renders it (``module``, for its ``render``, or ``module:function``)."""

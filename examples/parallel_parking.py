@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from endoik.apps.parking import parallel_parking
 from endoik.plotting.drawing import Motion, plot_motion
-from endoik.robots import parallel_parking
 
 task = parallel_parking(offset=0.5)  # half a wheelbase to the right
 sol = task.solve()

@@ -40,22 +40,21 @@ def test_solve_json_is_the_python_api_result(capsys):
     assert code == 0
     assert {"status", "iterations", "error", "lam", "q_final", "wall_seconds"} <= set(report)
 
-    # The same problem through the Python API, at the paper's settings.
-    from endoik.paper.experiment import PAPER_EPS, PAPER_GAMMA, PAPER_LAM0, PAPER_TOL
-
-    basis = ek.FourierBasis((1, 2), T=1.0)
-    problem = ek.Problem.create(ek.chained_form(), [10, 0, 0, 0], basis=basis)
-    inverse = ek.ClosedFormExtendedInverse(ek.CoefficientScaling.paper(basis, 4, PAPER_EPS))
-    solver = ek.JacobianIK(inverse, gamma=PAPER_GAMMA, tol=PAPER_TOL, max_iter=1000)
-    sol = ek.solve(problem, solver, PAPER_LAM0)
+    # The same problem through the Python API, at the library's own defaults: the
+    # solver's fields, the basis's T, the system's harmonics and λ0, the map's ε.
+    system = ek.chained_form()
+    basis = ek.FourierBasis(system.default_harmonics)
+    problem = ek.Problem.create(system, [10, 0, 0, 0], basis=basis)
+    inverse = ek.ClosedFormExtendedInverse(ek.CoefficientScaling.paper(basis, 4))
+    sol = ek.solve(problem, ek.JacobianIK(inverse), system.default_lam0)
 
     assert report["status"] == sol.status.label == "converged"
     assert report["iterations"] == int(sol.iterations)
     np.testing.assert_allclose(report["lam"], sol.lam, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(report["q_final"], sol.q_final, rtol=1e-12, atol=1e-15)
     assert report["error"] == pytest.approx(float(sol.error), rel=1e-9)
-    assert report["error"] < PAPER_TOL
-    assert report["lam0"] == pytest.approx(PAPER_LAM0)
+    assert report["error"] < report["tol"]
+    assert report["lam0"] == pytest.approx(system.default_lam0)
     assert report["wall_seconds"] > 0
 
 

@@ -9,15 +9,17 @@ import pytest
 from helpers import run_cli as run
 
 import endoik as ek
-from endoik.paper.experiment import PAPER_LAM0, initial_state, paper_solver
+from endoik.paper.experiment import initial_state
 
 
 def test_solve_exact_matches_the_library(capsys):
     code, out, _ = run(["solve", "--q0", "10,0,0,0", "--integrator", "exact", "--json"], capsys)
     report = json.loads(out)
     assert code == 0 and report["integrator"] == "exact"
-    problem = ek.Problem.create(ek.chained_form(), initial_state("A"), integrator=ek.Exact())
-    sol = ek.solve(problem, paper_solver(), PAPER_LAM0)
+    system = ek.chained_form()  # the command's defaults: the system's and the solver's own
+    problem = ek.Problem.create(system, initial_state("A"), integrator=ek.Exact())
+    inverse = ek.ClosedFormExtendedInverse(ek.CoefficientScaling.paper(problem.basis, 4))
+    sol = ek.solve(problem, ek.JacobianIK(inverse), system.default_lam0)
     assert report["iterations"] == int(sol.iterations)
     np.testing.assert_allclose(report["lam"], sol.lam, rtol=1e-12, atol=1e-14)
     assert report["integration_error"] == 0.0

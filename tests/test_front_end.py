@@ -22,6 +22,7 @@ from endoik.apps.planning.polygons import convex_pieces, simple_polygon
 from endoik.apps.planning.scene import Scene
 from endoik.apps.planning.tpcap import read_tpcap
 from endoik.common.errors import InputError
+from endoik.common.x64 import enable_x64
 from endoik.model.bases import SegmentBasis
 
 DATA = Path(__file__).parent / "data" / "tpcap"
@@ -71,6 +72,7 @@ def test_collider_agrees_with_shapely_on_random_poses():
 
 
 def test_packed_clearances_equal_the_clearances_one_by_one():
+    enable_x64()  # as the planner runs them (alone, this test would be the first JAX call)
     rng = np.random.default_rng(2)
     obstacles = [
         geo.box(rng.uniform(-5, 5, 2), rng.uniform(0.5, 3, 2), rng.uniform(-1, 1)) for _ in range(4)
@@ -81,7 +83,7 @@ def test_packed_clearances_equal_the_clearances_one_by_one():
             pose = jnp.asarray(rng.uniform([-6, -6, -3], [6, 6, 3]))
             polys = [o for o in obstacles if isinstance(o, geo.Polygon)]
             other = [o for o in obstacles if not isinstance(o, geo.Polygon)]
-            one = [geo.clearance(body, pose, o, 0.8) for o in polys + other]
+            one = [geo.clearance(body, pose, o) for o in polys + other]
             if isinstance(body, geo.Discs):  # packed: per kind, disc by disc
                 one = (
                     [jnp.stack([c[i] for c in one[:4]]) for i in range(2)]
@@ -89,7 +91,7 @@ def test_packed_clearances_equal_the_clearances_one_by_one():
                     + [jnp.stack([c[i] for c in one[5:]]) for i in range(2)]
                 )
             np.testing.assert_allclose(
-                geo.packed_clearances(body, pose, packed, 0.8), jnp.concatenate(one), atol=1e-12
+                geo.packed_clearances(body, pose, packed), jnp.concatenate(one), atol=1e-12
             )
 
 

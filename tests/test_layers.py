@@ -1,7 +1,6 @@
 """The package's layers: every import goes down (or stays in its layer), and none is circular.
 
-Layers, from the bottom: ``common`` (utilities) and the paper's numbers
-(``paper.constants``, a leaf), ``model``, ``inverses``, ``solving``,
+Layers, from the bottom: ``common`` (utilities), ``model``, ``inverses``, ``solving``,
 ``robots``, ``paper``, ``apps``, ``plotting``, ``cli``; the top-level
 ``endoik`` namespace sits above them all.  Every import is read from the
 source, function-local ones included, so a hidden upward import fails here.
@@ -18,7 +17,6 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 
 LAYERS = (
     ("endoik.common", 0),
-    ("endoik.paper.constants", 0),
     ("endoik.model", 1),
     ("endoik.inverses", 2),
     ("endoik.solving", 3),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import jax.numpy as jnp
@@ -12,9 +13,10 @@ from helpers import run_cli as run
 
 from endoik.apps.planning import geometry as geo
 from endoik.apps.planning.checker import check, obstacle_clearance
+from endoik.apps.planning.constraints import Constraints
 from endoik.apps.planning.scene import load_scene
 from endoik.common.errors import InputError
-from endoik.model.bases import FourierBasis, LegendreBasis, RestBasis
+from endoik.model.bases import FourierBasis, LegendreBasis, OrthogonalBasis, RestBasis
 
 SCENE = """
 system = "car"
@@ -311,35 +313,29 @@ def _problem(tmp_path, text=None):
     return scene, basis, planner.make_problem(scene, basis), planner.constraints_of(scene)
 
 
+class _PlainClearances(Constraints):
+    """The same constraints with the clearances differentiated by plain autodiff (no
+    custom JVP): a real subclass, so the planner's own class is never altered."""
+
+    def _clearances_jvp(self, q, *args):
+        return self._clearances(q, *args)
+
+
 def test_the_clearance_jacobian_through_the_states_is_plain_autodiff(tmp_path):
     import jax
 
-    from endoik.apps.planning.constraints import Constraints
-
     scene, basis, problem, cons = _problem(tmp_path)
+    values = {f.name: getattr(cons, f.name) for f in dataclasses.fields(cons)}
+    plain = _PlainClearances(**values)
+    assert type(cons) is Constraints and {n: getattr(plain, n) for n in values} == values
     lam = jnp.asarray(np.random.default_rng(1).normal(0.0, 0.1, basis.size))
-    fast = jax.jacfwd(lambda x: cons.stacked_error(problem, x, 10.0, 0.5, 0.3))(lam)
-    plain = Constraints._clearances_jvp
-    try:
-        Constraints._clearances_jvp = Constraints._clearances
-        slow = jax.jacfwd(lambda x: cons.stacked_error(problem, x, 10.0, 0.5, 0.3))(lam)
-    finally:
-        Constraints._clearances_jvp = plain
+
+    def residual(c):
+        return jax.jacfwd(lambda x: c.stacked_error(problem, x, weight=10.0, relax=0.5))(lam)
+
+    fast, slow = residual(cons), residual(plain)
     assert np.any(np.asarray(fast) != 0)
     np.testing.assert_allclose(np.asarray(fast), np.asarray(slow), rtol=1e-12, atol=1e-12)
-
-
-def test_shrinking_scales_polygons_and_discs_not_half_planes():
-    rect = geo.Rectangle(2.0, 1.0, 0.0)  # spans [0, 2] x [-0.5, 0.5] at the origin
-    box = geo.box((4.0, 0.0), (2.0, 2.0))  # its near edge at x = 3
-    circle = geo.Circle((0.0, 3.0), 1.0)
-    half = geo.HalfPlane((0.0, 1.0), -2.0)
-    pose = jnp.zeros(3)
-    assert float(geo.clearance(rect, pose, box, 0.5)[0]) == pytest.approx(1.5)
-    assert float(geo.clearance(rect, pose, circle, 0.5)[0]) == pytest.approx(2.0)
-    assert float(geo.clearance(rect, pose, half, 0.5)[0]) == pytest.approx(1.5)
-    discs = geo.Discs(0.5)
-    assert float(geo.clearance(discs, pose, box, 0.5)[0]) == pytest.approx(3.0)
 
 
 def test_a_batch_stops_at_the_first_start_that_reaches(tmp_path):
@@ -371,15 +367,23 @@ def test_the_planner_keys_of_a_scene(tmp_path):
 # -- the checker on piecewise-constant controls and headings ---------------------------------
 
 
-class _Pieces(FourierBasis.__mro__[1]):
-    """Controls held on intervals of the given durations (as a peer's zero-order hold)."""
+@dataclasses.dataclass(frozen=True, init=False)
+class _Pieces(OrthogonalBasis):
+    """Controls held on intervals of the given durations (as a peer's zero-order hold): a
+    real :class:`OrthogonalBasis` subclass with its own constructor, as the built-in bases have."""
+
+    durations: tuple[float, ...] = ()
 
     def __init__(self, n_inputs, durations):
-        d = np.asarray(durations, dtype=float)
+        d = tuple(float(x) for x in durations)
+        object.__setattr__(self, "durations", d)
         object.__setattr__(self, "sizes", (len(d),) * n_inputs)
-        object.__setattr__(self, "T", float(d.sum()))
-        object.__setattr__(self, "edges", np.concatenate([[0.0], np.cumsum(d)]))
+        object.__setattr__(self, "T", float(sum(d)))
         self.__post_init__()
+
+    @property
+    def edges(self) -> np.ndarray:
+        return np.concatenate([[0.0], np.cumsum(self.durations)])
 
     def functions(self, t, count):
         k = np.clip(

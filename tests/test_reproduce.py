@@ -6,9 +6,10 @@ import json
 
 import numpy as np
 import pytest
+from helpers import chained_endpoint
 
 from endoik.cli import main
-from endoik.paper.experiment import POINTS, paper_reported
+from endoik.paper.experiment import PAPER_RADIUS, PAPER_T, POINTS
 from endoik.paper.reproduce import FILES
 from endoik.paper.reproduce.claims import FAILS, HOLDS, UNCHECKABLE
 from endoik.paper.reproduce.predicates import OPS
@@ -34,10 +35,18 @@ def test_every_file_is_written(run):
 
 
 def test_results_json_points(run):
+    """results.json's rows, recomputed from their own λ by an independent integration.
+
+    Only ``results.json`` is read: the start from the paper's formula
+    ``q0 = (r cos a, 0, 0, r sin a)``, ``a = 45°·k``, the end point of the reported λ
+    integrated by SciPy.  The reported error (``--steps 50`` RK4, or its refinement) and
+    the verified error must agree with it within the reported integration error; a
+    converged row reaches the target of the continuous system within ``tol``.
+    """
     _, data = run
-    reported = paper_reported()
     assert [p["point"] for p in data["points"]] == list(POINTS)
-    for p in data["points"]:
+    tol = data["settings"]["tol"]
+    for k, p in enumerate(data["points"]):
         for key in (
             "point",
             "angle_deg",
@@ -49,14 +58,18 @@ def test_results_json_points(run):
             "paper_error",
         ):
             assert key in p
-        assert p["angle_deg"] == 45.0 * POINTS.index(p["point"])
-        assert (p["paper_iterations"], p["paper_error"]) == reported[p["point"]]
+        a = np.pi / 4.0 * k
+        q0 = [PAPER_RADIUS * np.cos(a), 0.0, 0.0, PAPER_RADIUS * np.sin(a)]
+        np.testing.assert_allclose(p["q0"], q0, rtol=0, atol=1e-12)
+        assert p["angle_deg"] == pytest.approx(np.degrees(a))
+        exact_error = np.linalg.norm(chained_endpoint(q0, np.asarray(p["lam"]), PAPER_T))
+        slack = p["integration_error"] + 1e-12
+        assert abs(p["verified_error"] - exact_error) <= slack, p["point"]
+        assert abs(p["error"] - exact_error) <= 2.0 * slack, p["point"]
         if p["status"] == "converged":
-            assert p["error"] < 1e-6
-            assert abs(p["verified_error"] - p["error"]) < 1e-6
-    assert [p["paper_iterations"] is None for p in data["points"]] == [
-        reported[x][0] is None for x in POINTS
-    ]
+            assert p["error"] < tol and exact_error < tol, p["point"]
+        else:
+            assert exact_error > 1.0, p["point"]
 
 
 def test_results_json_singularities_are_zeros_of_det_E(run):

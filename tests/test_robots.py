@@ -13,8 +13,9 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 import endoik as ek
+from endoik.apps.parking import parallel_parking
 from endoik.common.errors import InputError
-from endoik.robots import CarChainedForm, car, car_trailers, parallel_parking, unicycle
+from endoik.robots import CarChainedForm, car, car_trailers, unicycle
 from endoik.robots.car import car_vector_fields
 from endoik.robots.chained_car import feedback_matrix
 

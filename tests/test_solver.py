@@ -5,13 +5,16 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import chained_endpoint
 
 import endoik as ek
 from endoik.paper.experiment import (
     PAPER_LAM0,
+    PAPER_RADIUS,
+    PAPER_T,
+    PAPER_TOL,
     POINTS,
     paper_problem,
-    paper_reported,
     paper_solver,
     run_experiment,
 )
@@ -45,13 +48,38 @@ def test_points_on_the_y4_axis_fail(experiment, point):
     assert abs(sol.measure_history[-1]) < 1e-6 * abs(sol.measure_history[0])
 
 
-def test_iteration_counts_are_recorded_beside_the_paper(experiment):
-    reported = paper_reported()
-    for point in POINTS:
-        row = experiment[point]
-        assert row["paper_iterations"] == reported[point][0]
-        if row["status"] == "converged":
-            assert 10 < row["iterations"] < 1000
+@pytest.mark.parametrize("point", POINTS)
+def test_the_reproduced_row_is_the_end_point_of_its_lambda(experiment, point):
+    """Each row's start, end point and errors, recomputed from its λ another way.
+
+    The start is the paper's formula ``q0 = (r cos a, 0, 0, r sin a)`` with
+    ``a = 45°·k``, evaluated here; the end point is an independent DOP853
+    integration, which has to match the reported one within its own integration error
+    estimate.  The converged points then really do reach the target of the continuous
+    system within ``tol``, and C and G really do end far from it.
+    """
+    row = experiment[point]
+    sol = row["solution"]
+    a = np.pi / 4.0 * POINTS.index(point)  # counter-clockwise from A, 45° apart
+    q0 = np.array([PAPER_RADIUS * np.cos(a), 0.0, 0.0, PAPER_RADIUS * np.sin(a)])
+    np.testing.assert_allclose(row["q0"], q0, rtol=0, atol=1e-12)
+    assert row["angle_deg"] == pytest.approx(np.degrees(a))
+    exact = chained_endpoint(q0, np.asarray(row["lam"]), PAPER_T)
+    exact_error = np.linalg.norm(exact)  # the target is the origin
+    # The row's numbers are those of its own λ (the solution it came from).
+    np.testing.assert_array_equal(row["lam"], sol.lam)
+    assert row["error"] == pytest.approx(np.linalg.norm(sol.endpoint), rel=1e-12, abs=1e-15)
+    assert row["iterations"] == sol.error_history.size - 1
+    assert row["error"] == pytest.approx(sol.error_history[-1], rel=1e-12, abs=1e-15)
+    # RK4's end point against the independent one: within twice its own error estimate.
+    miss = np.linalg.norm(sol.endpoint - exact)
+    assert miss <= 2.0 * row["integration_error"] + 1e-12
+    assert abs(row["verified_error"] - exact_error) <= row["integration_error"] + 1e-12
+    if row["status"] == "converged":
+        assert exact_error < PAPER_TOL
+        assert 10 < row["iterations"] < 1000
+    else:
+        assert exact_error > 1.0
 
 
 def test_augmenting_map_drift_is_second_order_in_gamma(paper_map):

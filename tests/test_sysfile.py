@@ -54,7 +54,7 @@ def test_toml_chained_form_gives_the_builtin_solution(chained_from_file):
     results = []
     for system in (chained_from_file, registry.get_system("chained")):
         problem = ek.Problem.create(system, [10.0, 0, 0, 0], basis=basis)
-        results.append(ek.solve(problem, paper_solver(), system.default_lam0))
+        results.append(ek.solve(problem, paper_solver(), PAPER_LAM0))
     from_file, builtin = results
     assert chained_from_file.default_lam0 == pytest.approx(PAPER_LAM0)
     assert from_file.success and builtin.success

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
         Pseudoinverse,
         RightInverse,
     )
-    from .model.bases import Basis, FourierBasis, LegendreBasis
+    from .model.bases import Basis, FourierBasis, LegendreBasis, OrthogonalBasis, RestBasis
     from .model.exact import Exact
     from .model.integrators import RK4, Adaptive, Integrator
     from .model.kinematics import endpoint, endpoint_and_jacobian, jacobian, trajectory
@@ -60,6 +60,8 @@ _HOMES = {
     "Basis": ".model.bases",
     "FourierBasis": ".model.bases",
     "LegendreBasis": ".model.bases",
+    "OrthogonalBasis": ".model.bases",
+    "RestBasis": ".model.bases",
     "Exact": ".model.exact",
     "RK4": ".model.integrators",
     "Adaptive": ".model.integrators",
@@ -107,6 +109,8 @@ __all__ = [
     "InverseResult",
     "JacobianIK",
     "LegendreBasis",
+    "OrthogonalBasis",
+    "RestBasis",
     "NoDerivativeError",
     "Plan",
     "PlannerSettings",

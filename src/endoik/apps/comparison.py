@@ -1,7 +1,7 @@
 """Every right inverse, with the fixed and the adaptive step, on a set of problems.
 
-A :class:`Method` is a right inverse with a step rule.  :func:`paper_methods`
-lists the ones available for the paper's chained form; :func:`compare` runs
+A :class:`Method` is a right inverse with a step rule.  :func:`chained_methods`
+lists the ones available for the chained form; :func:`compare` runs
 each on each problem and returns one row per (method, problem), with the
 status, iterations, final and verified errors, and the wall time of the solve
 (compilation excluded, median of repeated runs).
@@ -52,8 +52,18 @@ class Method:
         )
 
 
-def paper_methods(basis=None, eps: float | None = None, gamma: float | None = None):
-    """The inverses available for the chained form, each with γ = 0.2 and the adaptive step.
+def paper_methods():
+    """:func:`chained_methods` as the paper's commands run them: the paper's basis, ``ε`` and
+    ``γ`` (``endoik compare``, ``endoik track``)."""
+    from ..model.bases import FourierBasis
+    from ..paper.experiment import PAPER_EPS, PAPER_GAMMA, PAPER_HARMONICS, PAPER_T
+
+    return chained_methods(FourierBasis(PAPER_HARMONICS, PAPER_T), eps=PAPER_EPS, gamma=PAPER_GAMMA)
+
+
+def chained_methods(basis, *, eps: float, gamma: float):
+    """The inverses available for the chained form on ``basis``, each with the fixed step
+    ``γ`` and with the adaptive step (the paper's commands pass the paper's ``ε`` and ``γ``).
 
     ``extended`` (the paper's map (19), closed form (26)), ``exchange`` (the
     amplitude-exchange map of :mod:`endoik.inverses.maps`), ``selection`` (the same
@@ -63,13 +73,8 @@ def paper_methods(basis=None, eps: float | None = None, gamma: float | None = No
     from ..inverses.augmenting import CoefficientScaling
     from ..inverses.maps import escape_map
     from ..inverses.right import ClosedFormExtendedInverse, DampedPseudoinverse, Pseudoinverse
-    from ..model.bases import FourierBasis
-    from ..paper.experiment import PAPER_EPS, PAPER_GAMMA, PAPER_HARMONICS, PAPER_T
     from ..solving.stepping import AdaptiveStep
 
-    basis = basis or FourierBasis(PAPER_HARMONICS, PAPER_T)
-    eps = PAPER_EPS if eps is None else eps
-    gamma = PAPER_GAMMA if gamma is None else gamma
     inverses = (
         (
             "extended",
@@ -188,16 +193,6 @@ def _row(method: Method, label: str, sol, seconds: float, tol: float) -> dict:
         wall_seconds=seconds,
         lam=[float(v) for v in sol.lam],
     )
-
-
-def paper_point_problems(points: str, steps: int, integrator=None):
-    """The paper's points as unbatched problems ``[(label, Problem), ...]`` (RK4(steps) default)."""
-    from ..paper.experiment import paper_problem
-
-    batch = paper_problem(points, steps, integrator)
-    return [
-        (p, batch.replace(q0=batch.q0[i], target=batch.target[i])) for i, p in enumerate(points)
-    ]
 
 
 CONVERGENCE_METHODS = ("extended", "extended+adaptive", "pseudo+adaptive")

@@ -258,22 +258,26 @@ def _along(problem, path, tracker, lam, s):
 def start_on_path(problem, path, lam0, inverse=None, tol: float = 1e-10):
     """A configuration with ``K(λ) = y_d(0)``, solved from ``lam0``.
 
-    Uses the given inverse (default: the paper's extended inverse) with the
-    adaptive step; raises :class:`~endoik.common.errors.SolveError` if it fails.
-    The start lies on the path for the problem's own discrete kinematics
-    ``K_N``, the one the tracker follows, so the integration is not refined:
-    a run whose only fault is ``inaccurate`` (``K_N`` within ``tol``, the
-    refined end point not) is accepted.
+    Uses the given inverse (default: the system's own,
+    :func:`~endoik.robots.registry.default_inverse`) with the adaptive step;
+    raises :class:`~endoik.common.errors.SolveError` if it fails.  The start
+    lies on the path for the problem's own discrete kinematics ``K_N``, the
+    one the tracker follows, so the integration is not refined: a run whose
+    only fault is ``inaccurate`` (``K_N`` within ``tol``, the refined end
+    point not) is accepted.
     """
-    from ..paper.experiment import paper_inverse
+    from ..robots.registry import default_inverse, make_inverse
     from ..solving.solver import JacobianIK, solve
     from ..solving.stepping import AdaptiveStep
 
     enable_x64()
     target = np.asarray(path(0.0))
     start = problem.replace(target=target)
+    if inverse is None:
+        system = problem.system
+        inverse = make_inverse(default_inverse(system), problem.basis, system.n_outputs)
     solver = JacobianIK(
-        inverse or paper_inverse(basis=problem.basis),
+        inverse,
         tol=tol,
         max_iter=200,
         record=False,

@@ -115,7 +115,8 @@ def atlas_command(
     """
     start = time.perf_counter()
     from ..apps.atlas import draw_pictures, make_spec, summarize
-    from .common import parse_vector, print_json
+    from ..common.validate import parse_vector
+    from .common import print_json
 
     settings = _sweep_settings(inverse, gamma, eps, lam0, basis, step)
     axis_names = _axis_names(axes)
@@ -148,7 +149,7 @@ def atlas_command(
 
 def _sweep_settings(inverse, gamma, eps, lam0, basis, step) -> dict:
     """The swept values of each setting (the system's default where an option is absent)."""
-    from .common import parse_vector
+    from ..common.validate import parse_vector
 
     return dict(
         inverses=_words(inverse, "--inverse") or (None,),

@@ -5,22 +5,6 @@ from __future__ import annotations
 import contextlib
 import sys
 
-from ..common.errors import InputError
-
-
-def parse_vector(text: str | None, name: str, length: int | None = None):
-    """Parse ``"a,b,c"`` into a finite float vector, or raise InputError naming ``name``."""
-    if text is None:
-        return None
-    from ..common.validate import as_vector
-
-    parts = [p.strip() for p in str(text).split(",")]
-    try:
-        values = [float(p) for p in parts]
-    except ValueError:
-        raise InputError(name, "comma-separated numbers", repr(text)) from None
-    return as_vector(values, name, length)
-
 
 def print_json(obj) -> None:
     """One JSON document on stdout (NumPy values plain, NaN and inf as ``null``)."""

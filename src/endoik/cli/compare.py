@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from .integration import integrator_option, make_integrator
+from .integration import integrator_option
 
 
 def register(app) -> None:
@@ -45,13 +45,16 @@ def compare_command(
 ):
     """Run every inverse (and the adaptive step) on points A–H; print status, iterations,
     final error and time."""
-    from ..apps.comparison import paper_methods, paper_point_problems, select_methods
+    from ..apps.comparison import paper_methods, select_methods
+    from ..model.named import integrator_named
+    from ..paper.experiment import point_problems
 
     labels = _points(points)
     _check_settings(steps, max_iter, repeats, tol)
     names = [n.strip() for n in methods.split(",") if n.strip()] if methods else None
     chosen = select_methods(paper_methods(), names)
-    problems = paper_point_problems(labels, steps, make_integrator(integrator, steps))
+    integration = integrator_named(integrator, steps, argument="--integrator")
+    problems = point_problems(labels, steps, integration)
     rows = _run(problems, chosen, tol, max_iter, repeats, progress and not json_out)
     if plots:
         _draw(plots, problems, steps, tol, max_iter)
@@ -111,10 +114,9 @@ def _draw(folder, problems, steps, tol, max_iter) -> None:
         error_histories,
         escape_traces,
         paper_methods,
-        paper_point_problems,
         select_methods,
     )
-    from ..paper.experiment import PAPER_LAM0
+    from ..paper.experiment import PAPER_LAM0, point_problems
     from ..plotting.figures import plot_convergence, plot_escape
 
     out = Path(folder)
@@ -125,7 +127,7 @@ def _draw(folder, problems, steps, tol, max_iter) -> None:
         select_methods(every, CONVERGENCE_METHODS), problems, PAPER_LAM0, tol=tol, max_iter=max_iter
     )
     plot_convergence(histories, labels, out / "adaptive_convergence.png")
-    ((_, c_problem),) = paper_point_problems("C", steps)
+    ((_, c_problem),) = point_problems("C", steps)
     traces = escape_traces(
         select_methods(every, ESCAPE_METHODS), c_problem, PAPER_LAM0, tol=tol, max_iter=max_iter
     )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from .integration import integrator_option, make_integrator
+from .integration import integrator_option
 
 
 def register(app) -> None:
@@ -19,6 +19,7 @@ def register(app) -> None:
     ):
         """Run points A–H at the paper's settings; print ours beside the paper's."""
         from ..common.validate import integer_at_least, positive
+        from ..model.named import integrator_named
         from ..paper.experiment import ROW_KEYS, paper_solver, run_experiment
         from .common import print_json
 
@@ -27,7 +28,7 @@ def register(app) -> None:
         rows = run_experiment(
             steps=steps,
             solver=paper_solver(gamma=gamma),
-            integrator=make_integrator(integrator, steps),
+            integrator=integrator_named(integrator, steps, argument="--integrator"),
         )
         if json_out:
             print_json([{k: r[k] for k in ROW_KEYS} for r in rows])

@@ -13,8 +13,8 @@ import typer
 _INVERSE_HELP = (
     "How the extended end-point error is driven to zero: stacked (Levenberg–Marquardt on one "
     "residual per violation, the default), penalty (Janiak & Tchoń's extended end point with "
-    "its damped right inverse), priority (the goal first, the constraints in the kernel of J) "
-    "or local (no front end: the local planner from a forward-and-back guess, needs T)."
+    "its damped right inverse) or local (no front end: the local planner from a "
+    "forward-and-back guess, needs T)."
 )
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import typer
 
-from .integration import integrator_option, make_integrator
+from .integration import integrator_option
 
 INVERSE_NAMES = ("extended", "exchange", "pseudo", "damped")
 
@@ -73,9 +73,8 @@ def _settings(point, q0, centre, radius, laps, steps, scheme, gamma, inverses) -
     from ..apps.tracking import SCHEMES, CirclePath
     from ..common.errors import InputError
     from ..common.resources import check_tracking_steps
-    from ..common.validate import integer_at_least, non_negative
+    from ..common.validate import integer_at_least, non_negative, parse_vector
     from ..paper.experiment import POINTS, initial_state
-    from .common import parse_vector
 
     if q0 is not None:
         start = parse_vector(q0, "--q0", 4)
@@ -117,21 +116,22 @@ def _run(settings, half_step: bool, show: bool) -> dict:
     from ..apps.comparison import paper_methods
     from ..apps.tracking import PathTracker, start_on_path, track
     from ..common.validate import integer_at_least
-    from ..paper.experiment import PAPER_LAM0
+    from ..model.named import integrator_named
+    from ..paper.experiment import PAPER_LAM0, paper_inverse
     from ..robots import registry
     from ..solving.problem import Problem
 
     basis = runs_basis(settings)
     steps_rk4 = integer_at_least(settings["rk4_steps"], "--rk4-steps", 1)
+    integration = integrator_named(
+        settings.get("integrator", "rk4"), steps_rk4, argument="--integrator"
+    )
     problem = Problem.create(
-        registry.get_system("chained"),
-        settings["q0"],
-        basis=basis,
-        integrator=make_integrator(settings.get("integrator", "rk4"), steps_rk4),
+        registry.get_system("chained"), settings["q0"], basis=basis, integrator=integration
     )
     path = settings["path"]
-    inverses = {m.name: m.inverse for m in paper_methods(basis) if m.step is None}
-    lam_start = start_on_path(problem, path, PAPER_LAM0)
+    inverses = {m.name: m.inverse for m in paper_methods() if m.step is None}
+    lam_start = start_on_path(problem, path, PAPER_LAM0, paper_inverse(basis=basis))
     step_counts = [settings["steps"]] + ([2 * settings["steps"]] if half_step else [])
     jobs = [(name, n) for name in settings["inverses"] for n in step_counts]
     runs = {name: [] for name in settings["inverses"]}

@@ -233,3 +233,15 @@ def number_leaf(value, check, name: str):
     if isinstance(value, jax.Array) or isinstance(value, jax.core.Tracer):
         return value
     return np.float64(check(value, name))
+
+
+def parse_vector(text: str | None, name: str, length: int | None = None):
+    """Parse ``"a,b,c"`` into a finite float vector, or raise InputError naming ``name``."""
+    if text is None:
+        return None
+    parts = [p.strip() for p in str(text).split(",")]
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise InputError(name, "comma-separated numbers", repr(text)) from None
+    return as_vector(values, name, length)

@@ -22,9 +22,10 @@ Its functions are not orthogonal: its metric is block-diagonal, not diagonal.
 
 from __future__ import annotations
 
+import abc
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, final
 
 import jax.numpy as jnp
 import numpy as np
@@ -40,8 +41,13 @@ def _array_module(t):
 
 
 @dataclass(frozen=True)
-class Basis:
-    """Common layout of block bases: ``sizes[i]`` functions for input ``i``."""
+class Basis(abc.ABC):
+    """Common layout of block bases: ``sizes[i]`` functions for input ``i``.
+
+    A basis gives each input's block of functions (:meth:`block`) and its L² metric
+    (:meth:`gram`); the block-diagonal matrix ``P(t)``, the controls and the labels
+    follow.  The orthogonal bases derive from :class:`OrthogonalBasis`.
+    """
 
     sizes: tuple[int, ...]
     T: float
@@ -77,13 +83,14 @@ class Basis:
         """``('λ10', 'λ11', …)`` with inputs counted from 1 as in the paper."""
         return tuple(f"λ{i + 1}{k}" for i, s in enumerate(self.sizes) for k in range(s))
 
-    def functions(self, t, count: int):
-        """The first ``count`` scalar functions at time ``t``: shape ``t.shape + (count,)``."""
-        raise NotImplementedError
+    @abc.abstractmethod
+    def block(self, t, i: int):
+        """Input ``i``'s functions at time ``t``: shape ``t.shape + (sizes[i],)``, NumPy or
+        JAX as ``t`` is (see :meth:`matrix`)."""
 
-    def function_norms_squared(self, count: int) -> np.ndarray:
-        """``∫ φ_k² dt`` for ``k < count``."""
-        raise NotImplementedError
+    @abc.abstractmethod
+    def gram(self) -> np.ndarray:
+        """The Gram matrix ``M = ∫_0^T P(t)ᵀ P(t) dt``, the metric of eq. (2)."""
 
     def matrix(self, t):
         """The basis matrix ``P(t)`` of shape ``t.shape + (m, p)``, block diagonal.
@@ -95,20 +102,14 @@ class Basis:
         t = xp.asarray(t, dtype=xp.float64)
         rows = []
         for i, s in enumerate(self.sizes):
-            phi = self.functions(t, s)
             left = xp.zeros(t.shape + (self.offset(i),))
             right = xp.zeros(t.shape + (self.size - self.offset(i) - s,))
-            rows.append(xp.concatenate([left, phi, right], axis=-1))
+            rows.append(xp.concatenate([left, self.block(t, i), right], axis=-1))
         return xp.stack(rows, axis=-2)
 
     def controls(self, lam, t):
         """``u(t) = P(t) λ``, shape ``t.shape + (m,)``."""
         return jnp.einsum("...mp,p->...m", self.matrix(t), jnp.asarray(lam))
-
-    def gram(self) -> np.ndarray:
-        """The Gram matrix ``M = ∫_0^T P(t)ᵀ P(t) dt``, the metric of eq. (2) (diagonal for
-        these orthogonal functions; a subclass that is not sets ``metric_is_diagonal``)."""
-        return np.diag(np.concatenate([self.function_norms_squared(s) for s in self.sizes]))
 
     def check_lam(self, lam, name: str = "lam0"):
         from ..common.validate import as_vector
@@ -117,7 +118,29 @@ class Basis:
 
 
 @dataclass(frozen=True)
-class FourierBasis(Basis):
+class OrthogonalBasis(Basis):
+    """A basis of orthogonal functions, the same scalar family for every input: its
+    metric is diagonal."""
+
+    @abc.abstractmethod
+    def functions(self, t, count: int):
+        """The first ``count`` scalar functions at time ``t``: shape ``t.shape + (count,)``."""
+
+    @abc.abstractmethod
+    def function_norms_squared(self, count: int) -> np.ndarray:
+        """``∫ φ_k² dt`` for ``k < count``."""
+
+    def block(self, t, i: int):
+        return self.functions(t, self.sizes[i])
+
+    def gram(self) -> np.ndarray:
+        """The Gram matrix ``M = ∫_0^T P(t)ᵀ P(t) dt``, the metric of eq. (2): diagonal."""
+        return np.diag(np.concatenate([self.function_norms_squared(s) for s in self.sizes]))
+
+
+@final
+@dataclass(frozen=True)
+class FourierBasis(OrthogonalBasis):
     """Band-limited Fourier basis of eq. (27).
 
     Input ``i`` gets ``1, sin ωt, cos ωt, …, sin h_i ωt, cos h_i ωt`` with
@@ -155,8 +178,9 @@ class FourierBasis(Basis):
         return f"FourierBasis(harmonics={self.harmonics}, T={self.T})"
 
 
+@final
 @dataclass(frozen=True)
-class LegendreBasis(Basis):
+class LegendreBasis(OrthogonalBasis):
     """Shifted Legendre polynomials ``P_k(2t/T − 1)``, ``k = 0..d_i`` for input ``i``."""
 
     degrees: tuple[int, ...] = (2, 4)
@@ -186,8 +210,9 @@ class LegendreBasis(Basis):
         return f"LegendreBasis(degrees={self.degrees}, T={self.T})"
 
 
+@final
 @dataclass(frozen=True)
-class SegmentBasis(Basis):
+class SegmentBasis(OrthogonalBasis):
     """Controls that rest at the joints of consecutive time segments: one block per segment.
 
     The horizon ``[0, T]`` is cut into segments of the given ``durations``
@@ -283,6 +308,7 @@ class SegmentBasis(Basis):
         return f"SegmentBasis(durations=({d}), harmonics={self.harmonics})"
 
 
+@final
 class RestBasis(Basis):
     """The functions of ``base`` that vanish at both ends of ``[0, T]``.
 
@@ -297,7 +323,9 @@ class RestBasis(Basis):
 
     metric_is_diagonal = False
 
-    def __init__(self, base: Basis):
+    def __init__(self, base: OrthogonalBasis):
+        if not isinstance(base, OrthogonalBasis):
+            raise InputError("base", "an orthogonal basis (FourierBasis, LegendreBasis, ...)", base)
         blocks = []
         sizes = []
         for s in base.sizes:
@@ -322,16 +350,10 @@ class RestBasis(Basis):
     def __eq__(self, other):
         return isinstance(other, RestBasis) and other.base == self.base
 
-    def matrix(self, t):
+    def block(self, t, i: int):
+        """The base's functions of input ``i`` times the null space ``N_i``."""
         xp = _array_module(t)
-        t = xp.asarray(t, dtype=xp.float64)
-        rows = []
-        for i, (s, null) in enumerate(zip(self.base.sizes, self.null_spaces, strict=True)):
-            phi = self.base.functions(t, s) @ xp.asarray(null)
-            left = xp.zeros(t.shape + (self.offset(i),))
-            right = xp.zeros(t.shape + (self.size - self.offset(i) - null.shape[1],))
-            rows.append(xp.concatenate([left, phi, right], axis=-1))
-        return xp.stack(rows, axis=-2)
+        return self.base.functions(t, self.base.sizes[i]) @ xp.asarray(self.null_spaces[i])
 
     def gram(self) -> np.ndarray:
         """``∫ P(t)ᵀ P(t) dt = Nᵀ M_base N`` block by block (block-diagonal, not diagonal)."""

@@ -209,26 +209,19 @@ def chained_form(n_states: int = 4) -> ControlSystem:
 
     ``q1' = u1``, ``q2' = u2``, ``q_k' = u1 q_{k-1}`` for ``k = 3..n``, and
     ``y = q``.  It is feedback equivalent to a car with ``n_states - 4``
-    trailers (the kinematic car for n = 4).  The default configuration is the
-    paper's ``λ0`` for n = 4, with the basis ``h = (1, 2)``.
+    trailers (the kinematic car for n = 4).  The default basis has the
+    harmonics ``h = (1, n − 2)`` and the default configuration is a regular
+    one (:func:`_default_chained_lam0`); the paper's ``λ0`` is the paper's
+    (:mod:`endoik.paper`).
     """
     n = integer_at_least(n_states, "n_states", 3)
-
-    lam0 = None
-    harmonics = None
-    if n == 4:
-        from ..paper.constants import PAPER_HARMONICS, PAPER_LAM0
-
-        lam0, harmonics = PAPER_LAM0, PAPER_HARMONICS
-    else:
-        harmonics = (1, n - 2)
-        lam0 = tuple(_default_chained_lam0(harmonics))
+    harmonics = (1, n - 2)
     return ControlSystem.from_functions(
         chained_vector_fields,
         n_states=n,
         structure="chained",
         name="chained" if n == 4 else f"chained{n}",
-        default_lam0=lam0,
+        default_lam0=tuple(_default_chained_lam0(harmonics)),
         default_harmonics=harmonics,
         description=f"{n}-state chained form (eq. 16 for n = 4)",
     )

@@ -1,7 +1,7 @@
 """The paper's experiment as data: points A–H, λ0, ε, γ and the tolerance (Section V).
 
-A leaf: it imports nothing of endoik, so that any layer may use the paper's
-numbers (the chained form's default ``λ0``, for one).  The numbers here are
+A leaf: it imports nothing of endoik; only the paper's own modules use it
+(the model and the solver know nothing of the paper).  The numbers here are
 the experiment's *inputs*.  The paper's reported iterations and errors are
 read by :func:`paper_reported` only to be printed beside ours; nothing is
 tuned to them.

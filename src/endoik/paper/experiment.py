@@ -40,6 +40,14 @@ __all__ = [
 ]
 
 
+def point_problems(points: str, steps: int = PAPER_STEPS, integrator=None):
+    """The paper's points as unbatched problems ``[(label, Problem), ...]`` (RK4(steps) default)."""
+    batch = paper_problem(points, steps, integrator)
+    return [
+        (p, batch.replace(q0=batch.q0[i], target=batch.target[i])) for i, p in enumerate(points)
+    ]
+
+
 def paper_problem(points: str = POINTS, steps: int = PAPER_STEPS, integrator=None):
     """The batched :class:`~endoik.solving.problem.Problem` of the given points (target 0).
 

@@ -30,7 +30,7 @@ import numpy as np
 import shapely
 
 from ...solving.status import Status
-from .geometry import Circle, HalfPlane, Rectangle
+from .geometry import Circle, HalfPlane, Rectangle, sat_clearance
 
 BOUND_TOL = 1e-6
 """A bound holds when it is broken by at most this much, in its own units."""
@@ -192,19 +192,6 @@ def body_polygons(vehicle, q):
     return out
 
 
-def _sat_depth(A, B):
-    """Shortest separating translation of two overlapping convex polygons (vertex arrays)."""
-
-    def normals(P):
-        E = np.roll(P, -1, axis=0) - P
-        N = np.stack([E[:, 1], -E[:, 0]], axis=1)
-        return N / np.linalg.norm(N, axis=1, keepdims=True)
-
-    axes = np.concatenate([normals(A), normals(B)])
-    pa, pb = A @ axes.T, B @ axes.T
-    return float(np.min(np.minimum(pa.max(0) - pb.min(0), pb.max(0) - pa.min(0))))
-
-
 def obstacle_clearance(body, obstacle) -> float:
     """Signed clearance: the distance when apart, minus the penetration depth when overlapping."""
     if isinstance(obstacle, HalfPlane):
@@ -229,7 +216,7 @@ def obstacle_clearance(body, obstacle) -> float:
     gap = body.distance(poly)
     if gap > 0:
         return float(gap)
-    return -_sat_depth(np.asarray(body.exterior.coords)[:-1], obstacle.array)
+    return float(sat_clearance(np.asarray(body.exterior.coords)[:-1], obstacle.array, np))
 
 
 def sample_count(steps: int) -> int:
@@ -311,7 +298,7 @@ def _clearance_column(bodies, obs) -> np.ndarray:
         return np.min(np.where(inside, -depth, d) - extra, axis=1)
     d = shapely.distance(extra, poly)
     for i in np.flatnonzero(d == 0.0):
-        d[i] = -_sat_depth(pts[i], obs.array)
+        d[i] = sat_clearance(pts[i], obs.array, np)
     return d
 
 

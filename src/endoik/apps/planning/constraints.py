@@ -129,12 +129,10 @@ class Constraints:
         x = values[:, idx]
         return jnp.concatenate([jnp.maximum(lo - x, 0.0), jnp.maximum(x - hi, 0.0)], axis=1)
 
-    def violations(self, problem, lam, relax=0.0, shrink=0.0):
+    def violations(self, problem, lam, relax=0.0):
         """Violations on the grid: ``(inputs, states, collision)``, each ``(points, k)``, ≥ 0.
 
-        Also returns the grid ``t`` and the states ``q`` on it.  ``shrink`` in
-        ``[0, 1)`` is a second relaxation: every polygon and disc obstacle is
-        scaled by ``1 − shrink`` about its centre (half-planes are not).
+        Also returns the grid ``t`` and the states ``q`` on it.
         """
         integ = problem.integrator
         t, q, _ = integ.trajectory(problem.system, problem.basis, problem.q0, lam)
@@ -163,8 +161,7 @@ class Constraints:
             axis=1,
         )
         margin = self.margin - relax * self.relax_length
-        scale = 1.0 - jnp.asarray(shrink, dtype=jnp.float64)
-        v_col = jnp.maximum(margin - jax.vmap(self._clearances_jvp, (0, None))(q, scale), 0.0)
+        v_col = jnp.maximum(margin - jax.vmap(self._clearances_jvp)(q), 0.0)
         return t, q, (v_in, v_st, v_col)
 
     def _motion_violation(self, q, u, rows, relax, T):
@@ -174,17 +171,16 @@ class Constraints:
         h = T / (q.shape[0] - 1)
         return self._bound_violation(self.vehicle.motion(q, u, h), rows, relax)
 
-    def _clearances(self, q, scale=1.0):
-        """Every body's clearance from every obstacle (scaled by ``scale``) at one state ``q``."""
+    def _clearances(self, q):
+        """Every body's clearance from every obstacle at one state ``q``."""
         poses = self.vehicle.poses(q)
         packed = _packed(self.obstacles)
         parts = [
-            packed_clearances(body, poses[b], packed, scale)
-            for b, body in enumerate(self.vehicle.bodies)
+            packed_clearances(body, poses[b], packed) for b, body in enumerate(self.vehicle.bodies)
         ]
         return jnp.concatenate(parts)
 
-    def _clearances_jvp(self, q, scale):
+    def _clearances_jvp(self, q):
         """:meth:`_clearances` whose derivative is taken with respect to ``q`` once.
 
         The planner differentiates the residual in the direction of every
@@ -195,22 +191,20 @@ class Constraints:
         """
 
         @jax.custom_jvp
-        def f(x, s):
-            return self._clearances(x, s)
+        def f(x):
+            return self._clearances(x)
 
         @f.defjvp
-        def f_jvp(primals, tangents):  # the scale is never differentiated
-            (x, s), (dx, _) = primals, tangents
-            return self._clearances(x, s), jax.jacfwd(self._clearances)(x, s) @ dx
+        def f_jvp(primals, tangents):
+            (x,), (dx,) = primals, tangents
+            return self._clearances(x), jax.jacfwd(self._clearances)(x) @ dx
 
-        return f(q, scale)
+        return f(q)
 
     def goal_error(self, problem, q_final):
         return problem.system.output(q_final) - problem.target
 
-    def stacked_error(
-        self, problem, lam, weight=None, relax=0.0, shrink=0.0, reference=None, track=0.0
-    ):
+    def stacked_error(self, problem, lam, weight=None, relax=0.0, reference=None, track=0.0):
         """The goal error stacked with ``√(w h)``-weighted violations on the grid.
 
         With a ``reference`` ``(points, n)`` on the grid, the rows
@@ -218,7 +212,7 @@ class Constraints:
         the weight ``track`` is not 0).
         """
         weight = self.weight if weight is None else weight
-        t, q, (v_in, v_st, v_col) = self.violations(problem, lam, relax, shrink)
+        t, q, (v_in, v_st, v_col) = self.violations(problem, lam, relax)
         h = problem.basis.T / (t.shape[0] - 1)
         w = jnp.sqrt(weight * h)
         win = jnp.sqrt(weight * h / self.input_refine)
@@ -234,10 +228,10 @@ class Constraints:
             rows.append(jnp.sqrt(track * h) * (q - reference).ravel())
         return jnp.concatenate(rows)
 
-    def extended_error(self, problem, lam, weight=None, relax=0.0, shrink=0.0):
+    def extended_error(self, problem, lam, weight=None, relax=0.0):
         """``K̃(λ) − (y_d, 0)`` with ``z_c(T) = w ∫ Σ max(0, g_c)² dt`` (Janiak & Tchoń)."""
         weight = self.weight if weight is None else weight
-        t, q, parts = self.violations(problem, lam, relax, shrink)
+        t, q, parts = self.violations(problem, lam, relax)
         z = []
         for part in parts:
             pen = jnp.sum(part**2, axis=1)

@@ -127,18 +127,20 @@ def _disc_centers(discs: Discs, pose):
     return jnp.asarray(pose[:2]) + jnp.asarray(np.asarray(discs.centers, dtype=float)) @ R.T
 
 
-def _sat_clearance(A, B):
-    """``−min overlap`` over the edge normals of the convex polygons ``A`` and ``B``."""
+def sat_clearance(A, B, xp=jnp):
+    """``−min overlap`` over the edge normals of the convex polygons ``A`` and ``B`` (vertex
+    arrays): minus the shortest separating translation when they overlap.  ``xp`` is the
+    array module (``numpy`` for the independent check)."""
 
     def normals(P):
-        E = jnp.roll(P, -1, axis=0) - P
-        N = jnp.stack([E[:, 1], -E[:, 0]], axis=1)
-        return N / jnp.linalg.norm(N, axis=1, keepdims=True)
+        E = xp.roll(P, -1, axis=0) - P
+        N = xp.stack([E[:, 1], -E[:, 0]], axis=1)
+        return N / xp.linalg.norm(N, axis=1, keepdims=True)
 
-    axes = jnp.concatenate([normals(A), normals(B)], axis=0)
+    axes = xp.concatenate([normals(A), normals(B)], axis=0)
     pa, pb = A @ axes.T, B @ axes.T  # (ka, axes), (kb, axes)
-    overlap = jnp.minimum(pa.max(0) - pb.min(0), pb.max(0) - pa.min(0))
-    return -jnp.min(overlap)
+    overlap = xp.minimum(pa.max(0) - pb.min(0), pb.max(0) - pa.min(0))
+    return -xp.min(overlap)
 
 
 def _point_rect_sdf(p_local, rect: Rectangle):
@@ -150,26 +152,18 @@ def _point_rect_sdf(p_local, rect: Rectangle):
     return outside + jnp.minimum(jnp.max(d), 0.0)
 
 
-def _scaled(points: np.ndarray, scale):
-    """The polygon's vertices scaled by ``scale`` about their mean."""
-    c = points.mean(axis=0)
-    return jnp.asarray(c) + scale * jnp.asarray(points - c)
-
-
-def clearance(body, pose, obstacle, scale=1.0):
+def clearance(body, pose, obstacle):
     """Signed clearance of ``body`` (Rectangle or Discs) at ``pose = (x, y, θ)`` from ``obstacle``.
 
-    ``scale`` shrinks a polygon (about its vertices' mean) or a disc (its
-    radius); a half-plane is not scaled.  Returns an array: one value for a
-    rectangle, one per disc for discs.
+    Returns an array: one value for a rectangle, one per disc for discs.
     """
     if isinstance(body, Rectangle):
         if isinstance(obstacle, Polygon):
-            return _sat_clearance(_rect_corners(body, pose), _scaled(obstacle.array, scale))[None]
+            return sat_clearance(_rect_corners(body, pose), jnp.asarray(obstacle.array))[None]
         if isinstance(obstacle, Circle):
             R = rotation(pose[2])
             local = R.T @ (jnp.asarray(obstacle.center) - pose[:2])
-            return (_point_rect_sdf(local, body) - scale * obstacle.radius)[None]
+            return (_point_rect_sdf(local, body) - obstacle.radius)[None]
         if isinstance(obstacle, HalfPlane):
             corners = _rect_corners(body, pose)
             return jnp.min(corners @ jnp.asarray(obstacle.normal) - obstacle.offset)[None]
@@ -177,12 +171,10 @@ def clearance(body, pose, obstacle, scale=1.0):
         c = _disc_centers(body, pose)
         if isinstance(obstacle, Polygon):
             N, b = polygon_halfplanes(obstacle.array)
-            m = N @ obstacle.array.mean(axis=0)  # the normals keep; the offsets scale about m
-            b = jnp.asarray(m) + scale * jnp.asarray(b - m)
             return jnp.max(c @ jnp.asarray(N).T - b, axis=1) - body.radius
         if isinstance(obstacle, Circle):
             gap = jnp.sqrt(jnp.sum((c - jnp.asarray(obstacle.center)) ** 2, axis=1) + 1e-18)
-            return gap - scale * obstacle.radius - body.radius
+            return gap - obstacle.radius - body.radius
         if isinstance(obstacle, HalfPlane):
             return c @ jnp.asarray(obstacle.normal) - obstacle.offset - body.radius
     raise TypeError(f"no clearance for {type(body).__name__} and {type(obstacle).__name__}")
@@ -203,7 +195,6 @@ class PackedObstacles:
     verts: np.ndarray  # (P, V, 2)
     normals: np.ndarray  # (P, V, 2) outward unit normals
     offsets: np.ndarray  # (P, V): inside is N·p < offset
-    centroids: np.ndarray  # (P, 2)
     circles: np.ndarray  # (C, 3): centre, radius
     planes: np.ndarray  # (H, 3): normal, offset
 
@@ -222,13 +213,12 @@ class PackedObstacles:
             verts,
             normals,
             np.einsum("pvk,pvk->pv", verts, normals),
-            np.array([p.mean(axis=0) for p in polys]).reshape(-1, 2),
             np.array(circles, dtype=float).reshape(-1, 3),
             np.array(planes, dtype=float).reshape(-1, 3),
         )
 
 
-def packed_clearances(body, pose, packed: PackedObstacles, scale=1.0):
+def packed_clearances(body, pose, packed: PackedObstacles):
     """:func:`clearance` of ``body`` at ``pose`` from every packed obstacle at once: one array
     (polygons, then circles, then half-planes; per disc for discs)."""
     out = []
@@ -236,8 +226,7 @@ def packed_clearances(body, pose, packed: PackedObstacles, scale=1.0):
     if isinstance(body, Rectangle):
         corners = _rect_corners(body, pose)  # (4, 2)
         if len(P.verts):
-            c = jnp.asarray(P.centroids)[:, None, :]
-            verts = c + scale * (jnp.asarray(P.verts) - c)
+            verts = jnp.asarray(P.verts)
             E = jnp.roll(corners, -1, axis=0) - corners
             rn = jnp.stack([E[:, 1], -E[:, 0]], axis=1)
             rn = rn / jnp.linalg.norm(rn, axis=1, keepdims=True)
@@ -252,20 +241,19 @@ def packed_clearances(body, pose, packed: PackedObstacles, scale=1.0):
             R = rotation(pose[2])
             local = (jnp.asarray(P.circles[:, :2]) - pose[:2]) @ R
             sdf = jax.vmap(lambda p: _point_rect_sdf(p, body))(local)
-            out.append(sdf - scale * jnp.asarray(P.circles[:, 2]))
+            out.append(sdf - jnp.asarray(P.circles[:, 2]))
         if len(P.planes):
             d = corners @ jnp.asarray(P.planes[:, :2]).T - jnp.asarray(P.planes[:, 2])
             out.append(jnp.min(d, axis=0))
     else:
         c = _disc_centers(body, pose)  # (k, 2)
         if len(P.verts):
-            m = jnp.einsum("pk,pvk->pv", jnp.asarray(P.centroids), jnp.asarray(P.normals))
-            b = m + scale * (jnp.asarray(P.offsets) - m)
+            b = jnp.asarray(P.offsets)
             sd = jnp.einsum("ck,pvk->cpv", c, jnp.asarray(P.normals)) - b
             out.append((jnp.max(sd, axis=2) - body.radius).ravel())
         if len(P.circles):
             gap = jnp.sqrt(jnp.sum((c[:, None] - jnp.asarray(P.circles[:, :2])) ** 2, -1) + 1e-18)
-            out.append((gap - scale * jnp.asarray(P.circles[:, 2]) - body.radius).ravel())
+            out.append((gap - jnp.asarray(P.circles[:, 2]) - body.radius).ravel())
         if len(P.planes):
             d = c @ jnp.asarray(P.planes[:, :2]).T - jnp.asarray(P.planes[:, 2]) - body.radius
             out.append(d.ravel())

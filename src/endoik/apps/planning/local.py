@@ -3,18 +3,19 @@
 This was endoik's planner before the global front end
 (:mod:`~endoik.apps.planning.planner`); it is kept for the vehicles the front
 end does not search (the car with a trailer) and as ``method="local"``.  It
-needs a horizon ``T``.  :func:`plan_local` returns ``(status label, λ, basis,
-check, iterations, goal error, violation)``.
+needs a horizon ``T``.  :func:`plan_local` returns a :class:`LocalPlan`.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
 from ...solving.status import Status
 from .checker import check
 from .constraints import Constraints
-from .methods import REACHED, iterate
+from .methods import REACHED, Outcome, iterate
 
 
 def make_basis(scene):
@@ -105,23 +106,66 @@ def _attempts(weight: float):
     return ((0, weight), (1, weight), (0, other))
 
 
-def plan_local(scene, method: str = "stacked", max_iter: int = 300, continuation: bool = True):
+class LocalPlan(NamedTuple):
+    """What :func:`plan_local` found: the status, the plan and its check.
+
+    ``iterations`` counts every iteration of every loop; ``goal`` and
+    ``violation`` are those of the last run (:class:`~.methods.Outcome`).
+    """
+
+    status: Status
+    lam: np.ndarray
+    basis: object
+    check: object
+    iterations: int
+    goal: float
+    violation: float
+
+
+class _Local(NamedTuple):
+    """One local planning task: the scene with its problem, constraints and loop settings."""
+
+    scene: object
+    basis: object
+    problem: object
+    constraints: Constraints
+    method: str
+    tol: float
+    max_iter: int
+    steps: int
+
+    def run(self, lam, weight=None, relax=0.0, **options) -> Outcome:
+        return iterate(
+            self.problem,
+            self.constraints,
+            lam,
+            self.method,
+            self.tol,
+            self.max_iter,
+            weight,
+            relax,
+            **options,
+        )
+
+    def verdict(self, lam):
+        return check(self.scene, self.basis, lam, self.steps)
+
+
+def plan_local(
+    scene, method: str = "stacked", max_iter: int = 300, continuation: bool = True
+) -> LocalPlan:
     """Plan ``scene`` with ``method`` (one of :data:`~endoik.apps.planning.methods.METHODS`).
 
     A first run works on the scene itself, from ``scene.starts`` initial
     guesses at once (:func:`initial_guesses`, one batched loop that stops when
     one of them reaches the goal).  If none gives a plan that passes the
     check, and ``continuation`` is on, the constraints are relaxed (bounds
-    widened, obstacles shrunk) and tightened stage by stage along
+    widened, obstacle margins reduced) and tightened stage by stage along
     :data:`RELAXATION`, each stage at most ``max_iter`` iterations; if that
     plan fails the check, the continuation is tried again from another
     guess and with another weight (:func:`_attempts`); the first plan that
     passes is kept.  A plan the checker finds ``infeasible`` (a corner cut
     between grid points) is refined once with more clearance (:data:`REFINE`).
-    ``iterations`` counts every iteration of every loop.
-
-    Returns ``(status, λ, basis, check, iterations, goal error, violation)``, the
-    status a :class:`~endoik.solving.status.Status`.
     """
     from ...common.errors import InputError
 
@@ -130,63 +174,73 @@ def plan_local(scene, method: str = "stacked", max_iter: int = 300, continuation
     steps = scene.steps or DEFAULT_STEPS
     starts = scene.starts or 1
     basis = make_basis(scene)
-    problem = make_problem(scene, basis)
-    cons = constraints_of(scene)
+    task = _Local(
+        scene,
+        basis,
+        make_problem(scene, basis),
+        constraints_of(scene),
+        method,
+        0.1 * scene.tol,
+        max_iter,
+        steps,
+    )
     guesses = initial_guesses(scene, basis, max(starts, 2))
-    tol = 0.1 * scene.tol
-    total = 0
-
-    def verdict(lam):
-        return check(scene, basis, lam, steps)
-
-    def finish(lam, code, goal, viol, weight):
-        """The check of one plan, refined once if it is infeasible."""
-        nonlocal total
-        result = verdict(lam)
-        if int(code) == REACHED and result.status == Status.INFEASIBLE:
-            lam2, code2, k, goal2, viol2 = iterate(
-                problem, cons, lam, method, tol, max_iter, weight, relax=REFINE
-            )
-            total += int(k)
-            result2 = verdict(lam2)
-            if result2.status == Status.CONVERGED:
-                return result2, lam2, code2, goal2, viol2
-        return result, lam, code, goal, viol
-
-    if starts == 1:
-        out = iterate(problem, cons, guesses[0], method, tol, max_iter)
-        total += int(out[2])
-        runs = [out]
-    else:
-        lams, codes, ks, goals, viols = iterate(
-            problem, cons, guesses[:starts], method, tol, max_iter, first=True
-        )
-        total += int(np.max(ks))
-        order = [j for j in range(starts) if codes[j] == REACHED] or [0]
-        runs = [(lams[j], codes[j], ks[j], goals[j], viols[j]) for j in order]
-    result = None
-    for lam, code, _, goal, viol in runs:
-        if int(code) != REACHED and continuation:
+    runs, total = _first_runs(task, guesses[:starts])
+    result, out = None, runs[0]
+    for out in runs:
+        if int(out.code) != REACHED and continuation:
             break  # not checked: the continuation follows
-        result, lam, code, goal, viol = finish(lam, code, goal, viol, cons.weight)
+        result, out, k = _checked(task, out, task.constraints.weight)
+        total += k
         if result.status == Status.CONVERGED:
             break
     if continuation and (result is None or result.status != Status.CONVERGED):
-        for guess, weight in _attempts(cons.weight):
-            lam = guesses[guess]
-            for relax in RELAXATION:
-                lam, code, k, goal, viol = iterate(
-                    problem, cons, lam, method, tol, max_iter, weight, relax=relax
-                )
-                total += int(k)
-            result, lam, code, goal, viol = finish(lam, code, goal, viol, weight)
-            if result.status == Status.CONVERGED:
-                break
+        result, out, k = _continued(task, guesses)
+        total += k
     if result is None:
-        result = verdict(lam)
-    code = int(code)
-    if code == REACHED or result.status == Status.CONVERGED:
-        status = result.status  # the checker found it feasible after all, or not
-    else:
-        status = Status(code)
-    return status, np.asarray(lam), basis, result, total, float(goal), float(viol)
+        result = task.verdict(out.lam)
+    code = int(out.code)
+    # a grid-feasible plan takes the checker's verdict; any other keeps the loop's status
+    status = result.status if code == REACHED or result.status == Status.CONVERGED else Status(code)
+    return LocalPlan(
+        status, np.asarray(out.lam), basis, result, total, float(out.goal), float(out.violation)
+    )
+
+
+def _first_runs(task: _Local, guesses) -> tuple[list[Outcome], int]:
+    """The runs on the scene itself: the one guess, or the batch in the order to check."""
+    if len(guesses) == 1:
+        out = task.run(guesses[0])
+        return [out], int(out.iterations)
+    batch = task.run(guesses, first=True)
+    order = [j for j in range(len(guesses)) if batch.code[j] == REACHED] or [0]
+    runs = [Outcome(*(x[j] for x in batch)) for j in order]
+    return runs, int(np.max(batch.iterations))
+
+
+def _checked(task: _Local, out: Outcome, weight) -> tuple[object, Outcome, int]:
+    """The check of one plan, refined once (:data:`REFINE`) if it is infeasible."""
+    result = task.verdict(out.lam)
+    if int(out.code) == REACHED and result.status == Status.INFEASIBLE:
+        refined = task.run(out.lam, weight, relax=REFINE)
+        again = task.verdict(refined.lam)
+        if again.status == Status.CONVERGED:
+            return again, refined, int(refined.iterations)
+        return result, out, int(refined.iterations)
+    return result, out, 0
+
+
+def _continued(task: _Local, guesses) -> tuple[object, Outcome, int]:
+    """The relaxation continuation of :func:`_attempts` in turn, until a plan passes."""
+    total = 0
+    for guess, weight in _attempts(task.constraints.weight):
+        lam = guesses[guess]
+        for relax in RELAXATION:
+            out = task.run(lam, weight, relax=relax)
+            lam = out.lam
+            total += int(out.iterations)
+        result, out, k = _checked(task, out, weight)
+        total += k
+        if result.status == Status.CONVERGED:
+            break
+    return result, out, total

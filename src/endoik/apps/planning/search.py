@@ -24,6 +24,7 @@ import heapq
 import math
 import time
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 import shapely
@@ -306,6 +307,94 @@ def _fill_blocked(d, resolution: float, rounds: int = 4):
     return d
 
 
+class _Node(NamedTuple):
+    """A search node: its pose, cost so far, parent index, gear (±1, 0 at the start),
+    steering fraction, the arc that reached it and its grid level (finer in tight spots)."""
+
+    pose: np.ndarray
+    g: float
+    parent: int
+    direction: int
+    fraction: float
+    arc: np.ndarray
+    level: int
+
+
+class _Space:
+    """What hybrid A* needs to know of a scene: the lattice, the heuristic and the moves."""
+
+    def __init__(self, goal, collider: Collider, box, curvature: float, S: SearchSettings):
+        self.S, self.goal, self.collider, self.curvature = S, goal, collider, curvature
+        self.rs = _ReedsShepp(1.0 / curvature)
+        self.lo, self.hi = np.asarray(box[0], dtype=float), np.asarray(box[1], dtype=float)
+        hgrid, self.origin = grid_distances(
+            collider, box, S.resolution, goal[:2], inscribed_radius(collider.body)
+        )
+        self.hgrid = _fill_blocked(hgrid, S.resolution)
+        self.shape = np.array(self.hgrid.shape) - 1
+        self.samples = max(2, int(math.ceil(S.step / (0.5 * S.resolution))))
+        fractions = np.asarray(S.steering, dtype=float)
+        self.dirs = np.repeat([1.0, -1.0], len(fractions))
+        self.fractions = np.tile(fractions, 2)
+        self.dth = 2 * math.pi / S.heading_bins
+
+    def h_grid(self, p) -> float:
+        """The grid's obstacle-aware distance to the goal (a lower bound of sorts)."""
+        cell = np.round((p[:2] - self.origin) / self.S.resolution).astype(int)
+        i, j = np.clip(cell, 0, self.shape)
+        return self.hgrid[i, j]
+
+    def key(self, p, level: int = 0) -> tuple:
+        """The lattice cell of pose ``p`` at ``level`` (each level halves the cells)."""
+        r, a = self.S.resolution / 2.0**level, self.dth / 2.0**level
+        return (
+            level,
+            int(math.floor((p[0] - self.lo[0]) / r)),
+            int(math.floor((p[1] - self.lo[1]) / r)),
+            int(round(p[2] / a)) % (self.S.heading_bins * 2**level),
+        )
+
+    def heuristic(self, p) -> float:
+        return self.S.heuristic_weight * max(self.rs.distance(p, self.goal), self.h_grid(p))
+
+    def shot(self, pose):
+        """A free Reeds–Shepp path from ``pose`` to the goal, or ``None``."""
+        return self.rs.shot(
+            pose, self.goal, 0.5 * self.S.resolution, self.collider, self.lo, self.hi
+        )
+
+    def children(self, node: _Node, index: int, closed) -> list[_Node]:
+        """The free moves from ``node``: each steering arc, both gears, shortened where blocked."""
+        S = self.S
+        found = _longest_free_steps(
+            node.pose,
+            self.dirs,
+            self.fractions * self.curvature,
+            S.step,
+            self.samples,
+            self.collider,
+            self.lo,
+            self.hi,
+            S.step / 2.0**S.short_steps,
+        )
+        out = []
+        for c, (step, arc) in found.items():
+            p, d, fr = arc[-1], self.dirs[c], self.fractions[c]
+            j = (
+                min(S.short_steps, int(math.floor(math.log2(S.step / step))))
+                if step < S.step
+                else 0
+            )
+            level = max(j, node.level) if j else max(0, node.level - 1)
+            if self.key(p, level) in closed:
+                continue
+            cost = step * (1.0 if d > 0 else S.reverse_cost)
+            cost += S.switch_cost if (node.direction != 0 and d != node.direction) else 0.0
+            cost += S.steer_cost * abs(fr) * step + S.steer_change_cost * abs(fr - node.fraction)
+            out.append(_Node(p, node.g + cost, index, int(d), float(fr), arc, level))
+        return out
+
+
 def hybrid_astar(
     start,
     goal,
@@ -323,47 +412,17 @@ def hybrid_astar(
     t0 = time.perf_counter()
     S = settings
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    rs = _ReedsShepp(1.0 / curvature)
-    lo, hi = np.asarray(box[0], dtype=float), np.asarray(box[1], dtype=float)
-    hgrid, origin = grid_distances(
-        collider, box, S.resolution, goal[:2], inscribed_radius(collider.body)
-    )
-    hgrid = _fill_blocked(hgrid, S.resolution)
-    shape = np.array(hgrid.shape) - 1
-
-    def h_grid(p):
-        i, j = np.clip(np.round((p[:2] - origin) / S.resolution).astype(int), 0, shape)
-        return hgrid[i, j]
-
-    if not np.isfinite(h_grid(start)):  # not even the relaxation connects them
+    space = _Space(goal, collider, box, curvature, S)
+    if not np.isfinite(space.h_grid(start)):  # not even the relaxation connects them
         return SearchOutcome(None, "no_path", 0, time.perf_counter() - t0)
-    samples = max(2, int(math.ceil(S.step / (0.5 * S.resolution))))
-    fractions = np.asarray(S.steering, dtype=float)
-    dirs = np.repeat([1.0, -1.0], len(fractions))
-    fr = np.tile(fractions, 2)
-    dth = 2 * math.pi / S.heading_bins
-
-    def key(p, level=0):
-        r, a = S.resolution / 2.0**level, dth / 2.0**level
-        return (
-            level,
-            int(math.floor((p[0] - lo[0]) / r)),
-            int(math.floor((p[1] - lo[1]) / r)),
-            int(round(p[2] / a)) % (S.heading_bins * 2**level),
-        )
-
-    def heuristic(p):
-        return S.heuristic_weight * max(rs.distance(p, goal), h_grid(p))
-
-    # node: pose, g, parent, direction, fraction, arc samples, level
-    nodes = [(start, 0.0, -1, 0, 0.0, start[None], 0)]
-    heap = [(heuristic(start), 0, 0)]
+    nodes = [_Node(start, 0.0, -1, 0, 0.0, start[None], 0)]
+    heap = [(space.heuristic(start), 0, 0)]
     closed = set()
     pops = 0
     while heap:
         f, _, i = heapq.heappop(heap)
-        pose, g, _, d0, f0, _, lev = nodes[i]
-        k = key(pose, lev)
+        node = nodes[i]
+        k = space.key(node.pose, node.level)
         if k in closed:
             continue
         closed.add(k)
@@ -372,38 +431,16 @@ def hybrid_astar(
             return SearchOutcome(None, "time_limit", pops, time.perf_counter() - t0)
         if pops > S.max_nodes:
             return SearchOutcome(None, "node_limit", pops, time.perf_counter() - t0)
-        h = (f - g) / S.heuristic_weight
+        h = (f - node.g) / S.heuristic_weight  # shots often near the goal, rarely far away
         if h < 4.0 / curvature or pops % max(1, int(h / S.step / 2)) == 0:
-            shot = rs.shot(pose, goal, 0.5 * S.resolution, collider, lo, hi)
+            shot = space.shot(node.pose)
             if shot is not None:
                 return _finish(nodes, i, shot, pops, t0, goal)
-        found = _longest_free_steps(
-            pose,
-            dirs,
-            fr * curvature,
-            S.step,
-            samples,
-            collider,
-            lo,
-            hi,
-            S.step / 2.0**S.short_steps,
-        )
-        for c, (step, arc) in found.items():
-            p = arc[-1]
-            j = (
-                min(S.short_steps, int(math.floor(math.log2(S.step / step))))
-                if step < S.step
-                else 0
+        for child in space.children(node, i, closed):
+            nodes.append(child)
+            heapq.heappush(
+                heap, (child.g + space.heuristic(child.pose), len(nodes) - 1, len(nodes) - 1)
             )
-            level = max(j, lev) if j else max(0, lev - 1)
-            if key(p, level) in closed:
-                continue
-            cost = step * (1.0 if dirs[c] > 0 else S.reverse_cost)
-            cost += S.switch_cost if (d0 != 0 and dirs[c] != d0) else 0.0
-            cost += S.steer_cost * abs(fr[c]) * step + S.steer_change_cost * abs(fr[c] - f0)
-            g2 = g + cost
-            nodes.append((p, g2, i, int(dirs[c]), float(fr[c]), arc, level))
-            heapq.heappush(heap, (g2 + heuristic(p), len(nodes) - 1, len(nodes) - 1))
     return SearchOutcome(None, "exhausted", pops, time.perf_counter() - t0)
 
 
@@ -490,12 +527,12 @@ def _finish(nodes, i, shot, pops, t0, goal) -> SearchOutcome:
     chain = []
     while i >= 0:
         chain.append(nodes[i])
-        i = nodes[i][2]
+        i = nodes[i].parent
     chain.reverse()
-    poses, dirs, curv = [chain[0][0][None]], [], []
-    for _, _, _, d, _, samples, _ in chain[1:]:
-        prev = poses[-1][-1]
-        pts = samples
+    poses, dirs, curv = [chain[0].pose[None]], [], []
+    for node in chain[1:]:
+        prev, d = poses[-1][-1], node.direction
+        pts = node.arc
         dth = np.diff(np.concatenate([[prev[2]], pts[:, 2]]))
         kappa = dth / (
             d

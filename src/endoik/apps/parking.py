@@ -28,9 +28,9 @@ from ..common.validate import positive
 from ..inverses.right import Pseudoinverse
 from ..model.bases import FourierBasis
 from ..model.integrators import RK4
+from ..robots.car import CAR_HARMONICS, CAR_LAM0, car
 from ..solving.problem import Problem
 from ..solving.solver import JacobianIK, solve
-from .car import CAR_HARMONICS, CAR_LAM0, car
 
 
 @dataclass(frozen=True)

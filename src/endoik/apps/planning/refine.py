@@ -1,0 +1,237 @@
+"""The refinement of a front-end seed: the constrained iteration to the exact goal, the
+timing, the independent check and the repairs of a plan that cuts a corner."""
+
+from __future__ import annotations
+
+import functools
+import time
+from dataclasses import replace
+from typing import NamedTuple
+
+import jax
+import numpy as np
+
+from ...solving.status import Status
+from .checker import check
+from .methods import MAX_ITERATIONS, REACHED
+from .plans import Plan
+from .seeding import Seed
+
+CONVERGED_MESSAGE = (
+    "converged: the independent check re-integrated the plan; it reaches the goal within the "
+    "tolerance, holds every bound, and its footprint meets no obstacle, at the samples or "
+    "between them"
+)
+
+TRACKING = (1.0, 0.03, 0.0)
+"""Weights of the path's rows in the refinement's stages: fitted to the path, then free."""
+
+REFINE = -0.02
+"""Relaxation of the last repair of a plan that the check finds infeasible (a corner that
+cuts an obstacle between two grid points): 2 cm more clearance and bounds tightened by
+1 % of their half-width.  The first repair keeps the scene's bounds and also holds the
+states between grid points (:attr:`Constraints.between_points`): a steering angle at its
+bound in a tight slot may swing past it between two of them."""
+
+FIT_TOL = 1e-3
+"""A stage that follows the path ends when a step lowers its cost by less than this fraction."""
+
+CHUNK = 25
+"""Iterations between two looks at the clock (a stage runs in chunks until its limit)."""
+
+
+class _Task(NamedTuple):
+    """The refinement of one seed: the scene, its problem and constraints, and the clock."""
+
+    scene: object
+    settings: object
+    seed: Seed
+    problem: object
+    constraints: object
+    scalable: dict
+    near: tuple
+    tol: float
+    deadline: float
+
+    def late(self) -> bool:
+        return time.perf_counter() > self.deadline
+
+
+class _Timed(NamedTuple):
+    """A plan retimed onto its final basis, and its independent check."""
+
+    basis: object
+    lam: np.ndarray
+    check: object
+
+
+def refine(scene, settings, seed: Seed, deadline: float) -> tuple[Plan, int]:
+    """Refine ``seed`` to the exact goal within the constraints, retime it, check it.
+
+    Returns the plan and the iterations run.  The stages of :data:`TRACKING` take the
+    seed to the goal; a plan the check finds ``infeasible`` is run on the scene's
+    ``T`` (:func:`_at_horizon`), then repaired (:func:`_repaired`).
+    """
+    task = _task(scene, settings, seed, deadline)
+    lam, code, total = _to_goal(task)
+    if code != REACHED:
+        status = Status(code)
+        result = check(scene, seed.basis, lam, seed.steps)
+        plan = Plan(status, status.message, scene, settings.method, lam, seed.basis, total, result)
+        return plan, total
+    timed = _retime_and_check(task, lam)
+    if timed.check.status == Status.INFEASIBLE and scene.T is not None and not task.late():
+        other, k = _at_horizon(task, lam)
+        total += k
+        timed = timed if other is None else other
+    timed, k = _repaired(task, lam, timed)
+    total += k
+    status = timed.check.status
+    if status == Status.CONVERGED:
+        message = CONVERGED_MESSAGE
+    elif timed.check.worst is None:
+        message = status.message
+    else:
+        message = f"{status.message}: {timed.check.worst}"
+    plan = Plan(status, message, scene, settings.method, timed.lam, timed.basis, total, timed.check)
+    return plan, total
+
+
+def _task(scene, settings, seed: Seed, deadline: float) -> _Task:
+    """The constraints the refinement keeps: the bounds that timing cannot meet (the others
+    are met by :mod:`~.timing`) and the obstacles near the seed's path."""
+    from .local import constraints_of, make_problem
+    from .timing import scalable_bounds
+
+    scalable = scalable_bounds(scene.vehicle, scene.bounds)
+    keep = [k for k in scene.bounds if k not in scalable]
+    near = nearby_obstacles(scene, seed.reference)
+    cons = replace(constraints_of(scene, settings.weight, names=keep), obstacles=near)
+    problem = make_problem(scene, seed.basis, seed.steps, seed.goal)
+    return _Task(scene, settings, seed, problem, cons, scalable, near, 0.1 * scene.tol, deadline)
+
+
+def _stage(task: _Task, lam, problem=None, constraints=None, **options) -> tuple:
+    """One refinement stage, :data:`CHUNK` iterations at a time while the time lasts:
+    ``(λ, code, iterations)``."""
+    from .methods import iterate
+
+    problem = task.problem if problem is None else problem
+    constraints = task.constraints if constraints is None else constraints
+    limit, method, done = task.settings.max_iter, task.settings.method, 0
+    while True:
+        out = iterate(
+            problem, constraints, lam, method, task.tol, min(CHUNK, limit - done), **options
+        )
+        lam, code, done = out.lam, int(out.code), done + int(out.iterations)
+        if code != MAX_ITERATIONS or done >= limit or task.late():
+            return lam, code, done
+
+
+def _to_goal(task: _Task) -> tuple:
+    """The stages of :data:`TRACKING`: near the seed's path, then free."""
+    lam, total, code = task.seed.lam, 0, None
+    for track in TRACKING:
+        lam, code, k = _stage(
+            task,
+            lam,
+            reference=task.seed.reference,
+            track=track,
+            ftol=FIT_TOL if track else 0.0,
+        )
+        total += k
+        if code == REACHED or task.late():
+            break
+    return lam, code, total
+
+
+def _repaired(task: _Task, lam, timed: _Timed) -> tuple[_Timed, int]:
+    """An ``infeasible`` plan refined again: first with the states held between grid
+    points too, then with :data:`REFINE` more clearance; the first that passes is kept."""
+    total = 0
+    fine = replace(task.constraints, between_points=True)
+    for repair, relax in ((fine, 0.0), (task.constraints, REFINE)):
+        if timed.check.status != Status.INFEASIBLE or task.late():
+            break
+        lam2, code, k = _stage(task, lam, constraints=repair, relax=relax)
+        total += k
+        if code == REACHED:
+            other = _retime_and_check(task, lam2)
+            if other.check.status == Status.CONVERGED:
+                timed = other
+    return timed, total
+
+
+def _at_horizon(task: _Task, lam) -> tuple[_Timed | None, int]:
+    """The plan run uniformly on the scene's ``T`` (the joints stay on the grid) and refined
+    there with every bound, speeds and accelerations included; ``None`` when the
+    refinement does not reach.  The obstacles are those the refinement keeps."""
+    from .local import constraints_of, make_problem
+
+    scene, seed = task.scene, task.seed
+    alpha = np.full(len(seed.basis.durations), seed.basis.T / scene.T)
+    basis = seed.basis.scaled(alpha)
+    lam = seed.basis.scale_coefficients(lam, alpha)
+    problem = make_problem(scene, basis, seed.steps, seed.goal)
+    cons = replace(constraints_of(scene, task.settings.weight), obstacles=task.near)
+    lam, code, k = _stage(task, lam, problem=problem, constraints=cons)
+    if code != REACHED:
+        return None, k
+    return _Timed(basis, lam, check(scene, basis, lam, seed.steps)), k
+
+
+NEAR = 2.0
+"""Obstacles farther than this (metres, or half the body's length if more) from every
+footprint along the seed's path are left out of the refinement (the check sees them all)."""
+
+
+def nearby_obstacles(scene, reference) -> tuple:
+    """The obstacles the refinement needs: those near the footprints along ``reference``."""
+    import shapely
+
+    from .checker import body_polygons
+    from .geometry import Circle, HalfPlane
+
+    step = max(1, len(reference) // 200)
+    shapes = [
+        p if not isinstance(p, tuple) else shapely.Point(p[0]).buffer(p[1])
+        for q in reference[::step]
+        for p in body_polygons(scene.vehicle, q)
+    ]
+    swept = shapely.union_all(shapes)
+    body = scene.vehicle.bodies[0]
+    reach = max(NEAR, 0.5 * getattr(body, "length", 0.0))
+    out = []
+    for o in scene.obstacles:
+        if isinstance(o, HalfPlane):
+            out.append(o)
+            continue
+        shape = (
+            shapely.Point(o.center).buffer(o.radius)
+            if isinstance(o, Circle)
+            else shapely.Polygon(o.points)
+        )
+        if swept.distance(shape) < reach:
+            out.append(o)
+    return tuple(out)
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1, 2))
+def _trajectory(integrator, system, basis, q0, lam):
+    return integrator.trajectory(system, basis, q0, lam)
+
+
+def _retime_and_check(task: _Task, lam) -> _Timed:
+    """The plan run as fast as its bounds allow (or slowed to ``T``), and checked."""
+    from .timing import retime, shortest_factors
+
+    scene, seed, problem = task.scene, task.seed, task.problem
+    t, q, _ = _trajectory(problem.integrator, problem.system, seed.basis, problem.q0, lam)
+    t, q = np.asarray(t), np.asarray(q)
+
+    def q_of_t(s):
+        return np.stack([np.interp(s, t, q[:, i]) for i in range(q.shape[1])], axis=1)
+
+    alpha = shortest_factors(scene.vehicle, seed.basis, q_of_t, lam, task.scalable)
+    basis, lam_t = retime(seed.basis, lam, alpha, scene.T)
+    return _Timed(basis, lam_t, check(scene, basis, lam_t, seed.steps))
