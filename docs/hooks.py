@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 REPORTS = {
     "perturbed": ("benchmarks/perturbed/plan_results.json", "perturbed_report"),
     "startup": ("benchmarks/startup_results.json", "startup_report"),
+    "startup-cache": ("benchmarks/startup_results.json", "startup_report:render_cache"),
     "peers": ("benchmarks/results.json", "peers_report"),
     "throughput": ("benchmarks/results.json", "peers_report:render_throughput"),
     "targets": ("benchmarks/results.json", "peers_report:render_targets"),

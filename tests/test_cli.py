@@ -341,3 +341,18 @@ def test_commands_that_compute_nothing_do_not_import_jax(args):
         [sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=60
     )
     assert done.stdout.strip().splitlines()[-1] == "[]", done.stdout + done.stderr
+
+
+def test_the_documented_solve_defaults_are_the_library_s():
+    """The defaults the guide's option table names are those ``endoik solve`` takes."""
+    from pathlib import Path
+
+    from endoik.apps.solve_task import library_defaults
+
+    d = library_defaults()
+    page = (Path(__file__).resolve().parents[1] / "docs" / "guides" / "cli.md").read_text()
+    row = next(line for line in page.splitlines() if line.startswith("| `--gamma`, `--eps`"))
+    documented = [float(v) for v in row.rstrip(" |").rsplit(":", 1)[1].split(",")]
+    assert documented == [d["gamma"], d["eps"], d["tol"], d["max_iter"]]
+    steps = next(line for line in page.splitlines() if line.startswith("| `--steps` |"))
+    assert float(steps.rstrip(" |").rsplit(":", 1)[1]) == d["steps"]

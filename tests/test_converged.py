@@ -20,7 +20,7 @@ import endoik as ek
 from endoik.cli import main
 from endoik.paper.experiment import PAPER_LAM0, paper_problem, paper_solver
 from endoik.robots import registry
-from endoik.solving.solver import continuous_error_bound
+from endoik.solving.loop import continuous_error_bound
 
 
 def continuous_endpoint(system, basis, q0, lam):

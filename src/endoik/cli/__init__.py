@@ -18,7 +18,7 @@ import typer
 
 from ..common.version import __version__
 
-COMMAND_MODULES = ("paper", "solve", "reproduce", "compare", "track", "atlas", "plan")
+COMMAND_MODULES = ("paper", "solve", "systems", "reproduce", "compare", "track", "atlas", "plan")
 
 
 def _version(value: bool):

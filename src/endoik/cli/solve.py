@@ -1,4 +1,4 @@
-"""``endoik solve`` (one point-to-point problem) and ``endoik systems`` (the built-ins).
+"""``endoik solve``: one point-to-point problem.
 
 The work is :func:`endoik.apps.solve_task.run_solve`; every option not given
 takes the robot's default (basis, ``λ0``, inverse) or the solver's.  Exit code 0
@@ -21,9 +21,8 @@ _INVERSE_HELP = (
 
 
 def register(app) -> None:
-    """Add ``solve`` and ``systems`` to the app."""
+    """Add ``solve`` to the app."""
     app.command("solve")(solve_command)
-    app.command("systems")(systems_command)
 
 
 def solve_command(
@@ -147,74 +146,6 @@ def _drawn_motion(run):
         target=target_user,
         title=f"{entry.name}: {sol.status.label}, {int(sol.iterations)} iterations",
     )
-
-
-def systems_command(
-    json_out: bool = typer.Option(False, "--json", help="Print a JSON array."),
-):
-    """List the built-in systems with their state, input and output dimensions."""
-    from .common import print_json
-
-    rows = _system_rows()
-    if json_out:
-        print_json(rows)
-        return
-    _print_systems_table(rows)
-
-
-def _system_rows() -> list[dict]:
-    """One row per built-in system: its dimensions, names and defaults."""
-    from ..robots import registry
-
-    rows = []
-    for name in registry.available():
-        entry = registry.get_entry(name)
-        sys_ = entry.system
-        rows.append(
-            dict(
-                name=name,
-                states=len(entry.state_names),
-                inputs=sys_.n_inputs,
-                outputs=len(entry.output_names),
-                state_names=list(entry.state_names),
-                input_names=list(sys_.input_names),
-                harmonics=list(registry.default_harmonics(sys_)),
-                inverse=entry.default_inverse,
-                summary=registry.SUMMARIES.get(name, entry.description),
-                description=entry.description,
-            )
-        )
-    return rows
-
-
-def _print_systems_table(rows: list[dict]) -> None:
-    """The built-in systems as a table on stdout."""
-    from rich import box
-    from rich.console import Console
-    from rich.table import Table
-
-    table = Table(
-        title="Built-in systems (chained-N and car-trailers-N take any N)",
-        box=box.SIMPLE_HEAD,
-        padding=(0, 1),
-        caption="n states, m inputs, r outputs (task-space dimension)",
-    )
-    table.add_column("name", no_wrap=True)
-    for col in ("n", "m", "r"):
-        table.add_column(col, justify="right")
-    for col in ("basis", "inverse", "system"):
-        table.add_column(col)
-    for r in rows:
-        table.add_row(
-            r["name"],
-            str(r["states"]),
-            str(r["inputs"]),
-            str(r["outputs"]),
-            ",".join(map(str, r["harmonics"])),
-            r["inverse"],
-            r["summary"],
-        )
-    Console().print(table)
 
 
 def _with_status(show: bool, text: str, fn):

@@ -15,12 +15,13 @@ _SETTINGS = (
 def setup_compilation_cache() -> None:
     """Let repeated command-line runs reuse compiled XLA programs.
 
-    The cache lives in ``$ENDOIK_CACHE_DIR`` (default ``~/.cache/endoik/jax``);
-    ``ENDOIK_CACHE_DIR=off`` disables it.  Before JAX is imported the settings
+    The cache lives in ``$ENDOIK_CACHE_DIR`` (default: ``endoik/jax`` in the user's
+    cache folder, ``$XDG_CACHE_HOME`` or ``~/.cache``); ``ENDOIK_CACHE_DIR=off``
+    disables it (the test suite and CI do).  Before JAX is imported the settings
     go into JAX's environment variables, so that a command that computes
     nothing (``--help``, a refused argument) never imports JAX.
     """
-    where = os.environ.get("ENDOIK_CACHE_DIR", str(Path.home() / ".cache" / "endoik" / "jax"))
+    where = os.environ.get("ENDOIK_CACHE_DIR", "").strip() or str(default_cache_dir())
     if where.lower() == "off":
         return
     try:
@@ -35,3 +36,9 @@ def setup_compilation_cache() -> None:
     else:
         for name, value in settings:
             os.environ[name.upper()] = str(value)
+
+
+def default_cache_dir() -> Path:
+    """``endoik/jax`` in the user's cache folder (``$XDG_CACHE_HOME``, else ``~/.cache``)."""
+    base = os.environ.get("XDG_CACHE_HOME", "").strip()
+    return (Path(base) if base else Path.home() / ".cache") / "endoik" / "jax"

@@ -24,19 +24,18 @@ row per state, one entry per input); ``k(q)`` is optional (default
     inverse = "extended"             # or "pseudo", "damped"
 
 Entries are SymPy expressions in the state names and parameters (``^`` is a
-power), using the functions in :data:`FUNCTIONS` and the constants ``pi`` and
-``E``; they are compiled to JAX with :func:`sympy.lambdify`.  Only those
-names are accepted, so a system file cannot run code.
+power), using the functions in :data:`~endoik.robots.expressions.FUNCTIONS`
+and the constants ``pi`` and ``E``; they are compiled to JAX with
+:func:`sympy.lambdify`.  Only those names are accepted, so a system file
+cannot run code.
 
-**Bounds.**  Each entry is checked on its syntax tree before SymPy sees it:
-at most :data:`MAX_EXPRESSION_CHARS` characters; every part made of numbers
-alone (``9**9**9**9``, ``9^9^9^9``) is evaluated in floating point first and
-must be finite with magnitude at most :data:`MAX_CONSTANT`; every exponent
-that is a number has magnitude at most :data:`MAX_EXPONENT`.  So no entry
-makes SymPy compute a huge exact integer.
+**Bounds.**  Each entry is checked on its syntax tree before SymPy sees it
+(:mod:`~endoik.robots.expressions`): its length, every part made of numbers
+alone and every exponent that is a number are bounded, so no entry makes SymPy
+compute a huge exact integer.
 
 **Time limit.**  A file (TOML or Python) must load within
-:data:`LOAD_TIME_LIMIT` seconds (``$ENDOIK_LOAD_TIME_LIMIT`` overrides it);
+:data:`~endoik.robots.loading.LOAD_TIME_LIMIT` seconds (``$ENDOIK_LOAD_TIME_LIMIT`` overrides it);
 a file that takes longer, and a Python file that raises, calls
 ``sys.exit`` or never returns, is reported as an
 :class:`~endoik.common.errors.InputError` naming the file.  The loading runs in a
@@ -53,42 +52,23 @@ Every mistake raises :class:`~endoik.common.errors.InputError` (or its subclass
 
 from __future__ import annotations
 
-import ast
-import ctypes
-import io
 import keyword
 import math
-import os
-import threading
-import tokenize
 from pathlib import Path
 
-from ..common.errors import EndoikError, InputError, SystemDefinitionError
+from ..common.errors import InputError, SystemDefinitionError
+from .expressions import CONSTANTS, FUNCTIONS, compiled_matrix, compiled_vector, expression
+from .loading import load_python, time_limit, within_time_limit
 
 SUFFIXES = (".toml", ".py")
 
-FUNCTIONS = (
-    "sin cos tan sec csc cot asin acos atan atan2 sinh cosh tanh asinh acosh atanh "
-    "exp log sqrt Abs sign Min Max"
-).split()
-"""The functions a TOML expression may call."""
-
-CONSTANTS = ("pi", "E")
-
-MAX_EXPRESSION_CHARS = 10_000
-"""Longest entry of a TOML system file, in characters."""
-
-MAX_CONSTANT = 1e300
-"""Largest magnitude of a number, or of a part of an entry made of numbers alone."""
-
-MAX_EXPONENT = 1000
-"""Largest magnitude of an exponent that is a number."""
-
-LOAD_TIME_LIMIT = 30.0
-"""Seconds a system file may take to load (``$ENDOIK_LOAD_TIME_LIMIT`` overrides)."""
 
 _KEYS = {"name", "description", "states", "inputs", "G", "k", "output_names", "parameters"}
+
+
 _KEYS |= {"defaults"}
+
+
 _DEFAULT_KEYS = {"harmonics", "lam0", "inverse"}
 
 
@@ -116,60 +96,6 @@ def load(path, argument: str = "system"):
     else:
         raise InputError(argument, "a system file ending in .toml or .py", f"{str(path)!r}")
     return within_time_limit(lambda: loader(path), path.name, time_limit())
-
-
-def time_limit() -> float:
-    """:data:`LOAD_TIME_LIMIT`, or ``$ENDOIK_LOAD_TIME_LIMIT`` when set."""
-    text = os.environ.get("ENDOIK_LOAD_TIME_LIMIT", "").strip()
-    if not text:
-        return LOAD_TIME_LIMIT
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not (math.isfinite(value) and value > 0):
-        raise InputError("ENDOIK_LOAD_TIME_LIMIT", "a number of seconds > 0", repr(text))
-    return value
-
-
-class _LoadTimeout(BaseException):
-    """Raised inside a loading thread that ran past its time limit (not an ``Exception``)."""
-
-
-def within_time_limit(fn, where: str, seconds: float):
-    """Run ``fn()`` in a thread; its result, its exception, or InputError after ``seconds``.
-
-    A thread still running at the limit is asked to stop (an asynchronous
-    exception, honoured by Python code) and left behind as a daemon.
-    """
-    box = {}
-
-    def run():
-        try:
-            box["value"] = fn()
-        except _LoadTimeout:
-            pass
-        except BaseException as exc:  # handed to the caller
-            box["error"] = exc
-
-    worker = threading.Thread(target=run, name=f"loading {where}", daemon=True)
-    worker.start()
-    worker.join(seconds)
-    if worker.is_alive():
-        ctypes.pythonapi.PyThreadState_SetAsyncExc(
-            ctypes.c_ulong(worker.ident), ctypes.py_object(_LoadTimeout)
-        )
-        raise InputError(
-            where,
-            f"a system file that loads within {seconds:g} s",
-            f"still loading after {seconds:g} s",
-        )
-    if "error" in box:
-        raise box["error"]
-    return box["value"]
-
-
-# -- TOML ---------------------------------------------------------------------------
 
 
 def load_toml(path):
@@ -204,8 +130,8 @@ def system_from_dict(data: dict, where: str = "system", default_name: str = "sys
     output_names = _output_names(data, where, states, k_exprs)
 
     args = [symbols[s] for s in states]
-    G = _compiled_matrix(g_exprs, args)
-    k = None if k_exprs is None else _compiled_vector(k_exprs, args)
+    G = compiled_matrix(g_exprs, args)
+    k = None if k_exprs is None else compiled_vector(k_exprs, args)
     harmonics, lam0, extras = _defaults(data, where, len(inputs))
     return ControlSystem.from_functions(
         G,
@@ -246,7 +172,7 @@ def _entry_parser(symbols, params, states, inputs):
     """``parse(entry, where)``: one entry of ``G`` or ``k`` as a SymPy expression."""
 
     def parse(entry, where):
-        return _expression(entry, where, symbols, params, states, inputs)
+        return expression(entry, where, symbols, params, states, inputs)
 
     return parse
 
@@ -288,36 +214,6 @@ def _output_names(data: dict, where: str, states, k_exprs):
     elif k_exprs is None:
         output_names = states
     return output_names
-
-
-def _compiled_matrix(exprs, args):
-    """``G(q)``: the matrix of expressions compiled to a JAX function of the state."""
-    import jax.numpy as jnp
-
-    n = len(args)
-    g_funcs = [[_compile(e, args) for e in row] for row in exprs]
-
-    def G(q):
-        parts = [q[i] for i in range(n)]
-        return jnp.stack(
-            [jnp.stack([_as_float(f(*parts), q) for f in row]) for row in g_funcs], axis=0
-        )
-
-    return G
-
-
-def _compiled_vector(exprs, args):
-    """``k(q)``: the list of expressions compiled to a JAX function of the state."""
-    import jax.numpy as jnp
-
-    n = len(args)
-    k_funcs = [_compile(e, args) for e in exprs]
-
-    def k(q):
-        parts = [q[i] for i in range(n)]
-        return jnp.stack([_as_float(f(*parts), q) for f in k_funcs])
-
-    return k
 
 
 def _defaults(data: dict, where: str, m: int):
@@ -415,265 +311,3 @@ def _int_list(value, where, length):
     ):
         raise InputError(where, f"{length} integers >= 0 (harmonics per input)", repr(value))
     return tuple(value)
-
-
-def _expression(entry, where, symbols, params, states, inputs=()):
-    """Parse one entry: a number or a string in the allowed names only."""
-    import sympy as sp
-
-    if isinstance(entry, bool):
-        raise InputError(where, "a number or an expression string", repr(entry))
-    if isinstance(entry, int | float):
-        if not math.isfinite(entry):
-            raise InputError(where, "a finite number", repr(entry))
-        return sp.Float(entry)
-    if not isinstance(entry, str) or not entry.strip():
-        raise InputError(where, "a number or an expression string", repr(entry))
-    text = entry.strip()
-    allowed = ", ".join(states + tuple(params))
-    if len(text) > MAX_EXPRESSION_CHARS:
-        raise InputError(
-            where, f"an expression of at most {MAX_EXPRESSION_CHARS} characters", len(text)
-        )
-    _check_tokens(text, where, symbols, params, inputs, allowed)
-    _check_bounds(text, where)
-    return _sympy_expression(text, where, symbols, params, allowed)
-
-
-def _check_tokens(text, where, symbols, params, inputs, allowed: str) -> None:
-    """Refuse unknown functions and names, the inputs, and anything but arithmetic."""
-    try:
-        tokens = list(tokenize.generate_tokens(io.StringIO(text).readline))
-    except (tokenize.TokenError, IndentationError, SyntaxError) as exc:
-        raise InputError(where, "an expression that parses", f"{text!r} ({exc})") from None
-    for pos, tok in enumerate(tokens):
-        if tok.type == tokenize.NAME:
-            following = tokens[pos + 1].string if pos + 1 < len(tokens) else ""
-            if following == "(":
-                if tok.string not in FUNCTIONS:
-                    raise InputError(
-                        where,
-                        f"functions among {', '.join(FUNCTIONS)}",
-                        f"unknown function {tok.string!r} in {text!r}",
-                    )
-            elif tok.string not in symbols and tok.string not in params:
-                _check_name(tok.string, text, where, inputs, allowed)
-        elif tok.type == tokenize.OP and tok.string in (".", "[", "]", "{", "}", ":", ";", "="):
-            raise InputError(where, "an arithmetic expression", f"{text!r}")
-        elif tok.type == tokenize.ERRORTOKEN and tok.string.strip():
-            raise InputError(where, "an expression that parses", f"{text!r}")
-
-
-def _check_name(name: str, text: str, where, inputs, allowed: str) -> None:
-    """Refuse a name that is neither a state, a parameter nor a constant."""
-    if name in inputs:
-        raise InputError(
-            where,
-            f"an expression in the states and parameters ({allowed}); "
-            "G(q) and k(q) do not depend on the inputs",
-            f"the input {name!r} in {text!r}",
-        )
-    if name not in CONSTANTS:
-        raise InputError(
-            where,
-            f"an expression in the states and parameters ({allowed})",
-            f"unknown symbol {name!r} in {text!r}",
-        )
-
-
-def _sympy_expression(text: str, where, symbols, params, allowed: str):
-    """Parse checked ``text`` with SymPy (``^`` a power); refuse complex or infinite results."""
-    import sympy as sp
-    from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
-
-    namespace = {f: getattr(sp, f) for f in FUNCTIONS}
-    namespace.update(pi=sp.pi, E=sp.E, Integer=sp.Integer, Float=sp.Float)
-    namespace.update(Rational=sp.Rational, Symbol=sp.Symbol)
-    local = dict(symbols)
-    local.update({k: sp.Float(v) for k, v in params.items()})
-    try:
-        expr = parse_expr(
-            text,
-            local_dict=local,
-            global_dict=namespace,
-            transformations=standard_transformations + (convert_xor,),
-        )
-    except Exception as exc:  # SymPy raises many kinds for malformed text
-        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(where, "an expression that parses", f"{text!r} ({message})") from None
-    if not isinstance(expr, sp.Expr):
-        raise InputError(where, "an arithmetic expression", f"{text!r}")
-    if expr.has(sp.I, sp.zoo, sp.oo, sp.nan, -sp.oo):
-        raise InputError(where, "a real, finite expression", f"{text!r}")
-    extra = expr.free_symbols - set(symbols.values())
-    if extra:
-        raise InputError(where, f"an expression in ({allowed})", f"unknown symbol {extra.pop()}")
-    return expr
-
-
-def _check_bounds(text: str, where: str) -> None:
-    """Refuse an entry whose numbers alone would make SymPy build a huge number.
-
-    Walks the Python syntax tree of ``text`` (``^`` read as ``**``): only
-    numbers, names, ``+ - * / **`` and calls; every sub-expression made of
-    numbers alone is evaluated in floating point and must be finite with
-    ``|value| <= MAX_CONSTANT``; a numeric exponent must satisfy
-    ``|k| <= MAX_EXPONENT``.
-    """
-    try:
-        tree = ast.parse(text.replace("^", "**"), mode="eval")
-        _bounded_value(tree.body, where, text)
-    except SyntaxError as exc:
-        raise InputError(where, "an expression that parses", f"{text!r} ({exc.msg})") from None
-    except (RecursionError, MemoryError):
-        raise InputError(where, "an expression nested less deeply", f"{text[:60]!r}…") from None
-
-
-_BINARY = {
-    ast.Add: lambda a, b: a + b,
-    ast.Sub: lambda a, b: a - b,
-    ast.Mult: lambda a, b: a * b,
-    ast.Div: lambda a, b: a / b,
-    ast.Pow: lambda a, b: a**b,
-}
-
-
-def _bounded_value(node, where: str, text: str) -> float | None:
-    """The float value of a numbers-only ``node``; ``None`` when it involves a name."""
-    if isinstance(node, ast.Constant):
-        if isinstance(node.value, bool) or not isinstance(node.value, int | float):
-            raise InputError(where, "an arithmetic expression", f"{text!r}")
-        return _checked(node.value, where, text)
-    if isinstance(node, ast.Name):
-        return None
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.UAdd | ast.USub):
-        value = _bounded_value(node.operand, where, text)
-        return None if value is None else (-value if isinstance(node.op, ast.USub) else value)
-    if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-        left = _bounded_value(node.left, where, text)
-        right = _bounded_value(node.right, where, text)
-        if isinstance(node.op, ast.Pow) and right is not None and abs(right) > MAX_EXPONENT:
-            raise InputError(
-                where, f"numeric exponents of magnitude at most {MAX_EXPONENT}", f"{text!r}"
-            )
-        if left is None or right is None:
-            return None
-        try:
-            value = _BINARY[type(node.op)](left, right)
-        except ZeroDivisionError:
-            raise InputError(
-                where, "a finite expression (no division by zero)", f"{text!r}"
-            ) from None
-        except OverflowError:
-            value = math.inf
-        if isinstance(value, complex):
-            return None  # SymPy decides (and a complex entry is refused after parsing)
-        return _checked(value, where, text)
-    if isinstance(node, ast.Call):
-        if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS or node.keywords:
-            raise InputError(where, f"functions among {', '.join(FUNCTIONS)}", f"{text!r}")
-        for arg in node.args:
-            _bounded_value(arg, where, text)
-        return None
-    raise InputError(where, "an arithmetic expression (numbers, names, + - * / ^)", f"{text!r}")
-
-
-def _checked(value, where: str, text: str) -> float:
-    try:
-        value = float(value)
-    except OverflowError:
-        value = math.inf
-    if not (math.isfinite(value) and abs(value) <= MAX_CONSTANT):
-        raise InputError(
-            where,
-            f"numbers (and parts made of numbers alone) of magnitude at most {MAX_CONSTANT:g}",
-            f"{text!r}",
-        )
-    return value
-
-
-def _compile(expr, args):
-    import sympy as sp
-
-    return sp.lambdify(args, expr, modules="jax")
-
-
-def _as_float(value, q):
-    import jax.numpy as jnp
-
-    return jnp.asarray(value, dtype=q.dtype)
-
-
-# -- Python -------------------------------------------------------------------------
-
-
-def load_python(path):
-    """Import a Python file and return its module-level ``system``."""
-    import importlib.util
-    import sys
-
-    from ..model.systems import ControlSystem
-
-    path = Path(path).resolve()
-    where = path.name
-    module_name = f"endoik_user_system_{abs(hash(str(path)))}"
-    spec = importlib.util.spec_from_file_location(module_name, path)
-    if spec is None or spec.loader is None:
-        raise InputError(where, "an importable Python file", str(path))
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[module_name] = module
-    try:
-        spec.loader.exec_module(module)
-    except InputError as exc:
-        raise type(exc)(f"{where}: {exc.argument}", exc.expected, exc.got) from None
-    except EndoikError:
-        raise
-    except SyntaxError as exc:
-        raise InputError(
-            where, "valid Python", f"SyntaxError line {exc.lineno}: {exc.msg}"
-        ) from None
-    except SystemExit as exc:
-        raise InputError(
-            where, "a Python file that defines `system` without exiting", f"sys.exit({exc.code!r})"
-        ) from None
-    except _LoadTimeout:
-        raise
-    except BaseException as exc:  # the file's own doing: a user's Ctrl-C reaches another thread
-        raise InputError(where, "a Python file that runs", _described(exc)) from None
-    finally:
-        sys.modules.pop(module_name, None)
-    if not hasattr(module, "system"):
-        raise InputError(
-            where, "a module-level `system` (an endoik ControlSystem)", "no `system` defined"
-        )
-    system = module.system
-    if callable(system) and not isinstance(system, ControlSystem):
-        system = _called_factory(system, where)
-    if not isinstance(system, ControlSystem):
-        raise InputError(f"{where}: system", "an endoik ControlSystem", type(system).__name__)
-    return system
-
-
-def _called_factory(factory, where: str):
-    """The result of a file's ``system()`` function; its failures as an InputError."""
-    try:
-        return factory()
-    except EndoikError:
-        raise
-    except _LoadTimeout:
-        raise
-    except SystemExit as exc:
-        raise InputError(
-            f"{where}: system()",
-            "a function that returns a ControlSystem without exiting",
-            f"sys.exit({exc.code!r})",
-        ) from None
-    except BaseException as exc:
-        raise InputError(
-            f"{where}: system()", "a function that returns a ControlSystem", _described(exc)
-        ) from None
-
-
-def _described(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__

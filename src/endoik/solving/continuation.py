@@ -26,6 +26,7 @@ through ``monitor``, on extra entries of the loop's state.  The solver
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -110,6 +111,31 @@ def continuation(
         ``J``, ``err``, ``evals``, ``min_rcond``, ``leg``, ``turns`` and the extra entries.
     """
     y0, J0 = evaluate(lam0) if start is None else start
+    carry, stop = _start(
+        lam0, y0, J0, targets, tol, max_iter, singular_rcond, legs, divergence, order
+    )
+    carry.update(extra or {})
+
+    body = functools.partial(_pass, evaluate, direction, step, monitor, targets, order, stop)
+    return jax.lax.while_loop(lambda c: c["status"] == Status.RUNNING, body, carry)
+
+
+def _pass(evaluate, direction, step, monitor, targets, order, stop, c: dict) -> dict:
+    """One pass of the loop: direction, step, evaluation, classification, monitor."""
+    target = targets[c["leg"]]
+    e = c["y"] - target
+    d = direction(c["lam"], c["y"], c["J"], e)
+    move = step(c["lam"], d, e, target)
+    y_new, J_new = evaluate(move.lam)
+    after = _advance(c, d, move, y_new, J_new, error_norm(y_new - target, order), stop)
+    if monitor is not None:
+        after.update(monitor(c, after, d, target))
+    return after
+
+
+def _start(lam0, y0, J0, targets, tol, max_iter, singular_rcond, legs, divergence, order):
+    """The loop's first state (already stopped when ``λ0`` is done or not finite) and the
+    stopping thresholds."""
     err0 = error_norm(y0 - targets[0], order)
     status0 = jnp.select(
         [~jnp.isfinite(err0), (err0 < tol) & (legs == 1), max_iter == 0],
@@ -127,7 +153,6 @@ def continuation(
         status=status0.astype(jnp.int32),
         evals=jnp.asarray(1),
         min_rcond=jnp.asarray(jnp.inf),
-        **(extra or {}),
     )
     stop = dict(
         tol=tol,
@@ -136,19 +161,7 @@ def continuation(
         legs=legs,
         bound=divergence * jnp.maximum(err0, 1.0),
     )
-
-    def body(c):
-        target = targets[c["leg"]]
-        e = c["y"] - target
-        d = direction(c["lam"], c["y"], c["J"], e)
-        move = step(c["lam"], d, e, target)
-        y_new, J_new = evaluate(move.lam)
-        after = _advance(c, d, move, y_new, J_new, error_norm(y_new - target, order), stop)
-        if monitor is not None:
-            after.update(monitor(c, after, d, target))
-        return after
-
-    return jax.lax.while_loop(lambda c: c["status"] == Status.RUNNING, body, carry)
+    return carry, stop
 
 
 def _advance(c: dict, d: Direction, move: Move, y_new, J_new, err_new, stop: dict) -> dict:

@@ -38,7 +38,7 @@ class Solution:  # a PyTree: registered below
     integration_error : float
         ``‖K(λ) − K_refined(λ)‖``, an estimate of the integration error.
         ``converged`` requires ``verified_error + integration_error / (g − 1)
-        < tol`` (:func:`~endoik.solving.solver.continuous_error_bound`), not only
+        < tol`` (:func:`~endoik.solving.loop.continuous_error_bound`), not only
         ``error < tol``.
     refinements : int
         How many times the integration refined itself for this run (0: the

@@ -1,0 +1,178 @@
+"""How a call reaches the compiled programs: one run or a batch, the solver's array
+leaves passed flat with its static part hashed once, the per-run numbers packed into
+one transfer, and large batches split over threads."""
+
+from __future__ import annotations
+
+import weakref
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace as _dc_replace
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..common.compile import batch_chunk, batch_threads, jit, map_in_chunks
+from .implicit import is_traced
+from .loop import run
+from .solution import HISTORIES
+
+JOINED = HISTORIES[:4]  # joined stage after stage; the augmenting history only if kept
+
+THREAD_MIN_BATCH = 1024
+"""Batches at least this large are split over threads."""
+
+
+def solve_flat(problem, solver, lam):
+    """A flat batch (leading axis only): split over threads on a CPU, as NumPy arrays.
+
+    Every thread solves an equal share (the last padded with copies of the
+    last problem), so one compiled program serves them all.
+    """
+    size = lam.shape[0]
+    threads = (
+        min(batch_threads(), size // (THREAD_MIN_BATCH // 2)) if size >= THREAD_MIN_BATCH else 1
+    )
+    if threads <= 1:
+        return _solve_batch(problem, solver, lam)
+    share = -(-size // threads)
+    index = np.minimum(np.arange(threads * share), size - 1).reshape(threads, share)
+    parts = [
+        (_dc_replace(problem, q0=problem.q0[i], target=problem.target[i]), lam[i]) for i in index
+    ]
+    with ThreadPoolExecutor(threads) as pool:
+        outs = list(pool.map(lambda a: _solve_batch(a[0], solver, a[1]), parts))
+    return jax.tree_util.tree_map(lambda *xs: np.concatenate(xs)[:size], *outs)
+
+
+_SCALARS = (
+    "status",
+    "iterations",
+    "function_evaluations",
+    "error",
+    "measure",
+    "min_rcond",
+    "min_measure",
+    "verified_error",
+    "integration_error",
+)
+"""Per-run numbers returned packed in one array (one transfer instead of nine)."""
+
+
+_INTEGERS = ("status", "iterations", "function_evaluations")
+
+
+def _pack(out: dict, record: bool) -> dict:
+    """Inside ``jit``: the per-run numbers in one array, so that one transfer brings them.
+
+    Without ``record`` everything a run returns (the scalars, ``λ``, ``K(λ)``
+    and ``q(T)``) goes into ``"packed"``; with it, the scalars are packed and
+    the histories and trajectory come as they are.
+    """
+    out = dict(out)
+    scalars = jnp.stack([out.pop(k).astype(jnp.float64) for k in _SCALARS], axis=-1)
+    if record:
+        out["scalars"] = scalars
+        return out
+    lead = scalars.shape[:-1]
+    parts = [scalars, out["lam"], out["endpoint"], out["states"].reshape(lead + (-1,))]
+    return {"packed": jnp.concatenate(parts, axis=-1)}
+
+
+def _unpack(packed: dict, solver, problem, lam) -> dict:
+    """NumPy arrays of :func:`_pack`'s output, histories restored (empty without ``record``)."""
+    # np.asarray per array: a few µs each, where jax.device_get costs about 20.
+    out = {k: np.asarray(v) for k, v in packed.items()}
+    if "packed" in out:
+        flat = out.pop("packed")
+        lead = flat.shape[:-1]
+        p, r, n = lam.shape[-1], problem.target.shape[-1], problem.q0.shape[-1]
+        ends = np.cumsum([len(_SCALARS), p, r, n])
+        scalars, out["lam"], out["endpoint"], states, _ = np.split(flat, ends, axis=-1)
+        out["states"] = states.reshape(lead + (1, n))
+        empty = np.empty(lead + (0,))
+        out.update({k: empty for k in JOINED[:3]})
+        out["lam_history"] = np.empty(lead + (0, p))
+        out["augmenting_history"] = np.empty(lead + (0, 0))
+    else:
+        scalars = out.pop("scalars")
+    for i, k in enumerate(_SCALARS):
+        out[k] = scalars[..., i].astype(np.int64) if k in _INTEGERS else scalars[..., i]
+    return out
+
+
+class _Static:
+    """The static part of a solver as a ``jit`` static argument, its hash computed once.
+
+    ``jit`` hashes (and on a hit compares) its static arguments on every call;
+    an equinox module hashes by flattening itself, a cost per solve.
+    """
+
+    __slots__ = ("tree", "treedef", "_hash")
+
+    def __init__(self, tree, treedef):
+        self.tree = tree
+        self.treedef = treedef  # of the array leaves, passed as a flat tuple
+        self._hash = hash(tree)
+
+    def __hash__(self):
+        return self._hash
+
+    def __eq__(self, other):
+        return self is other or (isinstance(other, _Static) and bool(self.tree == other.tree))
+
+
+def _combine(leaves, static):
+    return eqx.combine(jax.tree_util.tree_unflatten(static.treedef, leaves), static.tree)
+
+
+def _run_batch(problem, leaves, static, lam0):
+    solver = _combine(leaves, static)
+    out = map_in_chunks(lambda p, lam: run(p, solver, lam), (problem, lam0), batch_chunk())
+    return _pack(out, solver.record)
+
+
+def _run_one(problem, leaves, static, lam0):
+    solver = _combine(leaves, static)
+    return _pack(run(problem, solver, lam0), solver.record)
+
+
+_jit_one = jit(_run_one, static_argnums=(2,))
+
+
+_jit_batch = jit(_run_batch, static_argnums=(2,))
+
+
+_PARTITIONS: dict = {}
+
+
+def solver_parts(solver):
+    """``(array leaves, static rest)`` of the solver, kept while it lives (it is immutable).
+
+    The leaves are a flat tuple of device arrays: ``jit`` then dispatches them
+    without flattening a module on every call.  ``None`` for a solver holding
+    tracers (it is being swept inside ``jit``).
+    """
+    hit = _PARTITIONS.get(id(solver))
+    if hit is not None and hit[0]() is solver:
+        return hit[1]
+    if len(_PARTITIONS) > 256:
+        _PARTITIONS.clear()
+    dynamic, static = eqx.partition(solver, eqx.is_array)
+    leaves, treedef = jax.tree_util.tree_flatten(dynamic)
+    if is_traced(leaves):
+        return None  # a setting swept inside jit: the traced solve, nothing cached
+    # On the device once: not a transfer of every setting at every call.
+    parts = (tuple(jax.device_put(leaves)), _Static(static, treedef))
+    _PARTITIONS[id(solver)] = (weakref.ref(solver), parts)
+    return parts
+
+
+def solve_one(problem, solver, lam0) -> dict:
+    """One compiled run as NumPy arrays; the solver's array leaves are data, the rest static."""
+    return _unpack(_jit_one(problem, *solver_parts(solver), lam0), solver, problem, lam0)
+
+
+def _solve_batch(problem, solver, lam0) -> dict:
+    return _unpack(_jit_batch(problem, *solver_parts(solver), lam0), solver, problem, lam0)
