@@ -229,6 +229,8 @@ def test_small_atlas_equals_solving_each_point_alone(small_atlas):
                 for q in ("error", "verified_error"):
                     expected = float(getattr(alone, q))
                     np.testing.assert_allclose(float(point[q]), expected, rtol, 1e-12 * scale)
+                if not alone.success:  # the extremes of a diverging run say nothing
+                    continue
                 for q in ("min_measure", "min_rcond"):  # O(1) when regular, ~0 at C and G
                     expected = float(getattr(alone, q))
                     np.testing.assert_allclose(float(point[q]), expected, rtol, atol=1e-12)
