@@ -89,6 +89,10 @@ class CoefficientSplit(AugmentingMap):
     scale_by: tuple[int, ...] = eqx.field(static=True)
 
 
+DEFAULT_EPS = 1e-6
+"""The regularisation ``ε`` of the map (19) unless one is given (the paper's value)."""
+
+
 @final
 class CoefficientScaling(CoefficientSplit):
     """The augmenting map (19), generalised to any basis and choice of coordinates.
@@ -111,7 +115,7 @@ class CoefficientScaling(CoefficientSplit):
         self.eps = number_leaf(self.eps, non_negative, "eps")
 
     @classmethod
-    def create(cls, basis: Basis, coordinating: Sequence[int], eps: float = 1e-6):
+    def create(cls, basis: Basis, coordinating: Sequence[int], eps: float = DEFAULT_EPS):
         """Build the map for ``basis`` with the given coordinating indices."""
         eps = non_negative(eps, "eps")
         p = basis.size
@@ -134,7 +138,7 @@ class CoefficientScaling(CoefficientSplit):
         return cls(coord, quotient, tuple(scale_by), eps)
 
     @classmethod
-    def paper(cls, basis: Basis, n_outputs: int = 4, eps: float = 1e-6):
+    def paper(cls, basis: Basis, n_outputs: int = 4, eps: float = DEFAULT_EPS):
         """The paper's choice of coordinating coefficients, for any basis.
 
         The constant ``λ_i0`` of every input, then the lowest coefficients of

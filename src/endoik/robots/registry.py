@@ -29,6 +29,7 @@ import numpy as np
 
 from ..common.errors import InputError, SystemDefinitionError
 from ..common.resources import MAX_STATES
+from ..inverses.augmenting import DEFAULT_EPS
 from ..inverses.right import INVERSE_NAMES
 from ..model.systems import ControlSystem, chained_form
 from .trailers import MAX_TRAILERS
@@ -296,7 +297,9 @@ def initial_configuration(system: ControlSystem, basis) -> np.ndarray:
     return np.array(lam)
 
 
-def make_inverse(name: str, basis, n_outputs: int, eps: float = 1e-6, argument: str = "inverse"):
+def make_inverse(
+    name: str, basis, n_outputs: int, eps: float = DEFAULT_EPS, argument: str = "inverse"
+):
     """The right inverse called ``name`` for a basis and task dimension.
 
     ``extended``: the closed form ``F E⁻¹`` (26) of the coefficient-scaling
