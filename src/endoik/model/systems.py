@@ -215,16 +215,8 @@ def chained_form(n_states: int = 4) -> ControlSystem:
     (:mod:`endoik.paper`).
     """
     n = integer_at_least(n_states, "n_states", 3)
-    harmonics = (1, n - 2)
-    return ControlSystem.from_functions(
-        chained_vector_fields,
-        n_states=n,
-        structure="chained",
-        name="chained" if n == 4 else f"chained{n}",
-        default_lam0=tuple(_default_chained_lam0(harmonics)),
-        default_harmonics=harmonics,
-        description=f"{n}-state chained form (eq. 16 for n = 4)",
-    )
+    name = "chained" if n == 4 else f"chained{n}"
+    return _nilpotent(chained_vector_fields, n, "chained", name, "chained form (eq. 16 for n = 4)")
 
 
 def power_form(n_states: int = 4) -> ControlSystem:
@@ -235,15 +227,21 @@ def power_form(n_states: int = 4) -> ControlSystem:
     :class:`~endoik.model.exact.Exact` evaluates its end point exactly.
     """
     n = integer_at_least(n_states, "n_states", 3)
+    return _nilpotent(power_vector_fields, n, "power", f"power{n}", "power form")
+
+
+def _nilpotent(vector_fields, n: int, structure: str, name: str, what: str) -> ControlSystem:
+    """A two-input nilpotent form with ``n`` states: the basis ``h = (1, n − 2)`` and the
+    regular ``λ0`` of :func:`_default_chained_lam0` by default."""
     harmonics = (1, n - 2)
     return ControlSystem.from_functions(
-        power_vector_fields,
+        vector_fields,
         n_states=n,
-        structure="power",
-        name=f"power{n}",
+        structure=structure,
+        name=name,
         default_lam0=tuple(_default_chained_lam0(harmonics)),
         default_harmonics=harmonics,
-        description=f"{n}-state power form",
+        description=f"{n}-state {what}",
     )
 
 

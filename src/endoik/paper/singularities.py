@@ -193,8 +193,6 @@ def default_grid(lam0=None, eps: float | None = None, points: int = 4001) -> np.
 def find_roots(f: Callable, grid: Sequence[float], *, with_parity: bool = False):
     """Zeros of a scalar function ``f`` located from its values on ``grid``.
 
-    ``f`` takes an array of points and returns an array of finite values.
-
     What is returned, and what is promised:
 
     * **Sign changes.** Between two neighbouring grid points where ``f`` has
@@ -222,18 +220,17 @@ def find_roots(f: Callable, grid: Sequence[float], *, with_parity: bool = False)
       Where rounding keeps ``f`` on one side of 0 they cannot be told from a
       near miss and are not returned; where rounding makes ``f`` cross 0 they
       come out as a close pair of sign changes.
-    * Missed, therefore: pairs (or any even number of roots) with no
-      local minimum of ``|f|`` on the grid, e.g. more than two roots between
-      three grid points, and pairs closer than the minimisation resolves.
+    * Missed: pairs (any even number of roots) with no local minimum of
+      ``|f|`` on the grid, and pairs closer than the minimisation resolves.
 
-    Consequently every returned root is a sign change of ``f`` or an exact 0
-    of it, and between two consecutive returned roots ``f`` has one sign at
-    every grid point and at every located extremum.
+    So every returned root is a sign change of ``f`` or an exact 0 of it, and
+    between two consecutive ones ``f`` has one sign at every grid point and
+    located extremum.
 
     Parameters
     ----------
     f : callable
-        ``f(x)`` for an array ``x``, returning an array of the same shape.
+        ``f(x)`` for an array ``x``, an array of the same shape.
     grid : array (N,)
         Points to evaluate ``f`` on (sorted here).
     with_parity : bool

@@ -139,15 +139,7 @@ def iterate(problem, lam0, par, scheme, cap, length, gamma, tol):
     y0, J0 = evaluate(lam0)
     last_is_home = par["home_last"] & (jnp.arange(par["waypoints"].shape[0]) == legs - 1)
     targets = jnp.where(last_is_home[:, None], y0[None], par["waypoints"])
-    e0 = y0 - targets[0]
-    extra = dict(
-        h0=augmenting_map(basis, lam0, par["eps"], par["alpha"]),
-        h_drift=jnp.asarray(0.0),
-        residuals=jnp.zeros(2),
-        scales=jnp.zeros(2),
-        e_hist=jnp.full((cap + 1, e0.shape[0]), jnp.nan).at[0].set(e0),
-        lam10=jnp.full((cap + 1,), jnp.nan).at[0].set(lam0[0]),
-    )
+    extra = _records(basis, lam0, y0 - targets[0], par, cap)
     return continuation(
         evaluate,
         direction,
@@ -162,6 +154,18 @@ def iterate(problem, lam0, par, scheme, cap, length, gamma, tol):
         start=(y0, J0),
         extra=extra,
         monitor=partial(_monitor, basis, aug, par, cap),
+    )
+
+
+def _records(basis, lam0, e0, par, cap) -> dict:
+    """The entries :func:`_monitor` keeps in the loop's state, at their initial values."""
+    return dict(
+        h0=augmenting_map(basis, lam0, par["eps"], par["alpha"]),
+        h_drift=jnp.asarray(0.0),
+        residuals=jnp.zeros(2),
+        scales=jnp.zeros(2),
+        e_hist=jnp.full((cap + 1, e0.shape[0]), jnp.nan).at[0].set(e0),
+        lam10=jnp.full((cap + 1,), jnp.nan).at[0].set(lam0[0]),
     )
 
 
