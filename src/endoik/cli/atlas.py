@@ -32,8 +32,7 @@ _EPS = typer.Option(
 _LAM0 = typer.Option(
     None,
     "--lam0",
-    help="Initial configuration λ0, comma-separated (default: the paper's on the paper's plane, "
-    "else the system's). Repeat to sweep.",
+    help="Initial configuration λ0, comma-separated (default: the system's). Repeat to sweep.",
 )
 _STEP = typer.Option(
     None,
@@ -111,7 +110,7 @@ def atlas_command(
 
     The default is the paper's plane: q0 = (x, 0, 0, y) on a grid over
     [−L, L]² around the target, the extended Jacobian inverse (26)
-    (ε = 1e-6), the paper's λ0, and γ = 1.  Re-running the same command
+    (ε = 1e-6), the system's λ0, and γ = 1.  Re-running the same command
     on the same store computes only what is missing.
     """
     start = time.perf_counter()
@@ -119,7 +118,7 @@ def atlas_command(
     from ..common.validate import parse_vector
     from .common import print_json
 
-    settings = _sweep_settings(system, inverse, gamma, eps, lam0, basis, step)
+    settings = _sweep_settings(inverse, gamma, eps, lam0, basis, step)
     axis_names = _axis_names(axes)
     spec = make_spec(
         system=system,
@@ -148,16 +147,10 @@ def atlas_command(
         _print_summary(result)
 
 
-def _sweep_settings(system, inverse, gamma, eps, lam0, basis, step) -> dict:
-    """The swept values of each setting (the system's default where an option is absent,
-    but the paper's λ0 on the paper's plane: the chained form on its default basis)."""
+def _sweep_settings(inverse, gamma, eps, lam0, basis, step) -> dict:
+    """The swept values of each setting (the system's default where an option is absent)."""
     from ..common.validate import parse_vector
 
-    plane = system == DEFAULTS["system"] and not basis
-    if plane and not lam0:
-        from ..paper.experiment import PAPER_LAM0
-
-        lam0 = [",".join(map(repr, PAPER_LAM0))]
     return dict(
         inverses=_words(inverse, "--inverse") or (None,),
         gammas=_numbers(gamma, "--gamma") or (DEFAULTS["gamma"],),
