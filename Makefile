@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo site docs test fuzz lint format bench bench-peers bench-atlas bench-plan bench-tpcap bench-startup clean
+.PHONY: setup demo site docs test fuzz lint format bench bench-peers bench-atlas bench-plan bench-tpcap bench-startup bench-local clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -63,9 +63,13 @@ bench-plan: $(STAMP)
 bench-tpcap: $(STAMP)
 	$(PY) benchmarks/bench_tpcap.py
 
-## Start-up of commands that compute nothing (--version, --help, a refused argument).
+## Start-up of commands that compute nothing, and commands with the compilation cache off, cold, warm.
 bench-startup: $(STAMP)
 	$(PY) benchmarks/bench_startup.py
+
+## endoik as OMPL's local planner beside OMPL's Reeds-Shepp, in the same run.
+bench-local: $(STAMP)
+	$(PY) benchmarks/bench_local_planner.py
 
 clean:
 	rm -rf $(VENV) results site .pytest_cache .ruff_cache

@@ -30,6 +30,7 @@ REPORTS = {
     "targets": ("benchmarks/results.json", "peers_report:render_targets"),
     "exact": ("benchmarks/results.json", "peers_report:render_exact"),
     "exact-targets": ("benchmarks/results.json", "peers_report:render_exact_targets"),
+    "local-planner": ("benchmarks/local_planner_results.json", "local_planner_report"),
 }
 """Tables a page may ask for: the results file and the function of ``benchmarks/`` that
 renders it (``module``, for its ``render``, or ``module:function``)."""

@@ -9,21 +9,25 @@ The pipeline of :func:`plan`, as hybrid A* + OBCA planners do it:
 2. **Seed** (:mod:`~endoik.apps.planning.seeding`): the path becomes an
    endogenous configuration, one block of controls per forward or reverse
    part, at rest at every change of gear; ``λ0`` is fitted to it.
-3. **Refinement**: the stacked Levenberg–Marquardt iteration of the
-   constrained end-point map (Janiak & Tchoń's penalty, one residual per
-   violation, :mod:`~endoik.apps.planning.methods`) from the seed to the exact
-   goal, with every state bound and obstacle, and rest to rest.  It first
-   stays near the path (tracking rows with weights :data:`TRACKING`), then
-   drops it.
+3. **Refinement** (:mod:`~endoik.apps.planning.refine`): the stacked
+   Levenberg–Marquardt iteration of the constrained end-point map (Janiak &
+   Tchoń's penalty, one residual per violation,
+   :mod:`~endoik.apps.planning.methods`) from the seed to the exact goal, with
+   every state bound and obstacle, and rest to rest.  It first stays near the
+   path (tracking rows with weights :data:`~endoik.apps.planning.refine.TRACKING`),
+   then drops it.
 4. **Timing** (:mod:`~endoik.apps.planning.timing`): each part is run as fast
    as the speed, steering-rate and acceleration bounds allow (exact for a
    driftless system), or slowed to the scene's ``T``.
 5. **Check** (:mod:`~endoik.apps.planning.checker`): an independent
    re-integration and a swept-footprint geometry check decide the status.
 
-When a candidate fails, the next one comes from the front end with more
-clearance.  The car with a trailer is not searched yet: it is planned by the
-local planner (:mod:`~endoik.apps.planning.local`), which needs ``T``.
+When a candidate fails, the next one
+(:data:`~endoik.apps.planning.region.CANDIDATES`) comes from the front end with
+other clearance and steering; the settings and the result are
+:mod:`~endoik.apps.planning.plans`.  The car with a trailer is not searched yet:
+it is planned by the local planner (:mod:`~endoik.apps.planning.local`), which
+needs ``T``.
 """
 
 from __future__ import annotations
