@@ -154,7 +154,9 @@ def _connect(client, scheduler, workers):
             processes=True,
             dashboard_address=None,
             scheduler_kwargs={"dashboard_address": ":0"},  # no dashboard; any free port
-            silence_logs=logging.ERROR,
+            # a worker's heartbeat racing the cluster's close logs a traceback at ERROR;
+            # the sweep reports failures itself (a task's error, a lost worker's retry)
+            silence_logs=logging.CRITICAL,
             preload=[__name__],  # runs dask_setup in each worker process
         ) as cluster,
         Client(cluster) as c,
