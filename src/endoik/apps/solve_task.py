@@ -132,20 +132,20 @@ def library_defaults() -> dict:
     ``max_iter`` from :class:`~endoik.solving.solver.JacobianIK`, ``steps`` from
     :class:`~endoik.model.integrators.RK4`, ``T`` from
     :class:`~endoik.model.bases.FourierBasis` and ``eps`` from
-    :func:`~endoik.robots.registry.make_inverse`."""
+    :data:`~endoik.inverses.augmenting.DEFAULT_EPS`."""
     import dataclasses
     import inspect
 
+    from ..inverses.augmenting import DEFAULT_EPS
     from ..model.bases import FourierBasis
     from ..model.integrators import RK4
-    from ..robots.registry import make_inverse
     from ..solving.solver import JacobianIK
 
     solver = {f.name: f.default for f in dataclasses.fields(JacobianIK)}
     return dict(
         T=inspect.signature(FourierBasis).parameters["T"].default,
         gamma=solver["gamma"],
-        eps=inspect.signature(make_inverse).parameters["eps"].default,
+        eps=DEFAULT_EPS,
         tol=solver["tol"],
         max_iter=solver["max_iter"],
         steps={f.name: f.default for f in dataclasses.fields(RK4)}["steps"],

@@ -13,6 +13,7 @@ import numpy as np
 
 from ...solving.status import Status
 from .checker import check
+from .local import REFINE
 from .methods import MAX_ITERATIONS, REACHED
 from .plans import Plan
 from .seeding import Seed
@@ -25,13 +26,6 @@ CONVERGED_MESSAGE = (
 
 TRACKING = (1.0, 0.03, 0.0)
 """Weights of the path's rows in the refinement's stages: fitted to the path, then free."""
-
-REFINE = -0.02
-"""Relaxation of the last repair of a plan that the check finds infeasible (a corner that
-cuts an obstacle between two grid points): 2 cm more clearance and bounds tightened by
-1 % of their half-width.  The first repair keeps the scene's bounds and also holds the
-states between grid points (:attr:`Constraints.between_points`): a steering angle at its
-bound in a tight slot may swing past it between two of them."""
 
 FIT_TOL = 1e-3
 """A stage that follows the path ends when a step lowers its cost by less than this fraction."""
@@ -147,7 +141,9 @@ def _to_goal(task: _Task) -> tuple:
 
 def _repaired(task: _Task, lam, timed: _Timed) -> tuple[_Timed, int]:
     """An ``infeasible`` plan refined again: first with the states held between grid
-    points too, then with :data:`REFINE` more clearance; the first that passes is kept."""
+    points too (a steering angle at its bound in a tight slot may swing past it between
+    two of them), then with :data:`~endoik.apps.planning.local.REFINE` more clearance;
+    the first that passes is kept."""
     total = 0
     fine = replace(task.constraints, between_points=True)
     for repair, relax in ((fine, 0.0), (task.constraints, REFINE)):
