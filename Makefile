@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo site docs test fuzz lint format bench bench-peers bench-atlas bench-plan bench-tpcap bench-startup bench-local clean
+.PHONY: setup demo site docs test fuzz lint format bench bench-peers bench-atlas bench-atlas-full bench-plan bench-tpcap bench-startup bench-local clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -54,6 +54,9 @@ bench-peers: $(STAMP)
 ## Atlas throughput against plain batched solves; the 4096 x 4096 estimate.
 bench-atlas: $(STAMP)
 	$(PY) benchmarks/bench_atlas.py
+
+bench-atlas-full: $(STAMP)
+	$(PY) benchmarks/bench_atlas.py --full
 
 ## Constrained planning: the six scenes, perturbed starts, the parking-slot study, the peers.
 bench-plan: $(STAMP)

@@ -1,6 +1,13 @@
 """Atlas throughput against plain batched solves, and the scale of a 4096 × 4096 atlas.
 
     python benchmarks/bench_atlas.py [--resolution 129] [--gamma 1] [--workers W] [--repeat 3]
+    python benchmarks/bench_atlas.py --full [--full-runs 3] [--out benchmarks/atlas_results.json]
+
+With ``--full`` (``make bench-atlas-full``) it runs the whole 4096 × 4096 atlas
+of the exact map instead, as a user would: ``endoik atlas --integrator exact
+--resolution 4096 --chunk 65536 --no-pictures`` in a fresh process, ``--full-runs``
+times, each into a fresh store; it writes the wall times and the sweep's own
+summary (start-up, steady rate) to ``--out``, which the documentation renders.
 
 Measures, in one run and on the same grid of the paper's plane:
 
@@ -67,14 +74,74 @@ def _task_cpu(spec, workers: int) -> float:
         return sum(f.result() for f in futures)
 
 
+FULL = ("--resolution", "4096", "--integrator", "exact", "--chunk", "65536", "--no-pictures")
+"""The command line of the full atlas (after ``endoik atlas --out STORE``)."""
+
+
+def full_atlas(runs: int, out: Path) -> None:
+    """The 4096 × 4096 exact atlas, measured ``runs`` times in fresh processes."""
+    import platform
+    import shutil
+    import subprocess
+
+    endoik = shutil.which("endoik") or str(Path(sys.executable).with_name("endoik"))
+    measured = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(runs):
+            store = Path(tmp) / f"atlas{i}.zarr"
+            cmd = [endoik, "atlas", "--out", str(store), *FULL, "--no-progress", "--json"]
+            start = time.perf_counter()
+            done = subprocess.run(cmd, capture_output=True, text=True, check=True)
+            wall = time.perf_counter() - start
+            summary = json.loads(done.stdout)
+            size = sum(f.stat().st_size for f in store.rglob("*") if f.is_file())
+            measured.append(
+                {
+                    "process_seconds": wall,
+                    "store_bytes": size,
+                    **{k: summary[k] for k in SUMMARY_KEYS},
+                }
+            )
+            shutil.rmtree(store, ignore_errors=True)
+            print(f"run {i + 1}: {wall:.1f} s", file=sys.stderr)
+    report = {
+        "machine": {"cores": os.cpu_count(), "python": platform.python_version()},
+        "command": "endoik atlas --out STORE " + " ".join(FULL),
+        "runs": measured,
+        "median_process_seconds": statistics.median(r["process_seconds"] for r in measured),
+        "target_seconds": 60.0,
+    }
+    report["target_met"] = all(r["process_seconds"] < report["target_seconds"] for r in measured)
+    out.write_text(json.dumps(report, indent=2) + "\n")
+    print(f"wrote {out}", file=sys.stderr)
+
+
+SUMMARY_KEYS = (
+    "points",
+    "converged_fraction",
+    "workers",
+    "wall_seconds",
+    "sweep_seconds",
+    "startup_seconds",
+    "steady_seconds",
+    "points_per_second",
+)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--full", action="store_true", help="the whole 4096² exact atlas")
+    parser.add_argument("--full-runs", type=int, default=3)
+    parser.add_argument("--out", default=str(Path(__file__).with_name("atlas_results.json")))
     parser.add_argument("--resolution", type=int, default=129)
     parser.add_argument("--gamma", type=float, default=1.0)
     parser.add_argument("--chunk", type=int, default=1024)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
+    if args.full:
+        full_atlas(args.full_runs, Path(args.out))
+        return
 
     from endoik.apps.atlas import AtlasStore, make_spec, run_atlas
     from endoik.apps.atlas.build import solver_parts, to_solver

@@ -13,7 +13,9 @@ Prints medians over repeated runs on this machine, compile time apart:
 * **the exact end-point map** (:class:`endoik.Exact`): case A at γ = 1 without
   histories beside the same solve with RK4(100), and a batch of
   ``--exact-states`` random states at γ = 1 (solves per second), with the flop
-  count per solve from XLA's cost analysis and the machine's peak.
+  count per solve from XLA's cost analysis and the machine's peak.  Both run
+  on the fused CPU kernel (``endoik.solving.fused``); the rows marked XLA are
+  the same solves through the XLA program (``fused=False``), the baseline.
 
 The runs of each case alternate with the others, so a load that comes and
 goes on a shared machine spreads over all of them; compare only numbers from
@@ -117,6 +119,7 @@ def run(repeat: int = 15, states: int = 10_000, exact_states: int = 100_000) -> 
     single_a = batch8.replace(q0=batch8.q0[0], target=batch8.target[0])
     paper = paper_solver()
     fast = paper_solver(gamma=1.0, record=False)
+    xla = paper_solver(gamma=1.0, record=False, fused=False)  # the fused kernel's baseline
     many = batch8.replace(q0=random_states(states), target=np.zeros((states, 4)))
     exact_a = single_a.replace(integrator=ek.Exact())
     exact_many = batch8.replace(
@@ -127,15 +130,17 @@ def run(repeat: int = 15, states: int = 10_000, exact_states: int = 100_000) -> 
         "case A, γ = 0.2": lambda: ek.solve(single_a, paper, PAPER_LAM0),
         "case A, γ = 1, no histories": lambda: ek.solve(single_a, fast, PAPER_LAM0),
         "case A exact, γ = 1, no hist.": lambda: ek.solve(exact_a, fast, PAPER_LAM0),
+        "case A exact, γ = 1, no hist., XLA": lambda: ek.solve(exact_a, xla, PAPER_LAM0),
         "points A–H, one batch, γ = 0.2": lambda: ek.solve(batch8, paper, PAPER_LAM0),
         f"{states} random states, γ = 1": lambda: ek.solve(many, fast, PAPER_LAM0),
         f"{exact_states} random, exact, γ = 1": lambda: ek.solve(exact_many, fast, PAPER_LAM0),
+        f"{exact_states} random, exact, γ = 1, XLA": lambda: ek.solve(exact_many, xla, PAPER_LAM0),
     }
     first, times, sols = {}, {k: [] for k in cases}, {}
     for name, fn in cases.items():
         sols[name], first[name] = timed(fn)
     # The big batches take seconds: fewer repeats of them, interleaved with the others.
-    big = set(list(cases)[-2:])
+    big = {name for name in cases if "random" in name}
     for r in range(repeat):
         for name, fn in cases.items():
             if name in big and r % max(1, repeat // 3):
@@ -167,7 +172,11 @@ def run(repeat: int = 15, states: int = 10_000, exact_states: int = 100_000) -> 
     iterations = int(sols["case A exact, γ = 1, no hist."].iterations)
     flops = flops_per_solve(exact_a, fast, iterations)
     peak = peak_flops()
-    rate = next(r["solves_per_s"] for r in rows if "exact" in r["case"] and r["problems"] > 1)
+    rate = next(
+        r["solves_per_s"]
+        for r in rows
+        if "exact" in r["case"] and r["problems"] > 1 and "XLA" not in r["case"]
+    )
     exact = {
         "iterations_case_a": iterations,
         "flops": flops,

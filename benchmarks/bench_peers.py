@@ -14,7 +14,9 @@ a task-space error below 1e-6.  The solvers:
 * endoik — the paper's settings (γ = 0.2), γ = 1 (also without the
   per-iteration histories and trajectory, ``record=False``), the adaptive
   step, and batch mode (the eight points as one ``solve``); otherwise with
-  the default settings (histories and trajectory recorded).
+  the default settings (histories and trajectory recorded).  The exact map
+  without histories runs on the fused CPU kernel (``endoik.solving.fused``);
+  its rows marked XLA are the same solves with ``fused=False``, the baseline.
 
 The runs alternate between solvers and points, so a load that comes and goes
 on a shared machine spreads over all of them.  For each solver the table
@@ -33,7 +35,8 @@ cores cost more than the arithmetic of a 100-step RK4 pass.  One more row,
 use every core, to show that cost.
 
 Then the throughput of batches of random initial states at γ = 1 (each in a
-fresh process on every core: solves per second and its memory peak).
+fresh process on every core: solves per second and its memory peak); the exact
+map's in ``--exact-runs`` processes through the fused kernel and one through XLA.
 
 Writes ``results.json`` and ``peers.png`` into ``--out``.
 """
@@ -58,6 +61,7 @@ sys.path.insert(0, str(HERE))
 from bench_core import machine, random_states, timed  # noqa: E402
 from peers import CommonProblem, all_peers, reintegrated_error  # noqa: E402
 from peers.common import POINTS, initial_state  # noqa: E402
+from peers_report import EXACT_BATCH_XLA, EXACT_XLA  # noqa: E402
 
 
 class EndoikSingle:
@@ -66,13 +70,16 @@ class EndoikSingle:
     kind = "endoik"
 
     def __init__(self, name, solver, integrator=None):
-        from endoik.paper.experiment import paper_problem
+        import endoik as ek
+        from endoik.paper.experiment import PAPER_LAM0, paper_problem
 
         self.name = name
         self.solver = solver
         base = paper_problem("A", integrator=integrator)
         self.base = base.replace(q0=base.q0[0], target=base.target[0])
         self.build_time = None
+        # Imported and converted once, as a caller's loop would: not timed with each solve.
+        self.solve_fn, self.lam0 = ek.solve, np.asarray(PAPER_LAM0, dtype=float)
 
     def build(self) -> float:
         t = time.perf_counter()
@@ -83,11 +90,9 @@ class EndoikSingle:
         return self.build_time
 
     def solve(self, q0):
-        import endoik as ek
-        from endoik.paper.experiment import PAPER_LAM0
-
-        sol = ek.solve(self.base.replace(q0=np.asarray(q0, dtype=float)), self.solver, PAPER_LAM0)
-        return np.asarray(sol.lam), bool(sol.success), float(sol.error)
+        problem = self.base.replace(q0=np.asarray(q0, dtype=float))
+        sol = self.solve_fn(problem, self.solver, self.lam0)
+        return sol.lam, bool(sol.success), float(sol.error)
 
 
 class EndoikBatch:
@@ -136,6 +141,10 @@ def endoik_solvers():
     fast = paper_solver(gamma=1.0, record=False)
     out.append(EndoikSingle("endoik exact γ = 1, no hist.", fast, ek.Exact()))
     out.append(EndoikBatch("endoik exact batch 8, γ = 1", fast, ek.Exact()))
+    # The same solves through the XLA program: the baseline of the fused kernel.
+    xla = paper_solver(gamma=1.0, record=False, fused=False)
+    out.append(EndoikSingle(EXACT_XLA, xla, ek.Exact()))
+    out.append(EndoikBatch(EXACT_BATCH_XLA, xla, ek.Exact()))
     return out
 
 
@@ -242,28 +251,32 @@ def unpinned_worker(repeat: int) -> None:
     print(json.dumps(row))
 
 
-def throughput(count: int, threads: int | None = None, integrator: str = "rk4") -> dict:
-    """Solve ``count`` random states at γ = 1 in a fresh process; rate and memory peak."""
+def throughput(
+    count: int, threads: int | None = None, integrator: str = "rk4", fused: bool = True
+) -> dict:
+    """Solve ``count`` random states at γ = 1 in a fresh process; rate and memory peak
+    (``fused=False``: the exact map through the XLA program, not the fused kernel)."""
     env = dict(os.environ)
     if threads:
         env["ENDOIK_NUM_THREADS"] = str(threads)
     cmd = [sys.executable, str(Path(__file__).resolve()), "--throughput-worker", str(count)]
-    cmd += ["--throughput-integrator", integrator]
+    cmd += ["--throughput-integrator", integrator] + ([] if fused else ["--throughput-xla"])
     out = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def throughput_worker(count: int, integrator: str = "rk4") -> None:
+def throughput_worker(count: int, integrator: str = "rk4", fused: bool = True) -> None:
     import resource
 
     import endoik as ek
     from endoik.common.compile import batch_threads
     from endoik.paper.experiment import PAPER_LAM0, paper_problem, paper_solver
+    from endoik.solving.fused import kernel_parts as fused_kernel_parts
 
     chosen = ek.Exact() if integrator == "exact" else None
     problem = paper_problem("A", integrator=chosen)
     problem = problem.replace(q0=random_states(count), target=np.zeros((count, 4)))
-    solver = paper_solver(gamma=1.0, record=False)
+    solver = paper_solver(gamma=1.0, record=False, fused=fused)
     sol, first = timed(lambda: ek.solve(problem, solver, PAPER_LAM0))
     runs = [timed(lambda: ek.solve(problem, solver, PAPER_LAM0))[1] for _ in range(3)]
     median = statistics.median(runs)
@@ -271,6 +284,7 @@ def throughput_worker(count: int, integrator: str = "rk4") -> None:
     report = {
         "states": count,
         "integrator": problem.integrator.name,
+        "path": "fused" if fused_kernel_parts(problem, solver) is not None else "xla",
         "threads": batch_threads(),
         "backend": machine()["backend"],
         "first_call_s": first,
@@ -302,6 +316,7 @@ def print_table(rows, runs) -> None:
         )
         for t in runs:
             label = f"{t['states']} random" + (", exact" if t.get("integrator") == "exact" else "")
+            label += ", XLA" if t.get("path") == "xla" and t.get("integrator") == "exact" else ""
             print(
                 f"{label:28s} {t['threads']:7d} "
                 f"{t['solves_per_s']:10.0f} {t['memory_peak_mb']:15.0f}"
@@ -347,10 +362,16 @@ def main() -> None:
     )
     parser.add_argument("--throughput-worker", type=int, default=None, help=argparse.SUPPRESS)
     parser.add_argument("--throughput-integrator", default="rk4", help=argparse.SUPPRESS)
+    parser.add_argument("--throughput-xla", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--exact-runs", type=int, default=3, help="fresh processes per exact batch size"
+    )
     parser.add_argument("--unpinned-worker", type=int, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.throughput_worker:
-        throughput_worker(args.throughput_worker, args.throughput_integrator)
+        throughput_worker(
+            args.throughput_worker, args.throughput_integrator, not args.throughput_xla
+        )
         return
     if args.unpinned_worker:
         unpinned_worker(args.unpinned_worker)
@@ -363,7 +384,10 @@ def main() -> None:
             runs.append(throughput(n, threads=1))
         runs.append(throughput(n))
     for n in [int(s) for s in args.exact_throughput.split(",") if s.strip()]:
-        runs.append(throughput(n, integrator="exact"))
+        # The fused kernel in several fresh processes (the target asks every one of them),
+        # beside one run through the XLA program: the baseline of the same run.
+        runs += [throughput(n, integrator="exact") for _ in range(args.exact_runs)]
+        runs.append(throughput(n, integrator="exact", fused=False))
     extra = unpinned_row(args.repeat) if args.pin else None
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     # Before JAX starts, so that every thread it creates inherits the affinity.

@@ -4,6 +4,8 @@ renders it)."""
 
 from __future__ import annotations
 
+import statistics
+
 TARGETS = {
     "faster_than_casadi": 1.0,  # single solve at γ = 1 against the fastest CasADi configuration
     "ratio_to_ipopt": 10.0,  # single RK4 solve at γ = 1 against CasADi + IPOPT
@@ -24,6 +26,8 @@ NO_HISTORIES = "endoik γ = 1, no histories"
 BATCH = "endoik batch of 8, γ = 1"
 EXACT = "endoik exact γ = 1, no hist."
 EXACT_BATCH = "endoik exact batch 8, γ = 1"
+EXACT_XLA = "endoik exact γ = 1, no hist., XLA"
+EXACT_BATCH_XLA = "endoik exact batch 8, γ = 1, XLA"
 
 
 def render(results: dict) -> str:
@@ -52,8 +56,11 @@ def render_throughput(results: dict) -> str:
         "|---:|---|---:|---:|---:|---:|",
     ]
     for r in results.get("throughput") or []:
+        integrator = r["integrator"]
+        if integrator == "exact":
+            integrator += ", fused kernel" if r.get("path") == "fused" else ", XLA"
         lines.append(
-            f"| {r['states']:,} | {r['integrator']} | {r['threads']} "
+            f"| {r['states']:,} | {integrator} | {r['threads']} "
             f"| {r['solves_per_s']:,.0f} | {r['memory_peak_mb']:,.0f} MB | {r['converged']:,} |"
         )
     return "\n".join(lines)
@@ -81,13 +88,20 @@ def _verdict(met: bool | None, otherwise: str = "**no**") -> str:
     return "–" if met is None else ("yes" if met else otherwise)
 
 
-def _batches(results: dict, exact: bool) -> list[dict]:
-    """Throughput rows on every thread of the run, of the RK4 or the exact map."""
+def _batches(results: dict, exact: bool, path: str = "fused") -> list[dict]:
+    """Throughput rows on every thread of the run, of the RK4 or the exact map (the exact
+    map's through the fused kernel, or with ``path="xla"`` through the XLA program)."""
     rows = results.get("throughput") or []
     if not rows:
         return []
     threads = max(r["threads"] for r in rows)
-    return [r for r in rows if r["threads"] == threads and (r["integrator"] == "exact") == exact]
+    return [
+        r
+        for r in rows
+        if r["threads"] == threads
+        and (r["integrator"] == "exact") == exact
+        and (not exact or r.get("path", "xla") == path)
+    ]
 
 
 def _span(values: list[float], fmt: str = "{:,.0f}") -> str:
@@ -142,28 +156,45 @@ def render_targets(results: dict) -> str:
     return "\n".join(lines)
 
 
+def _rate(rows: list[dict]) -> str:
+    """The median rate of the runs of one size (their span when there are several)."""
+    if not rows:
+        return "–"
+    rates = [r["solves_per_s"] for r in rows]
+    peak = max(r["memory_peak_mb"] for r in rows)
+    span = f" ({_span(rates)} in {len(rates)} runs)" if len(rates) > 1 else ""
+    return f"{statistics.median(rates):,.0f} /s{span}, {peak:,.0f} MB"
+
+
 def render_exact(results: dict) -> str:
-    """RK4(100) against the exact end-point map, in the same run."""
+    """RK4(100) against the exact end-point map, through XLA and the fused kernel, in the
+    same run."""
     s = _solvers(results)
     ipopt = s.get(IPOPT)
     lines = [
-        "| what | RK4(100) | exact |",
-        "|---|---:|---:|",
+        "| what | RK4(100) | exact, XLA | exact, fused kernel | fused over XLA |",
+        "|---|---:|---:|---:|---:|",
         f"| the eight points, γ = 1, no histories, pinned (CasADi + IPOPT {_ms(ipopt)} in "
-        f"that run) | {_ms(s.get(NO_HISTORIES))} | {_ms(s.get(EXACT))} |",
+        f"that run) | {_ms(s.get(NO_HISTORIES))} | {_ms(s.get(EXACT_XLA))} "
+        f"| {_ms(s.get(EXACT))} | {_times(_ratio(s.get(EXACT_XLA), s.get(EXACT)))} |",
         f"| the eight points as one batch, per point, pinned | {_ms(s.get(BATCH))} "
-        f"| {_ms(s.get(EXACT_BATCH))} |",
+        f"| {_ms(s.get(EXACT_BATCH_XLA))} | {_ms(s.get(EXACT_BATCH))} "
+        f"| {_times(_ratio(s.get(EXACT_BATCH_XLA), s.get(EXACT_BATCH)))} |",
     ]
-    rk4 = {r["states"]: r for r in _batches(results, exact=False)}
-    exact = {r["states"]: r for r in _batches(results, exact=True)}
-    for states in sorted(set(rk4) | set(exact)):
-        cells = [
-            "–" if r is None else f"{r['solves_per_s']:,.0f} /s ({r['memory_peak_mb']:,.0f} MB)"
-            for r in (rk4.get(states), exact.get(states))
-        ]
-        lines.append(
-            f"| {states:,} random states, γ = 1, a fresh process | {cells[0]} | {cells[1]} |"
+    groups = [_batches(results, exact=False), _batches(results, True, "xla")]
+    groups.append(_batches(results, exact=True))
+    by_size = [{} for _ in groups]
+    for group, table in zip(groups, by_size, strict=True):
+        for r in group:
+            table.setdefault(r["states"], []).append(r)
+    for states in sorted(set().union(*by_size)):
+        rows = [table.get(states, []) for table in by_size]
+        xla, fused = (
+            statistics.median(r["solves_per_s"] for r in x) if x else None for x in rows[1:]
         )
+        ratio = _times(fused / xla) if xla and fused else "–"
+        cells = " | ".join(_rate(r) for r in rows)
+        lines.append(f"| {states:,} random states, γ = 1, fresh processes | {cells} | {ratio} |")
     return "\n".join(lines)
 
 
@@ -175,6 +206,7 @@ def render_exact_targets(results: dict) -> str:
     ratio_ok = None if ratio is None else ratio >= TARGETS["exact_ratio_to_ipopt"]
     rates = [r["solves_per_s"] for r in _batches(results, exact=True)]
     rates_ok = bool(rates) and min(rates) >= TARGETS["exact_throughput"]
+    xla = [r["solves_per_s"] for r in _batches(results, True, "xla")]
     cores = results["machine"]["cores"]
     lines = [
         "| target | this run | met |",
@@ -182,7 +214,8 @@ def render_exact_targets(results: dict) -> str:
         f"| single solve ≥ {TARGETS['exact_ratio_to_ipopt']:g}× faster than CasADi + IPOPT "
         f"(same run) | {_times(ratio)} ({_ms(exact)} against {_ms(ipopt)}); "
         f"{_times(_ratio(ipopt, batch))} per point in a batch of 8 | {_verdict(ratio_ok)} |",
-        f"| batch ≥ {TARGETS['exact_throughput']:,.0f} solves/s | {_span(rates)} solves/s on "
-        f"{cores} cores | {_verdict(rates_ok)} |",
+        f"| batch ≥ {TARGETS['exact_throughput']:,.0f} solves/s in every run | {_span(rates)} "
+        f"solves/s on {cores} cores in {len(rates)} runs (XLA: {_span(xla)}) "
+        f"| {_verdict(rates_ok)} |",
     ]
     return "\n".join(lines)

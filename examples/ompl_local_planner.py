@@ -61,8 +61,6 @@ class Steering:
     """The car connection by endoik: solve from ``a`` to ``b`` in chained coordinates."""
 
     def __init__(self, max_iter: int = 30):
-        import jax
-
         import endoik as ek
         from endoik.paper.experiment import paper_inverse
         from endoik.robots import CarChainedForm
@@ -79,10 +77,10 @@ class Steering:
         from endoik.robots.chained_car import from_chained_unchecked, to_chained_unchecked
 
         # Car states in the bounds have |θ|, |φ| < π/2: the feedback's domain, no check needed.
-        self.to_chained = jax.jit(to_chained_unchecked)
-
-        self.car_states = jax.jit(  # the car states along the exact motion, in one call
-            lambda z0, lam: from_chained_unchecked(exact.trajectory(system, self.basis, z0, lam)[1])
+        # On NumPy arrays the maps and the exact motion stay out of XLA (a few µs each).
+        self.to_chained = to_chained_unchecked
+        self.car_states = lambda z0, lam: from_chained_unchecked(
+            exact.trajectory(system, self.basis, z0, lam)[1]
         )
         self.calls, self.seconds, self.valid = 0, 0.0, 0
         self.motion(np.array(START), np.array(START) + 0.1)  # compile before planning
@@ -91,7 +89,7 @@ class Steering:
     def motion(self, a, b):
         """The car motion from ``a`` to ``b`` (states ``(k, 4)``), or ``None`` if unsolved."""
         start = time.perf_counter()
-        za, zb = np.asarray(self.to_chained(np.stack([a, b])))
+        za, zb = self.to_chained(np.stack([a, b]))
         lam0 = np.array([zb[0] - za[0] or 1e-3, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
         problem = self.base.replace(q0=za, target=zb)
         sol = self.ek.solve(problem, self.solver, lam0)

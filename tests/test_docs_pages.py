@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+import statistics
 import sys
 from pathlib import Path
 
@@ -182,9 +183,15 @@ def test_the_performance_targets_are_judged_from_the_results_file():
     met = ratio >= report.TARGETS["ratio_to_ipopt"]
     assert ("| yes |" if met else "**no** for a single RK4 solve") in targets.splitlines()[3]
     exact = report.render_exact(data)
+    groups = {}
     for row in data["throughput"]:
         if row["threads"] == max(r["threads"] for r in data["throughput"]):
-            assert f"{row['solves_per_s']:,.0f} /s" in exact
+            key = (row["integrator"], row.get("path"), row["states"])
+            groups.setdefault(key, []).append(row["solves_per_s"])
+    for rates in groups.values():  # the median of the runs of a size, and their span
+        assert f"{statistics.median(rates):,.0f} /s" in exact
+        if len(rates) > 1:
+            assert f"{min(rates):,.0f}–{max(rates):,.0f} in {len(rates)} runs" in exact
 
 
 def test_the_planning_notes_quote_the_tpcap_results():

@@ -76,9 +76,11 @@ def as_vector(
         raise InputError(name, "a one-dimensional vector", f"an array of shape {arr.shape}")
     if length is not None and arr.shape[-1] != length:
         raise InputError(name, f"{length} entries", f"{arr.shape[-1]}")
-    if not np.all(np.isfinite(arr)):
+    # One reduction in the common case: a NaN or inf fails ``top <= bound`` too.
+    top = np.abs(arr).max() if bound is not None and arr.size else None
+    if (top is None or not top <= bound) and not np.isfinite(arr).all():
         raise InputError(name, "finite numbers (no NaN or inf)", _short(arr))
-    if bound is not None and arr.size and np.max(np.abs(arr)) > bound:
+    if top is not None and top > bound:
         raise InputError(
             name, f"entries with |x| <= {bound:g} (rescale the units beyond it)", _short(arr)
         )

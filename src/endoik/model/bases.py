@@ -23,6 +23,7 @@ Its functions are not orthogonal: its metric is block-diagonal, not diagonal.
 from __future__ import annotations
 
 import abc
+import functools
 import math
 from dataclasses import dataclass
 from typing import ClassVar, final
@@ -31,7 +32,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..common.errors import InputError
-from ..common.validate import int_tuple, positive
+from ..common.validate import as_vector, int_tuple, positive
 from ..common.x64 import enable_x64
 
 
@@ -78,7 +79,7 @@ class Basis(abc.ABC):
             raise InputError("index", f"an input < {self.n_inputs} and a function < sizes[i]")
         return self.offset(i) + k
 
-    @property
+    @functools.cached_property
     def labels(self) -> tuple[str, ...]:
         """``('λ10', 'λ11', …)`` with inputs counted from 1 as in the paper."""
         return tuple(f"λ{i + 1}{k}" for i, s in enumerate(self.sizes) for k in range(s))
@@ -112,8 +113,6 @@ class Basis(abc.ABC):
         return jnp.einsum("...mp,p->...m", self.matrix(t), jnp.asarray(lam))
 
     def check_lam(self, lam, name: str = "lam0"):
-        from ..common.validate import as_vector
-
         return as_vector(lam, name, self.size, batch=True)
 
 

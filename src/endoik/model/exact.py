@@ -260,6 +260,10 @@ def power_endpoint_and_sensitivity(system, basis, q0, lam, jacobian: bool = True
     return qT, jnp.concatenate([rows_l1, rows_l2], axis=1)
 
 
+def _is_float_vector(x) -> bool:
+    return type(x) is np.ndarray and x.ndim == 1 and x.dtype == np.float64
+
+
 @functools.lru_cache(maxsize=16)
 def _trajectory_rule(basis, n_states: int, points: int):
     """Nested rules on ``[0, t_k]`` for the grid ``t_k`` (variable upper limit)."""
@@ -276,9 +280,21 @@ def _trajectory_rule(basis, n_states: int, points: int):
 
 
 def exact_trajectory(system, basis, q0, lam, points: int):
-    """``(t, q(t), u(t))`` on ``points`` equally spaced times, each ``q(t_k)`` exact."""
+    """``(t, q(t), u(t))`` on ``points`` equally spaced times, each ``q(t_k)`` exact.
+
+    For NumPy arrays ``q0`` and ``lam`` of the chained form the motion is computed
+    outside XLA (:mod:`endoik.model.exact_kernel`: a few µs, where a call into
+    XLA costs tens) and NumPy arrays come back; otherwise it is pure JAX.
+    """
     n = system.n_states
     t, phi1_t, dphi, wpsi, P = _trajectory_rule(basis, n, points)
+    if system.structure == CHAINED and _is_float_vector(q0) and _is_float_vector(lam):
+        from .exact_kernel import chained_states
+
+        q = np.empty((points, n))
+        # Fresh writable copies: one argument type for numba, whatever views come in.
+        chained_states(np.array(q0), np.array(lam), phi1_t, dphi, wpsi, q)
+        return t.copy(), q, P @ lam
     l1, l2 = _split(basis, lam)
     Ut = phi1_t @ l1  # (K,)
     if system.structure == POWER:

@@ -18,7 +18,8 @@ from ..common.validate import integer_at_least
 from ..common.x64 import enable_x64
 
 
-def _identity(q):
+def identity_output(q):
+    """``k(q) = q``: the output of a system built without one."""
     return q
 
 
@@ -91,7 +92,7 @@ class ControlSystem:
         """
         enable_x64()
         n = integer_at_least(n_states, "n_states", 1)
-        k = _identity if k is None else k
+        k = identity_output if k is None else k
         m, r = _input_and_output_sizes(G, k, n)
         if structure is not None:
             _check_structure(G, n, m, structure)

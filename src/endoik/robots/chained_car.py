@@ -39,19 +39,27 @@ from ..model.systems import ControlSystem
 from .car import car, car_vector_fields
 
 
+def _namespace(x):
+    """NumPy for a NumPy array (a few flops: no call into XLA), else ``jax.numpy``."""
+    return np if isinstance(x, np.ndarray) else jnp
+
+
 def to_chained_unchecked(q, wheelbase: float = 1.0):
-    """``z = T(q)`` in pure JAX (no domain check), ``q`` of shape ``(..., 4)``."""
+    """``z = T(q)`` (no domain check), ``q`` of shape ``(..., 4)``: NumPy in, NumPy out;
+    otherwise pure JAX."""
+    xp = _namespace(q)
     x, y, th, ph = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    c = jnp.cos(th)
-    return jnp.stack([x, jnp.tan(ph) / (wheelbase * c**3), jnp.tan(th), y], axis=-1)
+    c = xp.cos(th)
+    return xp.stack([x, xp.tan(ph) / (wheelbase * c**3), xp.tan(th), y], axis=-1)
 
 
 def from_chained_unchecked(z, wheelbase: float = 1.0):
-    """``q = T⁻¹(z)`` in pure JAX, defined on all of R⁴."""
-    th = jnp.arctan(z[..., 2])
+    """``q = T⁻¹(z)``, defined on all of R⁴: NumPy in, NumPy out; otherwise pure JAX."""
+    xp = _namespace(z)
+    th = xp.arctan(z[..., 2])
     c3 = (1.0 + z[..., 2] ** 2) ** -1.5  # cos³θ
-    ph = jnp.arctan(wheelbase * z[..., 1] * c3)
-    return jnp.stack([z[..., 0], z[..., 3], th, ph], axis=-1)
+    ph = xp.arctan(wheelbase * z[..., 1] * c3)
+    return xp.stack([z[..., 0], z[..., 3], th, ph], axis=-1)
 
 
 def feedback_matrix(q, wheelbase: float = 1.0):

@@ -14,6 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..common.compile import batch_chunk, batch_threads, jit, map_in_chunks
+from . import fused
 from .implicit import is_traced
 from .loop import run
 from .solution import HISTORIES
@@ -30,6 +31,9 @@ def solve_flat(problem, solver, lam):
     Every thread solves an equal share (the last padded with copies of the
     last problem), so one compiled program serves them all.
     """
+    kernel = fused.kernel_parts(problem, solver)
+    if kernel is not None:
+        return _unpack({"packed": fused.solve(problem, lam, kernel)}, solver, problem, lam)
     size = lam.shape[0]
     threads = (
         min(batch_threads(), size // (THREAD_MIN_BATCH // 2)) if size >= THREAD_MIN_BATCH else 1
@@ -60,7 +64,7 @@ _SCALARS = (
 """Per-run numbers returned packed in one array (one transfer instead of nine)."""
 
 
-_INTEGERS = ("status", "iterations", "function_evaluations")
+_INTEGERS = _SCALARS[:3]  # status, iterations, function_evaluations
 
 
 def _pack(out: dict, record: bool) -> dict:
@@ -88,17 +92,18 @@ def _unpack(packed: dict, solver, problem, lam) -> dict:
         flat = out.pop("packed")
         lead = flat.shape[:-1]
         p, r, n = lam.shape[-1], problem.target.shape[-1], problem.q0.shape[-1]
-        ends = np.cumsum([len(_SCALARS), p, r, n])
-        scalars, out["lam"], out["endpoint"], states, _ = np.split(flat, ends, axis=-1)
-        out["states"] = states.reshape(lead + (1, n))
+        a, b, c = len(_SCALARS), len(_SCALARS) + p, len(_SCALARS) + p + r
+        scalars, out["lam"], out["endpoint"] = flat[..., :a], flat[..., a:b], flat[..., b:c]
+        out["states"] = flat[..., c : c + n].reshape(lead + (1, n))
         empty = np.empty(lead + (0,))
         out.update({k: empty for k in JOINED[:3]})
         out["lam_history"] = np.empty(lead + (0, p))
         out["augmenting_history"] = np.empty(lead + (0, 0))
     else:
         scalars = out.pop("scalars")
+    counts = scalars[..., : len(_INTEGERS)].astype(np.int64)
     for i, k in enumerate(_SCALARS):
-        out[k] = scalars[..., i].astype(np.int64) if k in _INTEGERS else scalars[..., i]
+        out[k] = counts[..., i] if i < len(_INTEGERS) else scalars[..., i]
     return out
 
 
@@ -170,7 +175,11 @@ def solver_parts(solver):
 
 
 def solve_one(problem, solver, lam0) -> dict:
-    """One compiled run as NumPy arrays; the solver's array leaves are data, the rest static."""
+    """One compiled run as NumPy arrays; the solver's array leaves are data, the rest static
+    (or the fused CPU kernel's run, where it applies)."""
+    kernel = fused.kernel_parts(problem, solver)
+    if kernel is not None:
+        return _unpack({"packed": fused.solve(problem, lam0, kernel)[0]}, solver, problem, lam0)
     return _unpack(_jit_one(problem, *solver_parts(solver), lam0), solver, problem, lam0)
 
 

@@ -37,6 +37,7 @@ from functools import partial
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from ..common.errors import EndoikError
 from ..inverses.right import ExtendedRightInverse
@@ -52,6 +53,8 @@ class NoDerivativeError(EndoikError):
 
 def is_traced(tree) -> bool:
     """Whether any leaf of ``tree`` is a JAX tracer (we are inside jit, vmap or grad)."""
+    if type(tree) is tuple and all(type(x) is np.ndarray for x in tree):
+        return False  # the common case of a solve, without flattening anything
     return any(isinstance(x, jax.core.Tracer) for x in jax.tree_util.tree_leaves(tree))
 
 

@@ -7,12 +7,14 @@ from dataclasses import dataclass, field, replace
 import jax
 import numpy as np
 
+from ..common.errors import InputError
 from ..common.resources import check_problem
 from ..common.validate import coordinates
 from ..common.x64 import enable_x64
 from ..model.bases import Basis, FourierBasis
 from ..model.integrators import RK4, Integrator
 from ..model.systems import ControlSystem
+from .implicit import is_traced
 
 
 @jax.tree_util.register_dataclass
@@ -63,8 +65,6 @@ class Problem:
         :class:`~endoik.common.errors.InputError` before anything is allocated.
         """
         enable_x64()
-        from ..common.errors import InputError
-
         if not isinstance(system, ControlSystem):
             raise InputError("system", "a ControlSystem", type(system).__name__)
         if basis is None:
@@ -113,14 +113,11 @@ class Problem:
     def replace(self, **changes) -> Problem:
         """The problem with some fields changed, checked like :meth:`create` (fields that
         hold tracers, inside ``jit`` or ``vmap``, are taken as they are)."""
-        from ..common.errors import InputError
-        from .implicit import is_traced
-
         names = ("q0", "target", "system", "basis", "integrator")
         for key in changes:
             if key not in names:
                 raise InputError(key, f"a field of Problem ({', '.join(names)})", repr(key))
-        if is_traced((self.q0, self.target, tuple(changes.values()))):
+        if is_traced((self.q0, self.target, *changes.values())):
             return replace(self, **changes)
         if set(changes) - {"q0", "target"}:  # a new system, basis or integrator: all again
             return Problem.create(**({k: getattr(self, k) for k in names} | changes))
@@ -133,8 +130,8 @@ class Problem:
 
 def _batch_shape(q0, target) -> tuple[int, ...]:
     """The batch shape ``q0`` and ``target`` broadcast to, or an error naming ``target``."""
-    from ..common.errors import InputError
-
+    if q0.shape[:-1] == target.shape[:-1]:
+        return q0.shape[:-1]
     try:
         return np.broadcast_shapes(q0.shape[:-1], target.shape[:-1])
     except ValueError:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import MISSING, dataclass, fields
 
 import jax
 import numpy as np
@@ -101,12 +101,21 @@ class Solution:  # a PyTree: registered below
         traced = isinstance(raw["status_code"], jax.core.Tracer)
         if np.ndim(raw["status_code"]) == 0 and not traced:
             raw.update(_trimmed_histories(raw, int(raw["iterations"]) + 1))
-        return cls(
-            **raw,
+        raw.update(
             measure_name=solver.inverse.measure_name,
             labels=problem.basis.labels,
             integrator=problem.integrator,
         )
+        unknown, missing = raw.keys() - _FIELDS.keys(), _REQUIRED - raw.keys()
+        if unknown or missing:
+            raise TypeError(
+                f"Solution: unknown fields {sorted(unknown)}, missing {sorted(missing)}"
+            )
+        # The frozen dataclass's __init__ sets its 23 fields one by one (a few µs per
+        # solve): filled in at once instead, the defaults first.
+        sol = object.__new__(cls)
+        sol.__dict__.update(_DEFAULTS, **raw)
+        return sol
 
     def _trimmed(self) -> Solution:
         n = int(self.iterations) + 1
@@ -116,7 +125,7 @@ class Solution:  # a PyTree: registered below
     @property
     def success(self):
         """``True`` where the run converged."""
-        return self.status_code == Status.CONVERGED
+        return self.status_code == _CONVERGED
 
     @property
     def status(self):
@@ -229,6 +238,12 @@ def _replace(sol, **changes):
     from dataclasses import replace
 
     return replace(sol, **changes)
+
+
+_CONVERGED = int(Status.CONVERGED)  # a plain int: NumPy compares it without the enum's __eq__
+_FIELDS = {f.name: f for f in fields(Solution)}
+_DEFAULTS = {f.name: f.default for f in fields(Solution) if f.default is not MISSING}
+_REQUIRED = _FIELDS.keys() - _DEFAULTS.keys()
 
 
 jax.tree_util.register_dataclass(

@@ -79,6 +79,11 @@ class JacobianIK(eqx.Module):
         point re-integrated by the refined integrator misses ``tol``; the
         iteration then goes on from the λ reached, with the same ``max_iter``
         for each stage.  A run that still misses ends ``inaccurate``.
+    fused : bool
+        Solve on the CPU with the fused kernel of :mod:`endoik.solving.fused`
+        where it applies (the exact chained map, the closed-form inverse, the
+        fixed step and no ``record``): the same iteration, 10–100× faster than
+        the XLA program, equal to it to round-off.  ``False`` always runs XLA.
     """
 
     inverse: RightInverse
@@ -91,6 +96,7 @@ class JacobianIK(eqx.Module):
     step: StepRule | None = None
     max_history: int = eqx.field(static=True, default=4096)
     refinements: int = eqx.field(static=True, default=4)
+    fused: bool = eqx.field(static=True, default=True)
 
     def __post_init__(self):
         if not isinstance(self.inverse, RightInverse):
@@ -106,6 +112,8 @@ class JacobianIK(eqx.Module):
         iteration_limit(self.max_iter, "max_iter")
         integer_at_least(self.max_history, "max_history", 0)
         integer_at_least(self.refinements, "refinements", 0)
+        if not isinstance(self.fused, bool):
+            raise InputError("fused", "True or False", self.fused)
 
     @property
     def history_length(self) -> int:
@@ -151,11 +159,12 @@ def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) ->
             raise InputError("throw", "False inside jit/vmap/grad (a traced status)", throw)
         return traced_solve(problem, solver, lam0)
     lam0 = problem.basis.check_lam(lam0)
-    batch = np.broadcast_shapes(problem.batch_shape, lam0.shape[:-1])
+    single = lam0.ndim == 1 and problem.q0.ndim == 1
+    batch = () if single else np.broadcast_shapes(problem.batch_shape, lam0.shape[:-1])
     if not batch:
         raw = solve_one(problem, solver, lam0)
         raw["refinements"] = 0
-        if raw["status"] == Status.INACCURATE and solver.refinements:
+        if int(raw["status"]) == Status.INACCURATE and solver.refinements:
             first = {k: np.asarray(v)[None] for k, v in raw.items()}
             raw = solve_refining(problem, solver, lam0[None], single=True, first=first)
             raw = {k: v[0] for k, v in raw.items()}

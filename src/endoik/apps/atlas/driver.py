@@ -182,15 +182,21 @@ def _end_workers(cluster) -> None:
 
 
 def dask_setup(worker) -> None:
-    """Start-up of a worker process of the embedded cluster: it ignores Ctrl-C.
+    """Start-up of a worker process of the embedded cluster: it ignores Ctrl-C, and its
+    solves run on one thread.
 
     Ctrl-C sends SIGINT to the whole process group, the workers included.
     Only the client handles it: it stops the sweep, keeps the finished tiles
     and closes the cluster, which ends the workers.  (A worker that took the
-    signal itself would die with a traceback of its own.)
+    signal itself would die with a traceback of its own.)  The cluster has a
+    worker process per core already, so a worker that split its batches over
+    every core too would only make the workers take turns
+    (``ENDOIK_NUM_THREADS`` set beforehand wins).
     """
     import signal
     import threading
+
+    os.environ.setdefault("ENDOIK_NUM_THREADS", "1")
 
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
