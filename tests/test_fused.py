@@ -263,3 +263,20 @@ def test_one_compiled_kernel_serves_every_kind_of_input():
     strided = np.asfortranarray(np.asarray(problem.q0))
     ek.solve(problem.replace(q0=strided), solver, np.asarray(PAPER_LAM0)[None].repeat(8, 0))
     assert len(solve_batch.signatures) == 1
+
+
+def test_a_single_fused_solution_has_the_fields_of_an_xla_one():
+    """Built straight from the kernel's row: the same fields, shapes and dtypes as the
+    XLA path's (which go through the dictionaries of a run)."""
+    from dataclasses import fields
+
+    a, b = (
+        ek.solve(PAPER_EXACT, paper_solver(gamma=1.0, record=False, fused=f), PAPER_LAM0)
+        for f in (True, False)
+    )
+    for f in fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        assert type(x) is type(y), f.name
+        if isinstance(y, np.ndarray | np.generic):
+            assert np.shape(x) == np.shape(y) and np.asarray(x).dtype == np.asarray(y).dtype, f.name
+    assert a.summary() == b.summary() and a.status == b.status == Status.CONVERGED

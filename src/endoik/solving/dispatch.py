@@ -4,6 +4,7 @@ one transfer, and large batches split over threads."""
 
 from __future__ import annotations
 
+import functools
 import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace as _dc_replace
@@ -17,7 +18,7 @@ from ..common.compile import batch_chunk, batch_threads, jit, map_in_chunks
 from . import fused
 from .implicit import is_traced
 from .loop import run
-from .solution import HISTORIES
+from .solution import HISTORIES, Solution
 
 JOINED = HISTORIES[:4]  # joined stage after stage; the augmenting history only if kept
 
@@ -172,6 +173,47 @@ def solver_parts(solver):
     parts = (tuple(jax.device_put(leaves)), _Static(static, treedef))
     _PARTITIONS[id(solver)] = (weakref.ref(solver), parts)
     return parts
+
+
+def fused_one(problem, solver, lam0):
+    """One run on the fused CPU kernel as a :class:`~endoik.solving.solution.Solution`,
+    built straight from the kernel's row; ``None`` where the kernel does not apply.
+
+    The same fields as :func:`solve_one` followed by ``Solution.from_raw`` give,
+    without the dictionaries between them (a single solve is mostly such Python).
+    """
+    kernel = fused.kernel_parts(problem, solver)
+    if kernel is None:
+        return None
+    row = fused.solve(problem, lam0, kernel)[0]
+    p, r, n = lam0.shape[-1], problem.target.shape[-1], problem.q0.shape[-1]
+    a, b, c = len(_SCALARS), len(_SCALARS) + p, len(_SCALARS) + p + r
+    counts = row[: len(_INTEGERS)].astype(np.int64)
+    # 0-d arrays, as _unpack's ``scalars[..., i]`` gives them.
+    fields = {k: row[..., i] for i, k in enumerate(_SCALARS) if i >= len(_INTEGERS)}
+    fields.update(
+        status_code=counts[..., 0],
+        iterations=counts[..., 1],
+        function_evaluations=counts[..., 2],
+        lam=row[a:b],
+        endpoint=row[b:c],
+        states=row[c : c + n].reshape(1, n),
+        refinements=0,
+        **_no_histories(p),
+    )
+    return Solution.from_fields(fields, solver, problem)
+
+
+@functools.lru_cache(maxsize=64)
+def _no_histories_cached(p: int) -> tuple:
+    arrays = (np.empty(0), np.empty(0), np.empty(0), np.empty((0, p)), np.empty((0, 0)))
+    for x in arrays:
+        x.flags.writeable = False  # shared by every solution: empty and read-only
+    return arrays
+
+
+def _no_histories(p: int) -> dict:
+    return dict(zip(HISTORIES, _no_histories_cached(p), strict=True))
 
 
 def solve_one(problem, solver, lam0) -> dict:

@@ -101,12 +101,18 @@ class Solution:  # a PyTree: registered below
         traced = isinstance(raw["status_code"], jax.core.Tracer)
         if np.ndim(raw["status_code"]) == 0 and not traced:
             raw.update(_trimmed_histories(raw, int(raw["iterations"]) + 1))
-        raw.update(
+        return cls.from_fields(raw, solver, problem)
+
+    @classmethod
+    def from_fields(cls, fields_: dict, solver, problem) -> Solution:
+        """The solution with these data fields (the names of the attributes) of a run of
+        ``solver`` on ``problem``; the defaults for the fields not given."""
+        fields_.update(
             measure_name=solver.inverse.measure_name,
             labels=problem.basis.labels,
             integrator=problem.integrator,
         )
-        unknown, missing = raw.keys() - _FIELDS.keys(), _REQUIRED - raw.keys()
+        unknown, missing = fields_.keys() - _FIELDS.keys(), _REQUIRED - fields_.keys()
         if unknown or missing:
             raise TypeError(
                 f"Solution: unknown fields {sorted(unknown)}, missing {sorted(missing)}"
@@ -114,7 +120,7 @@ class Solution:  # a PyTree: registered below
         # The frozen dataclass's __init__ sets its 23 fields one by one (a few µs per
         # solve): filled in at once instead, the defaults first.
         sol = object.__new__(cls)
-        sol.__dict__.update(_DEFAULTS, **raw)
+        sol.__dict__.update(_DEFAULTS, **fields_)
         return sol
 
     def _trimmed(self) -> Solution:

@@ -27,7 +27,7 @@ from ..common.errors import InputError, SolveError
 from ..common.validate import integer_at_least, iteration_limit, number_leaf, positive, tolerance
 from ..common.x64 import enable_x64
 from ..inverses.right import ExtendedRightInverse, RightInverse
-from .dispatch import solve_one, solver_parts
+from .dispatch import fused_one, solve_one, solver_parts
 from .implicit import attach_derivative, is_traced
 from .loop import run
 from .problem import Problem
@@ -161,7 +161,10 @@ def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) ->
     lam0 = problem.basis.check_lam(lam0)
     single = lam0.ndim == 1 and problem.q0.ndim == 1
     batch = () if single else np.broadcast_shapes(problem.batch_shape, lam0.shape[:-1])
-    if not batch:
+    sol = fused_one(problem, solver, lam0) if not batch else None
+    if sol is not None:  # the fused kernel's run (the exact map is its own refinement)
+        pass
+    elif not batch:
         raw = solve_one(problem, solver, lam0)
         raw["refinements"] = 0
         if int(raw["status"]) == Status.INACCURATE and solver.refinements:
@@ -177,7 +180,8 @@ def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) ->
         flat_problem = _dc_replace(problem, q0=q0, target=target.reshape(flat, -1))
         raw = solve_refining(flat_problem, solver, lam, single=False)
         raw = {k: v.reshape(batch + v.shape[1:]) for k, v in raw.items()}
-    sol = Solution.from_raw(raw, solver, problem)
+    if sol is None:
+        sol = Solution.from_raw(raw, solver, problem)
     if throw and not np.all(sol.success):
         raise SolveError(sol.summary(), sol)
     return sol
