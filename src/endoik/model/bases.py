@@ -31,14 +31,10 @@ from typing import ClassVar, final
 import jax.numpy as jnp
 import numpy as np
 
+from ..common.arrays import array_module
 from ..common.errors import InputError
 from ..common.validate import as_vector, int_tuple, positive
 from ..common.x64 import enable_x64
-
-
-def _array_module(t):
-    """NumPy for NumPy arrays and Python numbers, ``jax.numpy`` otherwise."""
-    return np if isinstance(t, (np.ndarray, np.generic, float, int)) else jnp
 
 
 @dataclass(frozen=True)
@@ -99,7 +95,7 @@ class Basis(abc.ABC):
         A NumPy ``t`` gives a NumPy matrix (a constant of a compiled program);
         a JAX array or tracer gives a JAX array.
         """
-        xp = _array_module(t)
+        xp = array_module(t)
         t = xp.asarray(t, dtype=xp.float64)
         rows = []
         for i, s in enumerate(self.sizes):
@@ -161,7 +157,7 @@ class FourierBasis(OrthogonalBasis):
         return 2.0 * math.pi / self.T
 
     def functions(self, t, count):
-        xp = _array_module(t)
+        xp = array_module(t)
         t = xp.asarray(t, dtype=xp.float64)
         cols = [xp.ones_like(t)]
         for j in range(1, count):
@@ -193,7 +189,7 @@ class LegendreBasis(OrthogonalBasis):
         self.__post_init__()
 
     def functions(self, t, count):
-        xp = _array_module(t)
+        xp = array_module(t)
         x = 2.0 * xp.asarray(t, dtype=xp.float64) / self.T - 1.0
         cols = [xp.ones_like(x)]
         if count > 1:
@@ -257,7 +253,7 @@ class SegmentBasis(OrthogonalBasis):
         return self.edges[1:-1]
 
     def functions(self, t, count):
-        xp = _array_module(t)
+        xp = array_module(t)
         t = xp.asarray(t, dtype=xp.float64)
         h = count // len(self.durations)
         cols = []
@@ -351,7 +347,7 @@ class RestBasis(Basis):
 
     def block(self, t, i: int):
         """The base's functions of input ``i`` times the null space ``N_i``."""
-        xp = _array_module(t)
+        xp = array_module(t)
         return self.base.functions(t, self.base.sizes[i]) @ xp.asarray(self.null_spaces[i])
 
     def gram(self) -> np.ndarray:

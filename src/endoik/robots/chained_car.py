@@ -33,21 +33,17 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..common.arrays import array_module
 from ..common.errors import InputError
 from ..common.validate import as_vector, positive
 from ..model.systems import ControlSystem
 from .car import car, car_vector_fields
 
 
-def _namespace(x):
-    """NumPy for a NumPy array (a few flops: no call into XLA), else ``jax.numpy``."""
-    return np if isinstance(x, np.ndarray) else jnp
-
-
 def to_chained_unchecked(q, wheelbase: float = 1.0):
     """``z = T(q)`` (no domain check), ``q`` of shape ``(..., 4)``: NumPy in, NumPy out;
     otherwise pure JAX."""
-    xp = _namespace(q)
+    xp = array_module(q)
     x, y, th, ph = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     c = xp.cos(th)
     return xp.stack([x, xp.tan(ph) / (wheelbase * c**3), xp.tan(th), y], axis=-1)
@@ -55,7 +51,7 @@ def to_chained_unchecked(q, wheelbase: float = 1.0):
 
 def from_chained_unchecked(z, wheelbase: float = 1.0):
     """``q = T⁻¹(z)``, defined on all of R⁴: NumPy in, NumPy out; otherwise pure JAX."""
-    xp = _namespace(z)
+    xp = array_module(z)
     th = xp.arctan(z[..., 2])
     c3 = (1.0 + z[..., 2] ** 2) ** -1.5  # cos³θ
     ph = xp.arctan(wheelbase * z[..., 1] * c3)

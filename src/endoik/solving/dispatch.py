@@ -5,7 +5,6 @@ one transfer, and large batches split over threads."""
 from __future__ import annotations
 
 import functools
-import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace as _dc_replace
 
@@ -15,6 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..common.compile import batch_chunk, batch_threads, jit, map_in_chunks
+from ..common.identity import IdentityCache
 from . import fused
 from .implicit import is_traced
 from .loop import run
@@ -85,21 +85,34 @@ def _pack(out: dict, record: bool) -> dict:
     return {"packed": jnp.concatenate(parts, axis=-1)}
 
 
+def _split_packed(flat, problem, lam) -> tuple:
+    """``(scalars, {lam, endpoint, states})`` of the rows :func:`_pack` wrote (views)."""
+    p, r, n = lam.shape[-1], problem.target.shape[-1], problem.q0.shape[-1]
+    a, b, c = len(_SCALARS), len(_SCALARS) + p, len(_SCALARS) + p + r
+    states = flat[..., c : c + n].reshape(flat.shape[:-1] + (1, n))
+    return flat[..., :a], dict(lam=flat[..., a:b], endpoint=flat[..., b:c], states=states)
+
+
+@functools.lru_cache(maxsize=64)
+def _empty_histories(lead: tuple, p: int) -> tuple:
+    arrays = tuple(np.empty(lead + shape) for shape in ((0,), (0,), (0,), (0, p), (0, 0)))
+    for x in arrays:
+        x.flags.writeable = False  # shared by every solution without histories: read-only
+    return arrays
+
+
+def _no_histories(lead: tuple, p: int) -> dict:
+    """The histories of runs that keep none: empty, of the batch shape ``lead``."""
+    return dict(zip(HISTORIES, _empty_histories(lead, p), strict=True))
+
+
 def _unpack(packed: dict, solver, problem, lam) -> dict:
     """NumPy arrays of :func:`_pack`'s output, histories restored (empty without ``record``)."""
     # np.asarray per array: a few µs each, where jax.device_get costs about 20.
     out = {k: np.asarray(v) for k, v in packed.items()}
     if "packed" in out:
-        flat = out.pop("packed")
-        lead = flat.shape[:-1]
-        p, r, n = lam.shape[-1], problem.target.shape[-1], problem.q0.shape[-1]
-        a, b, c = len(_SCALARS), len(_SCALARS) + p, len(_SCALARS) + p + r
-        scalars, out["lam"], out["endpoint"] = flat[..., :a], flat[..., a:b], flat[..., b:c]
-        out["states"] = flat[..., c : c + n].reshape(lead + (1, n))
-        empty = np.empty(lead + (0,))
-        out.update({k: empty for k in JOINED[:3]})
-        out["lam_history"] = np.empty(lead + (0, p))
-        out["augmenting_history"] = np.empty(lead + (0, 0))
+        scalars, parts = _split_packed(out.pop("packed"), problem, lam)
+        out.update(parts, **_no_histories(scalars.shape[:-1], lam.shape[-1]))
     else:
         scalars = out.pop("scalars")
     counts = scalars[..., : len(_INTEGERS)].astype(np.int64)
@@ -150,7 +163,7 @@ _jit_one = jit(_run_one, static_argnums=(2,))
 _jit_batch = jit(_run_batch, static_argnums=(2,))
 
 
-_PARTITIONS: dict = {}
+_PARTITIONS = IdentityCache()
 
 
 def solver_parts(solver):
@@ -160,19 +173,16 @@ def solver_parts(solver):
     without flattening a module on every call.  ``None`` for a solver holding
     tracers (it is being swept inside ``jit``).
     """
-    hit = _PARTITIONS.get(id(solver))
-    if hit is not None and hit[0]() is solver:
-        return hit[1]
-    if len(_PARTITIONS) > 256:
-        _PARTITIONS.clear()
+    return _PARTITIONS.get(solver, _partition)
+
+
+def _partition(solver):
     dynamic, static = eqx.partition(solver, eqx.is_array)
     leaves, treedef = jax.tree_util.tree_flatten(dynamic)
     if is_traced(leaves):
-        return None  # a setting swept inside jit: the traced solve, nothing cached
+        return None  # a setting swept inside jit: the traced solve
     # On the device once: not a transfer of every setting at every call.
-    parts = (tuple(jax.device_put(leaves)), _Static(static, treedef))
-    _PARTITIONS[id(solver)] = (weakref.ref(solver), parts)
-    return parts
+    return tuple(jax.device_put(leaves)), _Static(static, treedef)
 
 
 def fused_one(problem, solver, lam0):
@@ -185,43 +195,23 @@ def fused_one(problem, solver, lam0):
     kernel = fused.kernel_parts(problem, solver)
     if kernel is None:
         return None
-    row = fused.solve(problem, lam0, kernel)[0]
-    p, r, n = lam0.shape[-1], problem.target.shape[-1], problem.q0.shape[-1]
-    a, b, c = len(_SCALARS), len(_SCALARS) + p, len(_SCALARS) + p + r
-    counts = row[: len(_INTEGERS)].astype(np.int64)
+    scalars, fields = _split_packed(fused.solve(problem, lam0, kernel)[0], problem, lam0)
+    counts = scalars[: len(_INTEGERS)].astype(np.int64)
     # 0-d arrays, as _unpack's ``scalars[..., i]`` gives them.
-    fields = {k: row[..., i] for i, k in enumerate(_SCALARS) if i >= len(_INTEGERS)}
+    fields.update({k: scalars[..., i] for i, k in enumerate(_SCALARS) if i >= len(_INTEGERS)})
     fields.update(
         status_code=counts[..., 0],
         iterations=counts[..., 1],
         function_evaluations=counts[..., 2],
-        lam=row[a:b],
-        endpoint=row[b:c],
-        states=row[c : c + n].reshape(1, n),
         refinements=0,
-        **_no_histories(p),
+        **_no_histories((), lam0.shape[-1]),
     )
     return Solution.from_fields(fields, solver, problem)
 
 
-@functools.lru_cache(maxsize=64)
-def _no_histories_cached(p: int) -> tuple:
-    arrays = (np.empty(0), np.empty(0), np.empty(0), np.empty((0, p)), np.empty((0, 0)))
-    for x in arrays:
-        x.flags.writeable = False  # shared by every solution: empty and read-only
-    return arrays
-
-
-def _no_histories(p: int) -> dict:
-    return dict(zip(HISTORIES, _no_histories_cached(p), strict=True))
-
-
 def solve_one(problem, solver, lam0) -> dict:
     """One compiled run as NumPy arrays; the solver's array leaves are data, the rest static
-    (or the fused CPU kernel's run, where it applies)."""
-    kernel = fused.kernel_parts(problem, solver)
-    if kernel is not None:
-        return _unpack({"packed": fused.solve(problem, lam0, kernel)[0]}, solver, problem, lam0)
+    (:func:`fused_one` is the fused kernel's single run)."""
     return _unpack(_jit_one(problem, *solver_parts(solver), lam0), solver, problem, lam0)
 
 

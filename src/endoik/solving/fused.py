@@ -25,11 +25,12 @@ same run.
 from __future__ import annotations
 
 import functools
-import weakref
 from concurrent.futures import ThreadPoolExecutor, wait
 from threading import Event
 
 import numpy as np
+
+from ..common.identity import IdentityCache
 
 _SCALARS = 9  # the per-run numbers of dispatch._pack, first in each row
 CHUNK = 4096
@@ -83,19 +84,12 @@ def _problem_parts(system, basis, integrator):
     return flat, np.array([system.n_states, p1, p2, rule.nodes], dtype=np.int64)
 
 
-_SOLVERS: dict = {}
+_SOLVERS = IdentityCache()
 
 
 def _solver_parts(solver):
     """``(inv, params)`` of the kernel for this solver (kept while it lives), or ``None``."""
-    hit = _SOLVERS.get(id(solver))
-    if hit is not None and hit[0]() is solver:
-        return hit[1]
-    if len(_SOLVERS) > 256:
-        _SOLVERS.clear()
-    parts = _build_solver_parts(solver)
-    _SOLVERS[id(solver)] = (weakref.ref(solver), parts)
-    return parts
+    return _SOLVERS.get(solver, _build_solver_parts)
 
 
 def _build_solver_parts(solver):

@@ -161,30 +161,41 @@ def solve(problem: Problem, solver: JacobianIK, lam0, *, throw: bool = False) ->
     lam0 = problem.basis.check_lam(lam0)
     single = lam0.ndim == 1 and problem.q0.ndim == 1
     batch = () if single else np.broadcast_shapes(problem.batch_shape, lam0.shape[:-1])
-    sol = fused_one(problem, solver, lam0) if not batch else None
-    if sol is not None:  # the fused kernel's run (the exact map is its own refinement)
-        pass
-    elif not batch:
-        raw = solve_one(problem, solver, lam0)
-        raw["refinements"] = 0
-        if int(raw["status"]) == Status.INACCURATE and solver.refinements:
-            first = {k: np.asarray(v)[None] for k, v in raw.items()}
-            raw = solve_refining(problem, solver, lam0[None], single=True, first=first)
-            raw = {k: v[0] for k, v in raw.items()}
-    else:
-        p = problem.basis.size
-        flat = int(np.prod(batch))
-        q0 = np.broadcast_to(problem.q0, batch + problem.q0.shape[-1:]).reshape(flat, -1)
-        target = np.broadcast_to(problem.target, batch + problem.target.shape[-1:])
-        lam = np.broadcast_to(lam0, batch + (p,)).reshape(flat, p)
-        flat_problem = _dc_replace(problem, q0=q0, target=target.reshape(flat, -1))
-        raw = solve_refining(flat_problem, solver, lam, single=False)
-        raw = {k: v.reshape(batch + v.shape[1:]) for k, v in raw.items()}
+    # A single run on the fused kernel needs no refinement: the exact map is its own.
+    sol = None if batch else fused_one(problem, solver, lam0)
     if sol is None:
+        raw = (
+            _solve_batch(problem, solver, lam0, batch)
+            if batch
+            else _solve_single(problem, solver, lam0)
+        )
         sol = Solution.from_raw(raw, solver, problem)
     if throw and not np.all(sol.success):
         raise SolveError(sol.summary(), sol)
     return sol
+
+
+def _solve_single(problem, solver, lam0) -> dict:
+    """One run through XLA, refined while it ends ``inaccurate``."""
+    raw = solve_one(problem, solver, lam0)
+    raw["refinements"] = 0
+    if int(raw["status"]) == Status.INACCURATE and solver.refinements:
+        first = {k: np.asarray(v)[None] for k, v in raw.items()}
+        raw = solve_refining(problem, solver, lam0[None], single=True, first=first)
+        raw = {k: v[0] for k, v in raw.items()}
+    return raw
+
+
+def _solve_batch(problem, solver, lam0, batch) -> dict:
+    """The batch flattened, solved (refined where runs end ``inaccurate``), reshaped."""
+    p = problem.basis.size
+    flat = int(np.prod(batch))
+    q0 = np.broadcast_to(problem.q0, batch + problem.q0.shape[-1:]).reshape(flat, -1)
+    target = np.broadcast_to(problem.target, batch + problem.target.shape[-1:])
+    lam = np.broadcast_to(lam0, batch + (p,)).reshape(flat, p)
+    flat_problem = _dc_replace(problem, q0=q0, target=target.reshape(flat, -1))
+    raw = solve_refining(flat_problem, solver, lam, single=False)
+    return {k: v.reshape(batch + v.shape[1:]) for k, v in raw.items()}
 
 
 def traced_solve(problem, solver, lam0) -> Solution:
