@@ -5,8 +5,9 @@ closed-form extended inverse (26) of the coefficient-scaling map (19) and
 Euler steps of (10), every piece of an iteration is a short closed formula:
 the end point and its Jacobian are a polynomial contracted with a few dozen
 quadrature nodes, ``E = J F`` is ``r × r`` and ``F`` is sparse.  Case A of the
-paper costs about 2 µs of arithmetic, while XLA's CPU runtime, which runs a
-program kernel by kernel, spends over 100 µs on the two iterations.  Here the
+paper is a few thousand flops, while XLA's CPU runtime, which runs a program
+kernel by kernel, spends far longer launching the kernels of its two
+iterations (the benchmarks time both paths).  Here the
 whole loop is one compiled function (numba, :mod:`endoik.solving.fused_kernel`)
 that releases the GIL, so a batch is split over threads.
 

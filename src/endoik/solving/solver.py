@@ -82,8 +82,9 @@ class JacobianIK(eqx.Module):
     fused : bool
         Solve on the CPU with the fused kernel of :mod:`endoik.solving.fused`
         where it applies (the exact chained map, the closed-form inverse, the
-        fixed step and no ``record``): the same iteration, 10–100× faster than
-        the XLA program, equal to it to round-off.  ``False`` always runs XLA.
+        fixed step and no ``record``): the same iteration outside XLA's
+        per-kernel runtime, equal to it to round-off (the speed-up measured
+        against ``fused=False`` is in the benchmarks).  ``False`` always runs XLA.
     """
 
     inverse: RightInverse
