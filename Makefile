@@ -17,7 +17,7 @@ setup: $(STAMP)
 ## The main jobs: the built-in scenes planned into results/plans/ (JSON and a picture
 ## each), and the paper reproduced into results/.
 demo: $(STAMP)
-	$(PY) -m endoik.apps.planning.gallery results/plans
+	$(PY) -m endoik.apps.gallery results/plans
 	$(VENV)/bin/endoik reproduce --out results
 
 ## The documentation site into site/ (strict: no broken link or reference; CI builds it).

@@ -114,7 +114,7 @@ def _run_session(example):
 def _read_toml(example):
     data = tomllib.loads(example.parsed)
     if "start" in data:
-        from endoik.apps.planning import Scene
+        from endoik.planning import Scene
 
         Scene.from_dict(data, "example")
     else:

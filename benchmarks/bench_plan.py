@@ -74,7 +74,7 @@ def perturbed_starts(scene, count: int, seed: int = 0):
 
 
 def run_plan(scene, method):
-    from endoik.apps.planning import PlannerSettings, plan
+    from endoik.planning import PlannerSettings, plan
 
     p = plan(scene, PlannerSettings(method=method))
     summary = p.check.summary() if p.check is not None else dict(worst=None)
@@ -85,7 +85,7 @@ def run_plan(scene, method):
 
 def slot_scene(base, ratio):
     """Parallel parking with a slot of ``ratio`` car lengths (the goal in its middle)."""
-    from endoik.apps.planning.geometry import box
+    from endoik.planning.geometry import box
 
     car = base.vehicle.bodies[0]
     L = car.length
@@ -108,7 +108,7 @@ SLOT_RESOLUTIONS = {"scene": {}}
 
 def slot_study(ratios, method, changes=None):
     """Park in ever shorter slots; ``changes`` are scene fields replaced (the resolution)."""
-    from endoik.apps.planning import load_scene
+    from endoik.planning import load_scene
 
     base = load_scene("parallel-parking")
     rows = []
@@ -126,8 +126,8 @@ def slot_study(ratios, method, changes=None):
 def picture(results, path):
     from matplotlib.figure import Figure
 
-    from endoik.apps.planning import load_scene, plan
-    from endoik.apps.planning.plot import _plane  # noqa: F401
+    from endoik.planning import load_scene, plan
+    from endoik.plotting.plans import _plane  # noqa: F401
 
     names = list(results["scenes"])
     fig = Figure(figsize=(15, 9), constrained_layout=True)
@@ -155,8 +155,8 @@ def main(argv=None):
     ap.add_argument("--no-picture", action="store_true")
     args = ap.parse_args(argv)
 
-    from endoik.apps.planning import builtin_names, load_scene
     from endoik.common.x64 import enable_x64
+    from endoik.planning import builtin_names, load_scene
 
     DEFAULT_METHOD = "stacked"
 

@@ -54,7 +54,7 @@ def default_cases() -> Path:
 
 
 def endoik_row(scene) -> tuple[dict, object]:
-    from endoik.apps.planning import plan
+    from endoik.planning import plan
 
     cold = plan(scene)
     warm = plan(scene)
@@ -89,8 +89,8 @@ def ompl_row(scene, time_limit: float, first: bool) -> dict | None:
     import ompl.geometric as og
     import ompl.util as ou
 
-    from endoik.apps.planning.collision import Collider
-    from endoik.apps.planning.region import search_box, search_pad, search_settings
+    from endoik.planning.collision import Collider
+    from endoik.planning.region import search_box, search_pad, search_settings
 
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(1)
@@ -159,7 +159,7 @@ def casadi_row(scene, plan) -> dict | None:
 
     from plan_peers import casadi_plan
 
-    from endoik.apps.planning.seeding import seed_from_path
+    from endoik.planning.seeding import seed_from_path
 
     seed = seed_from_path(plan.path, scene.vehicle, scene.start, scene.goal)
     N = 80
@@ -190,7 +190,7 @@ def whole_process(case: Path) -> dict:
 def picture(plans: dict, path: Path) -> None:
     from matplotlib.figure import Figure
 
-    from endoik.apps.planning.plot import _plane
+    from endoik.plotting.plans import _plane
 
     names = list(plans)
     cols = 4
@@ -241,7 +241,7 @@ def main(argv=None):
     ap.add_argument("--no-picture", action="store_true")
     args = ap.parse_args(argv)
 
-    from endoik.apps.planning import Scene, builtin_names, load_scene
+    from endoik.planning import Scene, builtin_names, load_scene
 
     cases = sorted(Path(args.cases).glob("*.csv"), key=lambda p: (len(p.stem), p.stem))
     scenes = {p.stem: Scene.from_tpcap(p) for p in cases}

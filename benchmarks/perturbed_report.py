@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from endoik.apps.planning.gallery import cell
+from endoik.apps.gallery import cell
 
 
 def render(results: dict) -> str:

@@ -41,7 +41,7 @@ factor ``d/T`` and the checker says so (if the goal is reached,
 ``[0, d]``).  The scene's rest-to-rest condition is not imposed (the checker
 does not judge it).  The controls, held on intervals (:class:`Intervals`), are
 re-integrated with DOP853 and judged by
-:func:`endoik.apps.planning.checker.check`, as endoik's plans are; the
+:func:`endoik.planning.checker.check`, as endoik's plans are; the
 checker integrates one interval at a time (the basis's ``breakpoints``).
 ``error_piecewise`` is the goal error of this module's own integration, one
 interval at a time, as a cross-check.
@@ -102,7 +102,7 @@ def piecewise_error(scene, durations, controls) -> float:
 
 def judge(scene, durations, controls, steps: int) -> dict:
     """Check controls held for ``durations`` (rows of ``controls``), time-scaled onto ``[0, T]``."""
-    from endoik.apps.planning.checker import check
+    from endoik.planning.checker import check
 
     durations = np.asarray(durations, dtype=float)
     controls = np.asarray(controls, dtype=float)
@@ -151,7 +151,7 @@ def rk4(f, q, u, h):
 
 def state_box(scene, room: float = 5.0):
     """Lower and upper bounds of the state for OMPL's space (see the module docstring)."""
-    from endoik.apps.planning.region import scene_region
+    from endoik.planning.region import scene_region
 
     s = scene.vehicle.system
     lo, hi = scene_region(scene, room)
@@ -186,12 +186,12 @@ def validity(scene, margin: float, box=None):
     A body is clear of an obstacle when its bounding circle is; else when a
     cheap exact or conservative test says so (a rectangle's deepest corner for
     a half-plane, its signed distance to a disc's centre, the separating-axis
-    gap for a polygon, as in :mod:`endoik.apps.planning.geometry`); in the
+    gap for a polygon, as in :mod:`endoik.planning.geometry`); in the
     band where that test cannot decide, the checker's exact
-    :func:`~endoik.apps.planning.checker.obstacle_clearance` does.
+    :func:`~endoik.planning.checker.obstacle_clearance` does.
     """
-    from endoik.apps.planning.checker import body_polygons, obstacle_clearance
-    from endoik.apps.planning.geometry import Circle, HalfPlane, Rectangle, polygon_halfplanes
+    from endoik.planning.checker import body_polygons, obstacle_clearance
+    from endoik.planning.geometry import Circle, HalfPlane, Rectangle, polygon_halfplanes
 
     veh = scene.vehicle
     lows, highs = state_box(scene) if box is None else box

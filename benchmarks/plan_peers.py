@@ -8,7 +8,7 @@ discs (three along each rectangle, radius ``√((L/6)² + (W/2)²)``); convex
 polygons through a log-sum-exp of their edge distances shifted by
 ``log(k)/κ`` (so it never lets a disc in); minimum control energy; a
 straight-line initial guess of the states and zero controls.  The result is
-re-integrated and checked by :func:`endoik.apps.planning.checker.check` with the
+re-integrated and checked by :func:`endoik.planning.checker.check` with the
 piecewise-constant controls, exactly as endoik's plans are.
 """
 
@@ -46,7 +46,7 @@ class PiecewiseConstant(Basis):
 
 def _discs(vehicle):
     """Per body: (local centres, radius) of three covering discs (or the disc itself)."""
-    from endoik.apps.planning.geometry import Rectangle
+    from endoik.planning.geometry import Rectangle
 
     out = []
     for body in vehicle.bodies:
@@ -62,8 +62,8 @@ def _discs(vehicle):
 def casadi_plan(scene, N: int = 80, kappa: float = 20.0, max_iter: int = 1000, guess=None) -> dict:
     import casadi as ca
 
-    from endoik.apps.planning.checker import check
-    from endoik.apps.planning.geometry import Circle, HalfPlane, polygon_halfplanes
+    from endoik.planning.checker import check
+    from endoik.planning.geometry import Circle, HalfPlane, polygon_halfplanes
 
     veh = scene.vehicle
     s = veh.system

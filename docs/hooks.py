@@ -2,7 +2,7 @@
 
 * ``scenes.md``: the built-in scenes planned by the current planner while the
   site is built, its table and pictures made from the files the planning wrote
-  (:mod:`endoik.apps.planning.gallery`), so no number on that page is typed.
+  (:mod:`endoik.apps.gallery`), so no number on that page is typed.
 * The benchmark pictures of ``benchmarks/`` under ``benchmarks/`` in the site.
 * ``<!-- results: NAME -->`` in a page: the table of a results file
   (:data:`REPORTS`), rendered while the site is built.
@@ -41,7 +41,7 @@ HEADER = """# The built-in scenes, planned
 This page is made while the documentation is built: each built-in scene
 (`endoik scenes`) is planned by the current planner with its defaults, and the
 table and pictures below are made from the files that planning wrote
-(`python -m endoik.apps.planning.gallery DIR` writes the same files; `make demo`
+(`python -m endoik.apps.gallery DIR` writes the same files; `make demo`
 writes them into `results/plans/`). Times are of one plan, compilation included,
 on the machine that built this page.
 
@@ -49,7 +49,7 @@ on the machine that built this page.
 
 
 def on_files(files, config):
-    from endoik.apps.planning.gallery import plan_builtins, read_rows, render
+    from endoik.apps.gallery import plan_builtins, read_rows, render
 
     for png in sorted((ROOT / "benchmarks").glob("*.png")):
         files.append(

@@ -44,8 +44,8 @@ def test_every_code_block_is_run_or_marked():
 
 
 def test_every_scene_key_and_bound_is_documented():
-    from endoik.apps.planning.scene import OBSTACLE_KEYS, OPTIONAL, REQUIRED
-    from endoik.apps.planning.vehicles import PARAMETERS, make_vehicle
+    from endoik.planning.scene import OBSTACLE_KEYS, OPTIONAL, REQUIRED
+    from endoik.planning.vehicles import PARAMETERS, make_vehicle
 
     text = (ROOT / "docs" / "guides" / "scenes.md").read_text()
     obstacle_keys = [k for keys in OBSTACLE_KEYS.values() for k in keys]
@@ -110,7 +110,7 @@ def test_every_results_table_of_the_site_renders_from_its_file():
 
 
 def test_the_scene_table_shows_each_row_and_its_picture():
-    from endoik.apps.planning.gallery import render
+    from endoik.apps.gallery import render
 
     rows = [
         dict(scene="a", status="converged", iterations=3, T=10.0, path_length=8.25,

@@ -16,14 +16,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from replay import replay
 
-from endoik.apps.planning import geometry as geo
-from endoik.apps.planning.collision import Collider
-from endoik.apps.planning.polygons import convex_pieces, simple_polygon
-from endoik.apps.planning.scene import Scene
-from endoik.apps.planning.tpcap import read_tpcap
 from endoik.common.errors import InputError
 from endoik.common.x64 import enable_x64
 from endoik.model.bases import SegmentBasis
+from endoik.planning import geometry as geo
+from endoik.planning.collision import Collider
+from endoik.planning.polygons import convex_pieces, simple_polygon
+from endoik.planning.scene import Scene
+from endoik.planning.tpcap import read_tpcap
 
 DATA = Path(__file__).parent / "data" / "tpcap"
 
@@ -114,7 +114,7 @@ def test_segment_basis_is_orthogonal_and_rests_at_every_joint():
 
 
 def test_time_scaling_part_by_part_drives_the_same_path():
-    from endoik.apps.planning.checker import integrate
+    from endoik.planning.checker import integrate
     from endoik.robots.car import car
 
     system = car(2.7)
@@ -155,8 +155,8 @@ size = [0.01, 1000.0]
 
 
 def test_a_thin_wall_crossed_between_samples_is_a_collision(tmp_path):
-    from endoik.apps.planning.checker import check
     from endoik.model.bases import FourierBasis
+    from endoik.planning.checker import check
 
     scene = Scene.from_toml(_wall_scene(tmp_path))
     basis = FourierBasis((0, 0), 10.0)  # constant speed 10 m/s straight through the wall
@@ -167,8 +167,8 @@ def test_a_thin_wall_crossed_between_samples_is_a_collision(tmp_path):
 
 
 def test_every_disc_of_a_body_sweeps_its_own_capsule():
-    from endoik.apps.planning.checker import swept_collisions
-    from endoik.apps.planning.vehicles import Vehicle
+    from endoik.planning.checker import swept_collisions
+    from endoik.planning.vehicles import Vehicle
     from endoik.robots.unicycle import unicycle
 
     body = geo.Discs(0.05, ((0.0, 0.0), (0.0, 1.0)))

@@ -19,8 +19,8 @@ from hypothesis import strategies as st
 from test_scenes import check_plan_independently
 
 import endoik as ek
-from endoik.apps.planning.scene import OPTIONAL, REQUIRED, scene_from_dict
 from endoik.common.errors import InputError
+from endoik.planning.scene import OPTIONAL, REQUIRED, scene_from_dict
 
 SECONDS = 5.0
 """Time an accepted or refused input may take, planning excluded."""

@@ -1,7 +1,7 @@
 """The package's layers: every import goes down (or stays in its layer), and none is circular.
 
 Layers, from the bottom: ``common`` (utilities), ``model``, ``inverses``, ``solving``,
-``robots``, ``paper``, ``apps``, ``plotting``, ``cli``; the top-level
+``robots``, ``planning``, ``paper``, ``plotting``, ``apps``, ``cli``; the top-level
 ``endoik`` namespace sits above them all.  Every import is read from the
 source, function-local ones included, so a hidden upward import fails here.
 """
@@ -21,11 +21,12 @@ LAYERS = (
     ("endoik.inverses", 2),
     ("endoik.solving", 3),
     ("endoik.robots", 4),
-    ("endoik.paper", 5),
-    ("endoik.apps", 6),
+    ("endoik.planning", 5),
+    ("endoik.paper", 6),
     ("endoik.plotting", 7),
-    ("endoik.cli", 8),
-    ("endoik", 9),
+    ("endoik.apps", 8),
+    ("endoik.cli", 9),
+    ("endoik", 10),
 )
 """Module prefix and layer; the longest matching prefix decides."""
 
@@ -72,7 +73,7 @@ def graph():
 
 def test_every_module_has_a_layer(graph):
     for mod in graph:
-        assert mod == "endoik" or layer(mod) < 9, f"{mod} sits in no layer"
+        assert mod == "endoik" or layer(mod) < 10, f"{mod} sits in no layer"
 
 
 def test_imports_only_go_down(graph):

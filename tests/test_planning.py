@@ -11,12 +11,12 @@ import pytest
 import shapely
 from helpers import run_cli as run
 
-from endoik.apps.planning import geometry as geo
-from endoik.apps.planning.checker import check, obstacle_clearance
-from endoik.apps.planning.constraints import Constraints
-from endoik.apps.planning.scene import load_scene
 from endoik.common.errors import InputError
 from endoik.model.bases import FourierBasis, LegendreBasis, OrthogonalBasis, RestBasis
+from endoik.planning import geometry as geo
+from endoik.planning.checker import check, obstacle_clearance
+from endoik.planning.constraints import Constraints
+from endoik.planning.scene import load_scene
 
 SCENE = """
 system = "car"
@@ -200,7 +200,7 @@ def test_separating_axis_depth_is_the_translation_that_separates():
 
 
 def test_polygon_checks():
-    from endoik.apps.planning.polygons import convex_pieces, simple_polygon
+    from endoik.planning.polygons import convex_pieces, simple_polygon
 
     with pytest.raises(InputError, match="simple polygon"):
         simple_polygon([[0, 0], [2, 2], [2, 0], [0, 2]], "p")  # a bow tie
@@ -306,7 +306,7 @@ def test_plan_writes_its_picture_and_animation(tmp_path, capsys):
 
 
 def _problem(tmp_path, text=None):
-    from endoik.apps.planning import local as planner
+    from endoik.planning import local as planner
 
     scene = load_scene(_write(tmp_path, _valid(SCENE) if text is None else text))
     basis = planner.make_basis(scene)
@@ -339,8 +339,8 @@ def test_the_clearance_jacobian_through_the_states_is_plain_autodiff(tmp_path):
 
 
 def test_a_batch_stops_at_the_first_start_that_reaches(tmp_path):
-    from endoik.apps.planning import local as planner
-    from endoik.apps.planning.methods import REACHED, RUNNING, iterate
+    from endoik.planning import local as planner
+    from endoik.planning.methods import REACHED, RUNNING, iterate
 
     scene, basis, problem, cons = _problem(tmp_path)
     guesses = planner.initial_guesses(scene, basis, 3)

@@ -22,12 +22,12 @@ from replay import replay
 from scipy.integrate import solve_ivp
 
 import endoik as ek
-from endoik.apps.planning import local
-from endoik.apps.planning.constraints import Constraints
-from endoik.apps.planning.geometry import Discs
-from endoik.apps.planning.methods import REACHED, STALLED, iterate
-from endoik.apps.planning.search import SearchSettings
-from endoik.apps.planning.vehicles import Vehicle
+from endoik.planning import local
+from endoik.planning.constraints import Constraints
+from endoik.planning.geometry import Discs
+from endoik.planning.methods import REACHED, STALLED, iterate
+from endoik.planning.search import SearchSettings
+from endoik.planning.vehicles import Vehicle
 
 RADIUS = 0.3
 """The unicycle's disc in every scene here."""

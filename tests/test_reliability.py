@@ -16,10 +16,10 @@ import pytest
 from helpers import run_cli
 
 import endoik as ek
-from endoik.apps.planning import Scene
-from endoik.apps.planning.scene import load_scene, scene_from_dict
 from endoik.common.errors import InputError
 from endoik.common.output import discard_partial, written_whole
+from endoik.planning import Scene
+from endoik.planning.scene import load_scene, scene_from_dict
 
 
 def car_scene(**extra):
@@ -132,8 +132,8 @@ def test_a_thousand_small_circles_end_within_the_time_limit():
 
 
 def test_the_checker_answers_for_huge_coefficients_in_bounded_time():
-    from endoik.apps.planning import check
     from endoik.model.bases import FourierBasis
+    from endoik.planning import check
 
     scene = scene_from_dict(car_scene(T=8.0))
     basis = FourierBasis((2, 2), T=8.0)
@@ -207,7 +207,7 @@ def test_an_unreadable_scene_file_is_an_input_error(tmp_path, capsys):
 
 
 def test_an_internal_error_is_one_line_and_exit_1(capsys, monkeypatch):
-    import endoik.apps.planning as planning
+    import endoik.planning as planning
 
     def broken(*args, **kwargs):
         raise ValueError("a defect")
@@ -248,7 +248,7 @@ def test_an_output_is_written_whole_or_not_at_all(tmp_path):
 
 
 def test_a_plan_without_a_trajectory_is_drawn(tmp_path):
-    from endoik.apps.planning.plot import animate_plan, plot_plan
+    from endoik.plotting.plans import animate_plan, plot_plan
 
     data = car_scene(
         obstacles=[{"type": "box", "center": [3.0, 0.0], "size": [0.05, 1000.0]}],

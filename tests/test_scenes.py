@@ -15,7 +15,7 @@ import shapely
 from helpers import run_cli as run
 from replay import replay
 
-from endoik.apps.planning import builtin_names
+from endoik.planning import builtin_names
 
 SCENES = (
     "parallel-parking",
@@ -141,7 +141,7 @@ def test_scene_is_planned_and_passes_an_independent_check(name, capsys):
     assert report["status"] == "converged"
     assert report["max_violation"]["collision"] == 0.0
     data = tomllib.loads(
-        (resources.files("endoik.apps.planning") / "scenes" / f"{name}.toml").read_text()
+        (resources.files("endoik.planning") / "scenes" / f"{name}.toml").read_text()
     )
     assert not {"harmonics", "weight", "starts"} & set(data)  # no per-scene knobs
     t, q, u = check_plan_independently(report, data, T=data["T"])

@@ -18,7 +18,6 @@ from .common.lazy import lazy_names
 from .common.version import __version__ as __version__
 
 if TYPE_CHECKING:
-    from .apps.planning import Plan, PlannerSettings, PlanningError, Scene, plan
     from .inverses.augmenting import AugmentingMap, CoefficientScaling, FunctionMap
     from .inverses.right import (
         ClosedFormExtendedInverse,
@@ -34,6 +33,7 @@ if TYPE_CHECKING:
     from .model.integrators import RK4, Adaptive, Integrator
     from .model.kinematics import endpoint, endpoint_and_jacobian, jacobian, trajectory
     from .model.systems import ControlSystem, chained_form, power_form
+    from .planning import Plan, PlannerSettings, PlanningError, Scene, plan
     from .solving.implicit import NoDerivativeError
     from .solving.problem import Problem
     from .solving.solution import Solution
@@ -42,11 +42,11 @@ if TYPE_CHECKING:
     from .solving.stepping import AdaptiveStep, FixedStep, StepResult, StepRule
 
 _HOMES = {
-    "Plan": ".apps.planning",
-    "PlannerSettings": ".apps.planning",
-    "PlanningError": ".apps.planning",
-    "Scene": ".apps.planning",
-    "plan": ".apps.planning",
+    "Plan": ".planning",
+    "PlannerSettings": ".planning",
+    "PlanningError": ".planning",
+    "Scene": ".planning",
+    "plan": ".planning",
     "AugmentingMap": ".inverses.augmenting",
     "CoefficientScaling": ".inverses.augmenting",
     "FunctionMap": ".inverses.augmenting",

@@ -4,7 +4,7 @@ Used by ``endoik solve --json`` (and ``--csv``) so that an unconstrained plan
 that no vehicle can drive shows at once: ``max_abs`` of every state and input,
 the path length of ``(x, y)`` and how often the speed changes sign.  The
 trajectory is re-integrated from ``λ`` by the independent checker's DOP853 at
-:func:`~endoik.apps.planning.checker.sample_count` instants.
+:func:`~endoik.planning.checker.sample_count` instants.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .planning.checker import integrate, path_length, reversals, sample_count
+from ..planning.checker import integrate, path_length, reversals, sample_count
 
 
 def motion_report(system, basis, q0, lam, steps: int, state_names, input_names, transform=None):

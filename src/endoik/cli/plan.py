@@ -38,7 +38,7 @@ def plan_command(
     ),
 ):
     """Plan a motion that reaches the scene's goal within its bounds and clear of obstacles."""
-    from ..apps.planning import PlannerSettings, load_scene, plan
+    from ..planning import PlannerSettings, load_scene, plan
     from ..plotting.drawing import check_output_path
     from .common import print_json
 
@@ -84,8 +84,8 @@ def _check_time_limit(time_limit: float) -> None:
 
 def _method(inverse: str | None) -> str | None:
     """The planning method named by ``--inverse`` (``None``: the default)."""
-    from ..apps.planning.methods import METHODS
     from ..common.errors import InputError
+    from ..planning.methods import METHODS
 
     method = None if inverse is None else inverse.strip().lower()
     if method is not None and method not in METHODS + ("local",):
@@ -104,12 +104,12 @@ def _check_max_iter(max_iter: int) -> None:
 def _draw(result, report: dict, plot_path, gif_path) -> None:
     """Write the picture and the animation asked for, and name them in the report."""
     if plot_path is not None:
-        from ..apps.planning.plot import plot_plan
+        from ..plotting.plans import plot_plan
 
         plot_plan(result, plot_path)
         report["plot"] = str(plot_path)
     if gif_path is not None:
-        from ..apps.planning.plot import animate_plan
+        from ..plotting.plans import animate_plan
 
         animate_plan(result, gif_path)
         report["animation"] = str(gif_path)
@@ -122,11 +122,11 @@ def scenes_command(
     json_out: bool = typer.Option(False, "--json", help="Print a JSON array."),
 ):
     """List the built-in scenes, or print one as a template: ``endoik scenes NAME > my.toml``."""
-    from ..apps.planning import builtin_names, load_scene
+    from ..planning import builtin_names, load_scene
     from .common import print_json
 
     if name is not None:
-        from ..apps.planning.scene import builtin_text
+        from ..planning.scene import builtin_text
 
         typer.echo(builtin_text(name), nl=False)
         return

@@ -38,10 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ...common.errors import InputError, brief
-from ...common.textfile import read_text
-from ...common.validate import finite_number as _number
-from ...common.validate import integer_at_least
+from ..common.errors import InputError, brief
+from ..common.textfile import read_text
+from ..common.validate import finite_number as _number
+from ..common.validate import integer_at_least
 from .geometry import Circle, HalfPlane, Polygon, box
 from .polygons import convex_pieces, simple_polygon
 from .vehicles import Vehicle, make_vehicle
@@ -114,7 +114,7 @@ class Scene:
 
     @classmethod
     def from_tpcap(cls, path) -> Scene:
-        """A case file of the TPCAP parking benchmark (:mod:`~endoik.apps.planning.tpcap`)."""
+        """A case file of the TPCAP parking benchmark (:mod:`~endoik.planning.tpcap`)."""
         from .tpcap import read_tpcap
 
         return scene_from_dict(read_tpcap(path), Path(path).stem, str(path))

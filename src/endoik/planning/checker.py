@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from ...solving.status import Status
+from ..solving.status import Status
 from .geometry import Circle, HalfPlane, Rectangle, sat_clearance
 
 BOUND_TOL = 1e-6
@@ -104,7 +104,7 @@ def integrate(system, basis, q0, lam, samples: int):
     import jax
     from scipy.integrate import solve_ivp
 
-    from ...common.x64 import enable_x64
+    from ..common.x64 import enable_x64
 
     enable_x64()
     lam = np.asarray(lam, dtype=float)

@@ -4,7 +4,7 @@ Dolgov, Thrun, Montemerlo & Diebel's hybrid A*: nodes are continuous poses of
 the rear-axle midpoint, binned on a grid of ``(x, y, θ)`` cells for the closed
 set; a node expands by arcs of constant curvature (steering at a few fractions
 of the bound, forward and in reverse) that keep the scene's footprint clear of
-every obstacle (:class:`~endoik.apps.planning.collision.Collider`).  The cost
+every obstacle (:class:`~endoik.planning.collision.Collider`).  The cost
 charges length (reverse dearer), each change of gear and each change of
 steering.  The heuristic is the larger of the Reeds–Shepp distance without
 obstacles (OMPL's ``ReedsSheppStateSpace``) and the length of the shortest

@@ -2,31 +2,31 @@
 
 The pipeline of :func:`plan`, as hybrid A* + OBCA planners do it:
 
-1. **Front end** (:mod:`~endoik.apps.planning.search`): hybrid A* with
+1. **Front end** (:mod:`~endoik.planning.search`): hybrid A* with
    Reeds–Shepp shots finds a collision-free path of the scene's footprint with
    the gear changes a driver would use, or proves that none exists
    (``no_path``).
-2. **Seed** (:mod:`~endoik.apps.planning.seeding`): the path becomes an
+2. **Seed** (:mod:`~endoik.planning.seeding`): the path becomes an
    endogenous configuration, one block of controls per forward or reverse
    part, at rest at every change of gear; ``λ0`` is fitted to it.
-3. **Refinement** (:mod:`~endoik.apps.planning.refine`): the stacked
+3. **Refinement** (:mod:`~endoik.planning.refine`): the stacked
    Levenberg–Marquardt iteration of the constrained end-point map (Janiak &
    Tchoń's penalty, one residual per violation,
-   :mod:`~endoik.apps.planning.methods`) from the seed to the exact goal, with
+   :mod:`~endoik.planning.methods`) from the seed to the exact goal, with
    every state bound and obstacle, and rest to rest.  It first stays near the
-   path (tracking rows with weights :data:`~endoik.apps.planning.refine.TRACKING`),
+   path (tracking rows with weights :data:`~endoik.planning.refine.TRACKING`),
    then drops it.
-4. **Timing** (:mod:`~endoik.apps.planning.timing`): each part is run as fast
+4. **Timing** (:mod:`~endoik.planning.timing`): each part is run as fast
    as the speed, steering-rate and acceleration bounds allow (exact for a
    driftless system), or slowed to the scene's ``T``.
-5. **Check** (:mod:`~endoik.apps.planning.checker`): an independent
+5. **Check** (:mod:`~endoik.planning.checker`): an independent
    re-integration and a swept-footprint geometry check decide the status.
 
 When a candidate fails, the next one
-(:data:`~endoik.apps.planning.region.CANDIDATES`) comes from the front end with
+(:data:`~endoik.planning.region.CANDIDATES`) comes from the front end with
 other clearance and steering; the settings and the result are
-:mod:`~endoik.apps.planning.plans`.  The car with a trailer is not searched yet:
-it is planned by the local planner (:mod:`~endoik.apps.planning.local`), which
+:mod:`~endoik.planning.plans`.  The car with a trailer is not searched yet:
+it is planned by the local planner (:mod:`~endoik.planning.local`), which
 needs ``T``.
 """
 
@@ -35,7 +35,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, replace
 
-from ...solving.status import Status
+from ..solving.status import Status
 from .collision import Collider, inscribed_radius
 from .plans import Plan, PlannerSettings, PlanningError
 from .refine import refine
@@ -80,11 +80,11 @@ class _CompileClock:
 
 
 def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) -> Plan:
-    """Plan ``scene`` (a :class:`~endoik.apps.planning.scene.Scene`); a :class:`Plan`.
+    """Plan ``scene`` (a :class:`~endoik.planning.scene.Scene`); a :class:`Plan`.
 
     ``throw=True`` raises :class:`PlanningError` when the plan is not ``converged``.
     """
-    from ...common.errors import InputError
+    from ..common.errors import InputError
     from .scene import Scene
 
     if not isinstance(scene, Scene):

@@ -15,7 +15,7 @@ def basis_dict(basis) -> dict | None:
     ``[0, T]``; with ``rest`` its coefficients are on a null-space basis of the end
     conditions (not given here).
     """
-    from ...model.bases import FourierBasis, SegmentBasis
+    from ..model.bases import FourierBasis, SegmentBasis
 
     if basis is None:
         return None

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...model.bases import SegmentBasis
+from ..model.bases import SegmentBasis
 
 NOMINAL_SPEED = 1.0
 """Peak speed of the nominal timing (m/s); the final timing comes from the bounds."""

@@ -28,7 +28,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ...solving.status import Status
+from ..solving.status import Status
 
 METHODS = ("stacked", "penalty")
 

@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ...common.errors import InputError
-from ...common.textfile import read_text
+from ..common.errors import InputError
+from ..common.textfile import read_text
 
 VEHICLE = {"wheelbase": 2.8, "front_overhang": 0.96, "rear_overhang": 0.929, "width": 1.942}
 """The competition's vehicle (metres)."""

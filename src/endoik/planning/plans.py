@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...solving.status import Status
+from ..solving.status import Status
 from .checker import Check
 from .search import SearchSettings
 
@@ -25,7 +25,7 @@ class PlannerSettings:
     max_iter : int
         Iterations per refinement stage.
     candidates : int
-        Front-end paths tried in turn (:data:`~endoik.apps.planning.region.CANDIDATES`).
+        Front-end paths tried in turn (:data:`~endoik.planning.region.CANDIDATES`).
     weight : float or None
         Penalty weight of the violations (default 10, or the scene's ``weight``).
     search : SearchSettings or None
@@ -40,7 +40,7 @@ class PlannerSettings:
     search: SearchSettings | None = None
 
     def __post_init__(self):
-        from ...common.errors import InputError
+        from ..common.errors import InputError
         from .methods import METHODS
         from .region import CANDIDATES
 

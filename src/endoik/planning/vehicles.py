@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import jax.numpy as jnp
 import numpy as np
 
-from ...common.errors import InputError
-from ...common.validate import finite_number as _number
+from ..common.errors import InputError
+from ..common.validate import finite_number as _number
 from .geometry import Discs, Rectangle
 
 DEFAULT_STEERING_LIMIT = 0.6
@@ -118,9 +118,9 @@ class Vehicle:
 
 def make_vehicle(name: str, parameters: dict, footprint: dict | None) -> Vehicle:
     """Build a built-in vehicle from a scene's ``system``, ``[parameters]`` and ``[footprint]``."""
-    from ...robots.car import car
-    from ...robots.trailers import car_trailers
-    from ...robots.unicycle import unicycle
+    from ..robots.car import car
+    from ..robots.trailers import car_trailers
+    from ..robots.unicycle import unicycle
 
     if name not in VEHICLES:
         raise InputError("system", f"one of {', '.join(VEHICLES)}", repr(name))

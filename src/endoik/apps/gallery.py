@@ -4,7 +4,7 @@
 makes its scene table and pictures from the same files, so that a change to the
 planner that moves a number shows up there::
 
-    python -m endoik.apps.planning.gallery results/plans
+    python -m endoik.apps.gallery results/plans
 """
 
 from __future__ import annotations
@@ -36,11 +36,11 @@ def plan_builtins(out, progress=None) -> list[dict]:
         One row per scene: its name, the keys of :data:`COLUMNS`, ``wall_seconds``
         and the picture's file name.
     """
-    from ...common.jsonio import dumps
-    from ...common.output import check_writable, write_text
-    from . import builtin_names, load_scene, plan
-    from .plot import plot_plan
-    from .report import plan_dict
+    from ..common.jsonio import dumps
+    from ..common.output import check_writable, write_text
+    from ..planning import builtin_names, load_scene, plan
+    from ..planning.report import plan_dict
+    from ..plotting.plans import plot_plan
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -5,7 +5,7 @@
 polygons use the separating-axis test of the (margin-inflated) rectangle
 against each piece; discs and half-planes use exact distances.  It is the
 search's model of the scene, not the checker's: the independent check of a
-plan uses shapely (:mod:`~endoik.apps.planning.checker`).
+plan uses shapely (:mod:`~endoik.planning.checker`).
 """
 
 from __future__ import annotations

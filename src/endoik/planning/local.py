@@ -1,7 +1,7 @@
 """The local planner: a Fourier basis on a fixed horizon from a forward-and-back guess.
 
 This was endoik's planner before the global front end
-(:mod:`~endoik.apps.planning.planner`); it is kept for the vehicles the front
+(:mod:`~endoik.planning.planner`); it is kept for the vehicles the front
 end does not search (the car with a trailer) and as ``method="local"``.  It
 needs a horizon ``T``.  :func:`plan_local` returns a :class:`LocalPlan`.
 """
@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...solving.status import Status
+from ..solving.status import Status
 from .checker import check
 from .constraints import Constraints
 from .methods import REACHED, Outcome, iterate
@@ -20,7 +20,7 @@ from .methods import REACHED, Outcome, iterate
 
 def make_basis(scene):
     """The scene's Fourier basis on ``[0, T]``, restricted to rest-to-rest when asked."""
-    from ...model.bases import FourierBasis, RestBasis
+    from ..model.bases import FourierBasis, RestBasis
 
     harmonics = scene.harmonics or ((3, 3) if scene.vehicle.name == "unicycle" else (3, 4))
     base = FourierBasis(harmonics, scene.T)
@@ -28,8 +28,8 @@ def make_basis(scene):
 
 
 def make_problem(scene, basis, steps=None, goal=None):
-    from ...model.integrators import RK4
-    from ...solving.problem import Problem
+    from ..model.integrators import RK4
+    from ..solving.problem import Problem
 
     steps = steps or scene.steps or DEFAULT_STEPS
     goal = scene.goal if goal is None else goal
@@ -50,7 +50,7 @@ def initial_guess(scene, basis) -> np.ndarray:
     if scene.lam0 is not None:
         lam = np.asarray(scene.lam0, dtype=float)
         if lam.shape != (basis.size,):
-            from ...common.errors import InputError
+            from ..common.errors import InputError
 
             raise InputError("lam0", f"{basis.size} coefficients", lam.size)
         return lam
@@ -154,7 +154,7 @@ class _Local(NamedTuple):
 def plan_local(
     scene, method: str = "stacked", max_iter: int = 300, continuation: bool = True
 ) -> LocalPlan:
-    """Plan ``scene`` with ``method`` (one of :data:`~endoik.apps.planning.methods.METHODS`).
+    """Plan ``scene`` with ``method`` (one of :data:`~endoik.planning.methods.METHODS`).
 
     A first run works on the scene itself, from ``scene.starts`` initial
     guesses at once (:func:`initial_guesses`, one batched loop that stops when
@@ -167,7 +167,7 @@ def plan_local(
     passes is kept.  A plan the checker finds ``infeasible`` (a corner cut
     between grid points) is refined once with more clearance (:data:`REFINE`).
     """
-    from ...common.errors import InputError
+    from ..common.errors import InputError
 
     if scene.T is None:
         raise InputError("T", f"a horizon for the local planner of {scene.vehicle.name}")

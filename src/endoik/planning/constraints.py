@@ -11,7 +11,7 @@ and ask the extended end point ``K̃(λ) = (k(q(T)), z(T))`` to equal
 * input bounds ``low + μ ≤ u_i(t) ≤ high − μ``,
 * state bounds (and derived quantities such as hitch angles), alike,
 * footprint–obstacle clearances ``clearance(body, obstacle) ≥ margin``
-  (:func:`~endoik.apps.planning.geometry.clearance`),
+  (:func:`~endoik.planning.geometry.clearance`),
 
 with small margins ``μ`` that keep the exterior penalty's solution (which sits
 on the constraint boundary) strictly inside the true bounds.

@@ -11,7 +11,7 @@ from typing import NamedTuple
 import jax
 import numpy as np
 
-from ...solving.status import Status
+from ..solving.status import Status
 from .checker import check
 from .local import REFINE
 from .methods import MAX_ITERATIONS, REACHED
@@ -142,7 +142,7 @@ def _to_goal(task: _Task) -> tuple:
 def _repaired(task: _Task, lam, timed: _Timed) -> tuple[_Timed, int]:
     """An ``infeasible`` plan refined again: first with the states held between grid
     points too (a steering angle at its bound in a tight slot may swing past it between
-    two of them), then with :data:`~endoik.apps.planning.local.REFINE` more clearance;
+    two of them), then with :data:`~endoik.planning.local.REFINE` more clearance;
     the first that passes is kept."""
     total = 0
     fine = replace(task.constraints, between_points=True)

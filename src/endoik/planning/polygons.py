@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from ...common.errors import InputError
+from ..common.errors import InputError
 
 AREA_RTOL = 1e-9
 """Two pieces merge when the hull of their union exceeds its area by at most this fraction."""
