@@ -187,11 +187,17 @@ def validity(scene, margin: float, box=None):
     cheap exact or conservative test says so (a rectangle's deepest corner for
     a half-plane, its signed distance to a disc's centre, the separating-axis
     gap for a polygon, as in :mod:`endoik.planning.geometry`); in the
-    band where that test cannot decide, the checker's exact
-    :func:`~endoik.planning.checker.obstacle_clearance` does.
+    band where that test cannot decide, the exact
+    :func:`~endoik.planning.geometry.obstacle_clearance` does.
     """
-    from endoik.planning.checker import body_polygons, obstacle_clearance
-    from endoik.planning.geometry import Circle, HalfPlane, Rectangle, polygon_halfplanes
+    from endoik.planning.geometry import (
+        Circle,
+        HalfPlane,
+        Rectangle,
+        obstacle_clearance,
+        polygon_halfplanes,
+    )
+    from endoik.planning.vehicles import body_polygons
 
     veh = scene.vehicle
     lows, highs = state_box(scene) if box is None else box

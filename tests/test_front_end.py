@@ -114,18 +114,17 @@ def test_segment_basis_is_orthogonal_and_rests_at_every_joint():
 
 
 def test_time_scaling_part_by_part_drives_the_same_path():
-    from endoik.planning.checker import integrate
-    from endoik.robots.car import car
+    from endoik.planning.checker import CarModel, integrate
 
-    system = car(2.7)
+    fields = CarModel(2.7).fields  # the checker's own car, G(q)
     basis = SegmentBasis((4.0, 3.0), (3, 4))
     lam = np.random.default_rng(4).normal(0.0, 0.4, basis.size)
     alpha = np.array([1.7, 0.6])
     fast = basis.scaled(alpha)
     lam_fast = basis.scale_coefficients(lam, alpha)
     q0 = np.array([0.0, 0.0, 0.3, 0.0])
-    _, q, u = integrate(system, basis, q0, lam, 2001)
-    _, qf, uf = integrate(system, fast, q0, lam_fast, 2001)
+    _, q, u = integrate(fields, basis, q0, lam, 2001)
+    _, qf, uf = integrate(fields, fast, q0, lam_fast, 2001)
     assert fast.T == pytest.approx(4.0 / 1.7 + 3.0 / 0.6)
     np.testing.assert_allclose(qf[-1], q[-1], atol=1e-8)  # the same end point
     assert np.max(np.abs(uf[:, 1])) > np.max(np.abs(u[:, 1]))  # faster: larger rates
@@ -148,6 +147,21 @@ radius = 0.01
 type = "box"
 center = [47.23, 0.0]
 size = [0.01, 1000.0]
+
+[[obstacles]]
+type = "box"
+center = [47.23, 500.0]
+size = [200.0, 0.01]
+
+[[obstacles]]
+type = "box"
+center = [47.23, -500.0]
+size = [200.0, 0.01]
+
+[[obstacles]]
+type = "box"
+center = [147.23, 0.0]
+size = [0.01, 1000.0]
 """
     path = tmp_path / "wall.toml"
     path.write_text(text)
@@ -167,15 +181,13 @@ def test_a_thin_wall_crossed_between_samples_is_a_collision(tmp_path):
 
 
 def test_every_disc_of_a_body_sweeps_its_own_capsule():
-    from endoik.planning.checker import swept_collisions
-    from endoik.planning.vehicles import Vehicle
-    from endoik.robots.unicycle import unicycle
+    from endoik.planning.checker import obstacle_of, swept_collisions, vehicle_of
 
     body = geo.Discs(0.05, ((0.0, 0.0), (0.0, 1.0)))
-    vehicle = Vehicle("unicycle", unicycle(), (body,), {})
+    vehicle = vehicle_of(dict(model="unicycle", bodies=[body.describe()]))
     q = np.stack([np.linspace(0.0, 10.0, 11), np.zeros(11), np.zeros(11)], axis=1)
     wall = geo.box((4.5, 1.0), (0.02, 0.3))  # met by the second disc only, between samples
-    area, name = swept_collisions(vehicle, q, [wall])
+    area, name = swept_collisions(vehicle, q, [obstacle_of(wall.describe())])
     assert area == pytest.approx(0.02 * 0.1, rel=1e-6) and name == wall.name
 
 

@@ -14,8 +14,9 @@ from helpers import run_cli as run
 from endoik.common.errors import InputError
 from endoik.model.bases import FourierBasis, LegendreBasis, OrthogonalBasis, RestBasis
 from endoik.planning import geometry as geo
-from endoik.planning.checker import check, obstacle_clearance
+from endoik.planning.checker import check
 from endoik.planning.constraints import Constraints
+from endoik.planning.geometry import obstacle_clearance
 from endoik.planning.scene import load_scene
 
 SCENE = """

@@ -250,8 +250,14 @@ def test_an_output_is_written_whole_or_not_at_all(tmp_path):
 def test_a_plan_without_a_trajectory_is_drawn(tmp_path):
     from endoik.plotting.plans import animate_plan, plot_plan
 
+    ring = [  # four thin walls round the goal: no path, proven
+        {"type": "box", "center": [6.0, 3.0], "size": [6.0, 0.05]},
+        {"type": "box", "center": [6.0, -3.0], "size": [6.0, 0.05]},
+        {"type": "box", "center": [3.0, 0.0], "size": [0.05, 6.0]},
+        {"type": "box", "center": [9.0, 0.0], "size": [0.05, 6.0]},
+    ]
     data = car_scene(
-        obstacles=[{"type": "box", "center": [3.0, 0.0], "size": [0.05, 1000.0]}],
+        obstacles=ring,
         footprint={"length": 1.0, "width": 0.5, "rear_overhang": 0.2},
         parameters={"wheelbase": 0.6},
     )

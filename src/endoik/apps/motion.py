@@ -4,7 +4,8 @@ Used by ``endoik solve --json`` (and ``--csv``) so that an unconstrained plan
 that no vehicle can drive shows at once: ``max_abs`` of every state and input,
 the path length of ``(x, y)`` and how often the speed changes sign.  The
 trajectory is re-integrated from ``λ`` by the independent checker's DOP853 at
-:func:`~endoik.planning.checker.sample_count` instants.
+:func:`~endoik.planning.checker.sample_count` instants, on the system's own vector
+fields (any system: the checker's integration takes ``G(q)`` as a function).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ def motion_report(system, basis, q0, lam, steps: int, state_names, input_names, 
 
     ``transform`` (a chained-form car) maps the samples to the car's states and inputs.
     """
-    t, q, u = integrate(system, basis, q0, lam, sample_count(steps))
+    t, q, u = integrate(_fields(system), basis, q0, lam, sample_count(steps))
     if transform is not None and np.all(np.isfinite(q)):
         motion = transform.car_motion(t, q, u)
         q, u = motion.states, motion.inputs
@@ -38,6 +39,17 @@ def motion_report(system, basis, q0, lam, steps: int, state_names, input_names, 
         "path_length": path_length(q) if finite else None,
         "reversals": reversals(u[:, 0]),
     }
+
+
+def _fields(system):
+    """``G(q)`` of ``system`` as a NumPy array, compiled once, in double precision."""
+    import jax
+
+    from ..common.x64 import enable_x64
+
+    enable_x64()
+    G = jax.jit(system.vector_fields)
+    return lambda q: np.asarray(G(q))
 
 
 def _rows(a):

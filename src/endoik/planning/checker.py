@@ -1,7 +1,17 @@
 """An independent check of a plan on the continuous trajectory.
 
-Nothing here shares code with the planner's integration or geometry: the
-state equations are integrated again from ``λ`` with SciPy's DOP853
+The check shares no code with the planner: it reads the problem as plain data
+(:meth:`~endoik.planning.scene.Scene.describe`: the vehicle's kind, parameters
+and footprints as numbers, the start, the goal, the bounds by name, the
+obstacles as arrays, ``tol`` and ``margin``) and keeps its own models of the
+vehicles in NumPy (:data:`MODELS`, keyed by the description's ``model``: their
+state equations, the poses of their rigid bodies, the hitch angles, the motion
+quantities), its own integration and its own geometry.  Only the plan's data is
+taken as it is: the controls ``u(t) = P(t) λ`` of the basis.  The modules it
+imports are NumPy, SciPy, shapely, :mod:`endoik.common` and the one status
+vocabulary, :class:`~endoik.solving.status.Status`.
+
+The state equations are integrated again from ``λ`` with SciPy's DOP853
 (``rtol = atol = 1e-10``; piece by piece between the ``breakpoints`` of a
 basis whose functions jump, such as the peers' piecewise-constant controls),
 sampled at ``max(1000, 10 × steps + 1)`` instants, and every sample is
@@ -12,17 +22,23 @@ checked against
   Euclidean distance when apart; the penetration depth when overlapping is the
   length of the shortest translation that separates the two convex shapes
   (separating axes for two polygons, exact formulas with discs and
-  half-planes).
+  half-planes);
+* the scene's ``margin``, when the scene sets one (the default is only the
+  planner's target): every body keeps at least that clearance.
 
-:func:`check` returns a :class:`Check` whose ``verdict`` is ``converged``
+Between two samples, the region a body sweeps (:func:`swept_regions`) may not
+overlap an obstacle, and, when the margin is checked, keeps the margin from it
+too.
+
+:func:`check` returns a :class:`Check` whose ``status`` is ``converged``
 (goal within ``tol``, headings compared modulo 2π, every bound within
-``BOUND_TOL``, no penetration),
-``infeasible`` (goal reached, a constraint broken: ``worst`` names it) or
-``not_reached``.
+``BOUND_TOL``, no penetration, the margin kept), ``infeasible`` (goal reached,
+a constraint broken: ``worst`` names it) or ``not_reached``.
 """
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -30,13 +46,23 @@ import numpy as np
 import shapely
 
 from ..solving.status import Status
-from .geometry import Circle, HalfPlane, Rectangle, sat_clearance
 
 BOUND_TOL = 1e-6
 """A bound holds when it is broken by at most this much, in its own units."""
 
 PENETRATION_TOL = 1e-9
 """A footprint penetrates an obstacle when it reaches deeper than this (metres; round-off)."""
+
+MARGIN_TOL = 1e-9
+"""A margin is kept when the clearance falls short of it by at most this (metres; round-off)."""
+
+SWEPT_AREA_TOL = 1e-10
+"""A swept region meets an obstacle when they overlap by more than this (m²; round-off)."""
+
+MAX_EVALUATIONS = 100_000
+"""Most evaluations of ``G(q)u`` one re-integration may take (some seconds): beyond them
+the plan is reported not re-integrated (``not_reached``, worst ``integration``), as a
+plan whose integration blows up is."""
 
 
 @dataclass(frozen=True)
@@ -45,15 +71,18 @@ class Check:
 
     Attributes
     ----------
-    verdict : str
-        ``converged``, ``infeasible`` or ``not_reached``.
+    status : Status
+        ``CONVERGED``, ``INFEASIBLE`` or ``NOT_REACHED``.
     goal_error : float
-        ``‖k(q(T)) − y_d‖`` of the re-integrated trajectory.
+        ``‖q(T) − goal‖`` of the re-integrated trajectory (headings modulo 2π).
     max_violation : dict
-        The largest violation of each bound by name, and ``collision``, the
-        largest penetration depth; 0 when the constraint holds.
+        The largest violation of each bound by name; ``collision``, the largest
+        penetration depth at the samples, and ``swept_collision``, the largest overlap
+        (m²) between them; with a margin checked, ``margin`` and ``swept_margin``, how
+        far the clearance falls short of it at the samples and between them.  0 when
+        the constraint holds.
     min_clearance : float
-        The smallest footprint–obstacle distance (negative: penetration).
+        The smallest footprint–obstacle distance at the samples (negative: penetration).
     worst : str or None
         The constraint broken most (relative to its tolerance), if any.
     t, q, u : arrays
@@ -62,9 +91,11 @@ class Check:
         Length of the path of the reference point ``(x, y)``.
     reversals : int
         Sign changes of the speed ``v``.
+    margin : float or None
+        The margin checked (None: the scene set none, so none was checked).
     """
 
-    verdict: str
+    status: Status
     goal_error: float
     max_violation: dict
     min_clearance: float
@@ -74,41 +105,244 @@ class Check:
     u: np.ndarray
     path_length: float
     reversals: int
+    margin: float | None = None
 
     @property
-    def status(self) -> Status:
-        """The verdict as a member of the one status vocabulary."""
-        return Status[self.verdict.upper()]
+    def verdict(self) -> str:
+        """The status's label: ``converged``, ``infeasible`` or ``not_reached``."""
+        return self.status.label
 
     def summary(self) -> dict:
         """The verdict and the measures of a plan as plain values (a benchmark row)."""
         keys = ("worst", "path_length", "reversals", "min_clearance")
-        return dict(status=self.verdict, error=self.goal_error) | {
+        return dict(status=self.status.label, error=self.goal_error) | {
             k: getattr(self, k) for k in keys
         }
 
 
-MAX_EVALUATIONS = 100_000
-"""Most evaluations of ``G(q)u`` one re-integration may take (some seconds): beyond them
-the plan is reported not re-integrated (``not_reached``, worst ``integration``), as a
-plan whose integration blows up is."""
+# ---------------------------------------------------------------- the vehicles' models
+
+
+class CarModel:
+    """The kinematic car with ``n ≥ 0`` trailers, front-wheel drive, no wheel slipping.
+
+    State ``(x, y, θ, φ, θ1, …, θn)``: the rear-axle midpoint, heading, steering angle,
+    then the trailers' headings; inputs ``(v, w)``, the front wheels' speed and the
+    steering rate.  With wheelbase ``l`` and hitch lengths ``d_i``::
+
+        x' = v cos θ cos φ,  y' = v sin θ cos φ,  θ' = v sin φ / l,  φ' = w,
+        θ_i' = (v_{i−1} / d_i) sin(θ_{i−1} − θ_i),  v_i = v_{i−1} cos(θ_{i−1} − θ_i),
+
+    with ``θ0 = θ`` and ``v0 = v cos φ`` (the rear axle's speed).  Trailer ``i`` is hitched
+    at the middle of the axle ahead, its own axle ``d_i`` behind the hitch.
+    """
+
+    input_names = ("v", "w")
+
+    def __init__(self, wheelbase: float, hitch_lengths=()):
+        self.wheelbase = float(wheelbase)
+        self.hitch_lengths = tuple(float(d) for d in hitch_lengths)
+        n = len(self.hitch_lengths)
+        self.state_names = ("x", "y", "theta", "phi") + tuple(f"theta{i + 1}" for i in range(n))
+        self.derived_names = tuple(f"hitch{i + 1}" for i in range(n))
+        self.motion_names = ("rear_speed", "a", "rear_acceleration")
+        self.n_bodies = 1 + n
+
+    def fields(self, q) -> np.ndarray:
+        """``G(q)``, ``(n, 2)``: the columns of ``v`` and ``w``."""
+        n = len(self.state_names)
+        G = np.zeros((n, 2))
+        th, ph = float(q[2]), float(q[3])
+        rear = math.cos(ph)  # v0 / v
+        G[0, 0], G[1, 0] = math.cos(th) * rear, math.sin(th) * rear
+        G[2, 0] = math.sin(ph) / self.wheelbase
+        G[3, 1] = 1.0
+        speed, ahead = rear, th
+        for i, d in enumerate(self.hitch_lengths):
+            th_i = float(q[4 + i])
+            G[4 + i, 0] = speed * math.sin(ahead - th_i) / d
+            speed, ahead = speed * math.cos(ahead - th_i), th_i
+        return G
+
+    def headings(self, q) -> np.ndarray:
+        """``(N, 1 + n)``: the car's heading, then each trailer's."""
+        return np.concatenate([q[:, 2:3], q[:, 4:]], axis=1)
+
+    def poses(self, q) -> np.ndarray:
+        """``(N, bodies, 3)``: each body's reference point and heading (the car's rear axle,
+        each trailer's axle)."""
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        point, out = q[:, :2], [q[:, :3]]
+        for i, d in enumerate(self.hitch_lengths):
+            th = q[:, 4 + i]
+            point = point - d * np.stack([np.cos(th), np.sin(th)], axis=1)
+            out.append(np.concatenate([point, th[:, None]], axis=1))
+        return np.stack(out, axis=1)
+
+    def derived(self, q) -> np.ndarray:
+        """``(N, n)``: the hitch angles ``θ_{i−1} − θ_i``."""
+        h = self.headings(np.atleast_2d(q))
+        return h[:, :-1] - h[:, 1:]
+
+    def motion(self, q, u, h: float) -> np.ndarray:
+        """``(N, 3)``: ``rear_speed = v cos φ``, ``a = dv/dt`` and ``rear_acceleration``, the
+        rates by central differences of samples ``h`` apart (one-sided at the ends)."""
+        rear = u[:, 0] * np.cos(q[:, 3])
+        return np.stack([rear, np.gradient(u[:, 0], h), np.gradient(rear, h)], axis=1)
+
+
+class UnicycleModel:
+    """The unicycle ``x' = v cos θ``, ``y' = v sin θ``, ``θ' = ω``: state ``(x, y, θ)``,
+    inputs ``(v, ω)``; one body, at the state's pose."""
+
+    state_names = ("x", "y", "theta")
+    input_names = ("v", "omega")
+    derived_names = ()
+    motion_names = ("a",)
+    n_bodies = 1
+
+    def fields(self, q) -> np.ndarray:
+        th = float(q[2])
+        return np.array([[math.cos(th), 0.0], [math.sin(th), 0.0], [0.0, 1.0]])
+
+    def poses(self, q) -> np.ndarray:
+        return np.atleast_2d(np.asarray(q, dtype=float))[:, None, :3]
+
+    def derived(self, q) -> np.ndarray:
+        return np.zeros((len(np.atleast_2d(q)), 0))
+
+    def motion(self, q, u, h: float) -> np.ndarray:
+        return np.gradient(u[:, 0], h)[:, None]
+
+
+MODELS = {
+    "car": lambda d: CarModel(d["wheelbase"]),
+    "car-trailer": lambda d: CarModel(d["wheelbase"], d["hitch_lengths"]),
+    "unicycle": lambda d: UnicycleModel(),
+}
+"""The checker's own vehicle models, by a description's ``model``."""
+
+
+@dataclass(frozen=True, eq=False)
+class Body:
+    """A footprint in the body's frame: a rectangle (``corners``, ``(4, 2)``) or discs of one
+    ``radius`` at ``centers`` (``(k, 2)``)."""
+
+    shape: str
+    corners: np.ndarray | None = None
+    centers: np.ndarray | None = None
+    radius: float = 0.0
+
+
+def _body(d: dict) -> Body:
+    if d["shape"] == "rectangle":
+        back, front = -float(d["rear_overhang"]), float(d["length"]) - float(d["rear_overhang"])
+        w = 0.5 * float(d["width"])
+        return Body("rect", corners=np.array([[back, -w], [front, -w], [front, w], [back, w]]))
+    if d["shape"] == "discs":
+        centers = np.asarray(d["centers"], dtype=float).reshape(-1, 2)
+        return Body("discs", centers=centers, radius=float(d["radius"]))
+    raise ValueError(f"no footprint shape {d['shape']!r} in the checker")
+
+
+@dataclass(frozen=True, eq=False)
+class Vehicle:
+    """A model with its footprints, one per rigid body."""
+
+    model: object
+    bodies: tuple
+
+    @property
+    def bound_names(self) -> tuple[str, ...]:
+        m = self.model
+        return m.input_names + m.state_names + m.derived_names + m.motion_names
+
+
+def vehicle_of(description: dict) -> Vehicle:
+    """The checker's vehicle from a plain description (``model``, parameters, ``bodies``)."""
+    kind = description["model"]
+    if kind not in MODELS:
+        raise ValueError(f"no model {kind!r} in the checker (it knows {', '.join(MODELS)})")
+    model = MODELS[kind](description)
+    bodies = tuple(_body(b) for b in description["bodies"])
+    if len(bodies) != model.n_bodies:
+        raise ValueError(f"{kind}: {model.n_bodies} footprints, not {len(bodies)}")
+    return Vehicle(model, bodies)
+
+
+# ---------------------------------------------------------------- obstacles
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacle:
+    """A convex obstacle: ``kind`` ``polygon`` (``points``, counter-clockwise), ``circle``
+    (``center``, ``radius``) or ``halfplane`` (unit ``normal``, ``offset``: the obstacle is
+    ``n·p < offset``)."""
+
+    kind: str
+    name: str
+    points: np.ndarray | None = None
+    center: np.ndarray | None = None
+    radius: float = 0.0
+    normal: np.ndarray | None = None
+    offset: float = 0.0
+
+    @property
+    def shape(self):
+        """The obstacle as shapely geometry (a half-plane: none)."""
+        if self.kind == "polygon":
+            return shapely.Polygon(self.points)
+        if self.kind == "circle":
+            return shapely.Point(self.center)
+        return None
+
+
+def obstacle_of(d: dict) -> Obstacle:
+    """The checker's obstacle from its plain description."""
+    kind, name = d["type"], str(d.get("name", d["type"]))
+    if kind == "polygon":
+        return Obstacle(kind, name, points=np.asarray(d["points"], dtype=float).reshape(-1, 2))
+    if kind == "circle":
+        return Obstacle(
+            kind, name, center=np.asarray(d["center"], dtype=float), radius=float(d["radius"])
+        )
+    if kind == "halfplane":
+        n = np.asarray(d["normal"], dtype=float)
+        norm = float(np.linalg.norm(n))
+        return Obstacle(kind, name, normal=n / norm, offset=float(d["offset"]) / norm)
+    raise ValueError(f"no obstacle type {kind!r} in the checker")
+
+
+def penetration(A, B) -> float:
+    """The depth by which the convex polygons ``A`` and ``B`` (vertex arrays) overlap: the
+    smallest overlap of their projections on the edge normals of both (separating axes)."""
+    axes = []
+    for P in (A, B):
+        edges = np.roll(P, -1, axis=0) - P
+        normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+        axes.append(normals / np.linalg.norm(normals, axis=1, keepdims=True))
+    axes = np.concatenate(axes)
+    a, b = A @ axes.T, B @ axes.T
+    depth = np.minimum(a.max(0) - b.min(0), b.max(0) - a.min(0))
+    return float(max(depth.min(), 0.0))
+
+
+# ---------------------------------------------------------------- integration
 
 
 class _OverBudget(Exception):
     pass
 
 
-def integrate(system, basis, q0, lam, samples: int):
+def integrate(fields, basis, q0, lam, samples: int):
     """``(t, q, u)`` at ``samples`` instants on ``[0, T]`` by DOP853 from ``λ`` (NaN states
-    when the integration fails or takes more than :data:`MAX_EVALUATIONS`)."""
-    import jax
+    when the integration fails or takes more than :data:`MAX_EVALUATIONS`).
+
+    ``fields(q)`` is ``G(q)`` as an array ``(n, m)`` (a model's :meth:`fields`, or any
+    system's vector fields wrapped to give arrays)."""
     from scipy.integrate import solve_ivp
 
-    from ..common.x64 import enable_x64
-
-    enable_x64()
     lam = np.asarray(lam, dtype=float)
-    G = jax.jit(system.vector_fields)
     controls = getattr(basis, "controls_at", None) or (lambda t, lam: basis.matrix(t) @ lam)
 
     calls = [0]
@@ -118,7 +352,7 @@ def integrate(system, basis, q0, lam, samples: int):
         calls[0] += 1
         if calls[0] > MAX_EVALUATIONS:
             raise _OverBudget
-        return np.asarray(G(q)) @ controls(np.array(min(t, last), dtype=float), lam)
+        return np.asarray(fields(q)) @ controls(np.array(min(t, last), dtype=float), lam)
 
     t = np.linspace(0.0, basis.T, samples)
     nan = np.full((samples, len(q0)), np.nan)
@@ -156,11 +390,11 @@ def integrate(system, basis, q0, lam, samples: int):
     return t, np.concatenate(rows), basis.matrix(t) @ lam
 
 
-def goal_offset(system, q, goal) -> np.ndarray:
-    """``k(q) − y_d`` with the headings (outputs named ``theta…``) wrapped to ``[−π, π)``:
-    a pose reached with a heading 2π away is reached."""
-    d = np.asarray(system.output(q), dtype=float) - np.asarray(goal, dtype=float)
-    for i, name in enumerate(system.output_names):
+def goal_offset(model, q, goal) -> np.ndarray:
+    """``q − goal`` (the goal is the whole state) with the headings (``theta…``) wrapped to
+    ``[−π, π)``: a pose reached with a heading 2π away is reached."""
+    d = np.asarray(q, dtype=float) - np.asarray(goal, dtype=float)
+    for i, name in enumerate(model.state_names):
         if name.startswith("theta"):
             d[i] = (d[i] + np.pi) % (2.0 * np.pi) - np.pi
     return d
@@ -177,66 +411,71 @@ def reversals(v, eps: float = 1e-9) -> int:
     return int(np.sum(s[1:] != s[:-1]))
 
 
-def body_polygons(vehicle, q):
-    """The bodies at one state: shapely polygons for rectangles, ``(centre, r)`` for discs."""
-    poses = np.asarray(vehicle.poses(np.asarray(q, dtype=float)))
-    out = []
-    for body, pose in zip(vehicle.bodies, poses, strict=True):
-        c, s = np.cos(pose[2]), np.sin(pose[2])
-        R = np.array([[c, -s], [s, c]])
-        if isinstance(body, Rectangle):
-            out.append(shapely.Polygon(pose[:2] + body.corners_local() @ R.T))
-        else:
-            for center in np.asarray(body.centers, dtype=float):
-                out.append((pose[:2] + R @ center, body.radius))
-    return out
-
-
-def obstacle_clearance(body, obstacle) -> float:
-    """Signed clearance: the distance when apart, minus the penetration depth when overlapping."""
-    if isinstance(obstacle, HalfPlane):
-        n = np.asarray(obstacle.normal)
-        if isinstance(body, tuple):
-            return float(body[0] @ n - obstacle.offset - body[1])
-        pts = np.asarray(body.exterior.coords)[:-1]
-        return float(np.min(pts @ n - obstacle.offset))
-    if isinstance(obstacle, Circle):
-        center, r = shapely.Point(obstacle.center), obstacle.radius
-        if isinstance(body, tuple):
-            return float(np.linalg.norm(body[0] - np.asarray(obstacle.center)) - r - body[1])
-        if body.contains(center):
-            return -(r + body.exterior.distance(center))
-        return float(body.distance(center) - r)
-    poly = shapely.Polygon(obstacle.points)
-    if isinstance(body, tuple):
-        point, r = shapely.Point(body[0]), body[1]
-        if poly.contains(point):
-            return -(r + poly.exterior.distance(point))
-        return float(poly.distance(point) - r)
-    gap = body.distance(poly)
-    if gap > 0:
-        return float(gap)
-    return float(sat_clearance(np.asarray(body.exterior.coords)[:-1], obstacle.array, np))
-
-
 def sample_count(steps: int) -> int:
     """Samples of a check (and of a motion report): ``max(1000, 10 × steps + 1)``."""
     return max(1000, 10 * int(steps) + 1)
 
 
-def _bound_values(vehicle, name, t, q, u):
-    s = vehicle.system
-    if name in s.input_names:
-        return u[:, s.input_names.index(name)]
-    if name in s.state_names:
-        return q[:, s.state_names.index(name)]
-    if name in vehicle.derived_names:
-        return np.asarray(vehicle.derived(q))[:, vehicle.derived_names.index(name)]
-    h = float(t[1] - t[0])
-    return np.asarray(vehicle.motion(q, u, h))[:, vehicle.motion_names.index(name)]
+def _bound_values(model, name, t, q, u):
+    if name in model.input_names:
+        return u[:, model.input_names.index(name)]
+    if name in model.state_names:
+        return q[:, model.state_names.index(name)]
+    if name in model.derived_names:
+        return model.derived(q)[:, model.derived_names.index(name)]
+    if name in model.motion_names:
+        h = float(t[1] - t[0])
+        return model.motion(q, u, h)[:, model.motion_names.index(name)]
+    raise ValueError(f"the checker knows no quantity {name!r} to bound")
 
 
-def sample_clearances(vehicle, q, obstacles):
+# ---------------------------------------------------------------- clearances at the samples
+
+
+def _body_column(vehicle: Vehicle, q, k):
+    """Body ``k`` at every sample: ``("rect", corners (N, 4, 2), polygons)`` or
+    ``("discs", centres (N, c, 2), radius)``."""
+    poses = vehicle.model.poses(q)[:, k]
+    body = vehicle.bodies[k]
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (N, 2, 2)
+    if body.shape == "rect":
+        corners = poses[:, None, :2] + np.einsum("nij,cj->nci", R, body.corners)
+        return ("rect", corners, shapely.polygons(corners))
+    centers = poses[:, None, :2] + np.einsum("nij,cj->nci", R, body.centers)
+    return ("discs", centers, body.radius)
+
+
+def _clearance_column(bodies, obs: Obstacle) -> np.ndarray:
+    """Signed clearance of a body column from one obstacle: distance, or minus the depth."""
+    kind, pts, extra = bodies
+    if obs.kind == "halfplane":
+        d = pts @ obs.normal - obs.offset
+        return d.min(1) - (extra if kind == "discs" else 0.0)
+    if obs.kind == "circle":
+        if kind == "discs":
+            gap = np.linalg.norm(pts - obs.center, axis=-1)
+            return np.min(gap, axis=1) - obs.radius - extra
+        center = obs.shape
+        d = shapely.distance(extra, center)
+        inside = d == 0.0  # the centre in the rectangle: depth to its boundary, plus r
+        out = d - obs.radius
+        out[inside] = -(obs.radius + shapely.distance(shapely.boundary(extra[inside]), center))
+        return out
+    poly = obs.shape
+    if kind == "discs":
+        flat = shapely.points(pts.reshape(-1, 2))
+        d = shapely.distance(flat, poly).reshape(pts.shape[:2])
+        inside = shapely.contains(poly, flat).reshape(pts.shape[:2])
+        depth = shapely.distance(flat, poly.exterior).reshape(pts.shape[:2])
+        return np.min(np.where(inside, -depth, d) - extra, axis=1)
+    d = shapely.distance(extra, poly)
+    for i in np.flatnonzero(d == 0.0):
+        d[i] = -penetration(pts[i], obs.points)
+    return d
+
+
+def sample_clearances(vehicle: Vehicle, q, obstacles):
     """``(clearance (samples,), obstacle index (samples,))``: each sample's smallest signed
     clearance over bodies and obstacles (shapely distances, vectorised; penetration depths
     by separating axes where a body overlaps a polygon)."""
@@ -252,67 +491,19 @@ def sample_clearances(vehicle, q, obstacles):
     return best, which
 
 
-def _body_column(vehicle, q, k):
-    """Body ``k`` at every sample: shapely polygons (rectangles) or ``(centres, r)`` (discs)."""
-    poses = (
-        np.stack([np.asarray(vehicle.poses(qk))[k] for qk in q])
-        if vehicle.name == "car-trailer"
-        else q[:, :3]
-    )
-    body = vehicle.bodies[k]
-    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (n, 2, 2)
-    if isinstance(body, Rectangle):
-        corners = poses[:, None, :2] + np.einsum("nij,cj->nci", R, body.corners_local())
-        return ("rect", corners, shapely.polygons(corners))
-    centers = poses[:, None, :2] + np.einsum(
-        "nij,cj->nci", R, np.asarray(body.centers, dtype=float)
-    )
-    return ("discs", centers, body.radius)
+# ---------------------------------------------------------------- between the samples
 
 
-def _clearance_column(bodies, obs) -> np.ndarray:
-    kind, pts, extra = bodies
-    if isinstance(obs, HalfPlane):
-        d = pts @ np.asarray(obs.normal) - obs.offset
-        return d.min(1) - (extra if kind == "discs" else 0.0)
-    if isinstance(obs, Circle):
-        if kind == "discs":
-            return (
-                np.min(np.linalg.norm(pts - np.asarray(obs.center), axis=-1), axis=1)
-                - obs.radius
-                - extra
-            )
-        center = shapely.Point(obs.center)
-        d = shapely.distance(extra, center)
-        inside = d == 0.0
-        out = d - obs.radius
-        out[inside] = -(obs.radius + shapely.distance(shapely.boundary(extra[inside]), center))
-        return out
-    poly = shapely.Polygon(obs.points)
-    if kind == "discs":
-        flat = shapely.points(pts.reshape(-1, 2))
-        d = shapely.distance(flat, poly).reshape(pts.shape[:2])
-        inside = shapely.contains(poly, flat).reshape(pts.shape[:2])
-        depth = shapely.distance(flat, poly.exterior).reshape(pts.shape[:2])
-        return np.min(np.where(inside, -depth, d) - extra, axis=1)
-    d = shapely.distance(extra, poly)
-    for i in np.flatnonzero(d == 0.0):
-        d[i] = sat_clearance(pts[i], obs.array, np)
-    return d
+def swept_regions(vehicle: Vehicle, q) -> list:
+    """Per body, the regions it sweeps between consecutive samples (shapely arrays).
 
-
-def swept_collisions(vehicle, q, obstacles):
-    """``(area, obstacle name)``: the largest overlap of the region a body sweeps between two
-    consecutive samples with an obstacle (0 when none meets one).
-
-    The region is the convex hull of the body at both samples (it holds the body moved
+    A region is the convex hull of the body at both samples (it holds the body moved
     linearly between them), widened by how far the body's corners leave that linear motion:
     a corner's deviation from its chord is at most ``h²/8 max‖p''‖``, here a quarter of the
     larger second difference of its sampled positions (a factor 2 of room).  A rigid body's
     deviation is affine in the body point, so its corners bound it.  Discs sweep capsules.
     """
-    worst, name = 0.0, None
+    out = []
     for k in range(len(vehicle.bodies)):
         kind, pts, extra = _body_column(vehicle, q, k)
         d2 = np.zeros(pts.shape[:2])
@@ -320,85 +511,138 @@ def swept_collisions(vehicle, q, obstacles):
         eps = 0.25 * np.maximum(d2[:-1], d2[1:]).max(1) + 1e-12
         if kind == "rect":
             hulls = shapely.convex_hull(shapely.multipoints(np.concatenate([pts[:-1], pts[1:]], 1)))
-            regions = shapely.buffer(hulls, eps, quad_segs=2)
+            out.append(shapely.buffer(hulls, eps, quad_segs=2))
         else:
             # every disc sweeps a capsule from one sample to the next
             segs = shapely.linestrings(np.stack([pts[:-1], pts[1:]], 2).reshape(-1, 2, 2))
-            regions = shapely.buffer(segs, extra + np.repeat(eps, pts.shape[1]), quad_segs=4)
-        for obs in obstacles:
-            area = _overlap_areas(regions, obs)
-            if area.size and area.max() > worst:
-                worst, name = float(area.max()), obs.name
-    return worst, name
-
-
-def _overlap_areas(regions, obs) -> np.ndarray:
-    if isinstance(obs, HalfPlane):
-        n = np.asarray(obs.normal)
-        far = 1e6
-        t = np.array([-n[1], n[0]])
-        p0 = n * obs.offset
-        shape = shapely.Polygon(
-            [p0 - far * t, p0 + far * t, p0 + far * t - far * n, p0 - far * t - far * n]
-        )
-    elif isinstance(obs, Circle):
-        shape = shapely.Point(obs.center).buffer(obs.radius, quad_segs=64)
-    else:
-        shape = shapely.Polygon(obs.points)
-    tree = shapely.STRtree(regions)
-    hit = tree.query(shape, predicate="intersects")
-    out = np.zeros(len(regions))
-    if len(hit):
-        out[hit] = shapely.area(shapely.intersection(regions[hit], shape))
+            out.append(shapely.buffer(segs, extra + np.repeat(eps, pts.shape[1]), quad_segs=4))
     return out
 
 
-SWEPT_AREA_TOL = 1e-10
-"""A swept region meets an obstacle when they overlap by more than this (m²; round-off)."""
+def _halfplane_shape(obs: Obstacle):
+    far = 1e6
+    n = obs.normal
+    t = np.array([-n[1], n[0]])
+    p0 = n * obs.offset
+    return shapely.Polygon(
+        [p0 - far * t, p0 + far * t, p0 + far * t - far * n, p0 - far * t - far * n]
+    )
+
+
+def swept_collisions(vehicle: Vehicle, q, obstacles, regions=None):
+    """``(area, obstacle name)``: the largest overlap of the region a body sweeps between two
+    consecutive samples (:func:`swept_regions`) with an obstacle (0 when none meets one)."""
+    worst, name = 0.0, None
+    for rs in swept_regions(vehicle, q) if regions is None else regions:
+        tree = shapely.STRtree(rs)
+        for obs in obstacles:
+            shape = (
+                _halfplane_shape(obs)
+                if obs.kind == "halfplane"
+                else obs.shape.buffer(obs.radius, quad_segs=64)
+                if obs.kind == "circle"
+                else obs.shape
+            )
+            hit = tree.query(shape, predicate="intersects")
+            if len(hit):
+                area = float(shapely.area(shapely.intersection(rs[hit], shape)).max())
+                if area > worst:
+                    worst, name = area, obs.name
+    return worst, name
+
+
+def swept_clearance(vehicle: Vehicle, q, obstacles, margin: float, regions=None):
+    """``(distance, obstacle name)``: the smallest distance of a region swept between two
+    samples from an obstacle, among those closer than ``margin`` (``inf, None``: none is)."""
+    best, name = math.inf, None
+    for rs in swept_regions(vehicle, q) if regions is None else regions:
+        tree = shapely.STRtree(rs)
+        for obs in obstacles:
+            if obs.kind == "halfplane":  # a convex region's nearest point is a vertex
+                xy, idx = shapely.get_coordinates(rs, return_index=True)
+                d = np.full(len(rs), np.inf)
+                np.minimum.at(d, idx, xy @ obs.normal - obs.offset)
+                d = np.maximum(d, 0.0)
+            else:
+                reach = margin + obs.radius
+                hit = tree.query(obs.shape, predicate="dwithin", distance=reach)
+                d = shapely.distance(rs[hit], obs.shape) - obs.radius
+            if d.size and d.min() < best:
+                best, name = float(d.min()), obs.name
+    return (best, name) if best < margin else (math.inf, None)
+
+
+# ---------------------------------------------------------------- the check
 
 
 def check(scene, basis, lam, steps: int, tol: float | None = None) -> Check:
-    """Check the plan ``λ`` of ``scene`` (on ``basis``) independently of the planner."""
-    vehicle = scene.vehicle
-    s = vehicle.system
-    tol = scene.tol if tol is None else tol
+    """Check the plan ``λ`` (on ``basis``) of ``scene`` independently of the planner.
+
+    ``scene`` is anything with ``describe()`` giving its plain description (a
+    :class:`~endoik.planning.scene.Scene`), or that description itself (a dict)."""
+    problem = scene if isinstance(scene, dict) else scene.describe()
+    vehicle = vehicle_of(problem["vehicle"])
+    model = vehicle.model
+    obstacles = [obstacle_of(o) for o in problem.get("obstacles", ())]
+    tol = float(problem["tol"]) if tol is None else tol
+    margin = float(problem["margin"]) if problem.get("margin_given") else None
     samples = sample_count(steps)
-    t, q, u = integrate(s, basis, scene.start, lam, samples)
+    t, q, u = integrate(model.fields, basis, problem["start"], lam, samples)
     if not np.all(np.isfinite(q)):
         return Check(
-            Status.NOT_REACHED.label, float("inf"), {}, float("nan"), "integration", t, q, u, 0.0, 0
+            Status.NOT_REACHED,
+            float("inf"),
+            {},
+            float("nan"),
+            "integration",
+            t,
+            q,
+            u,
+            0.0,
+            0,
+            margin,
         )
-    goal_error = float(np.linalg.norm(goal_offset(s, q[-1], scene.goal)))
+    goal_error = float(np.linalg.norm(goal_offset(model, q[-1], problem["goal"])))
     viol = {}
-    for name, (lo, hi) in scene.bounds.items():
-        x = _bound_values(vehicle, name, t, q, u)
+    for name, (lo, hi) in problem.get("bounds", {}).items():
+        x = _bound_values(model, name, t, q, u)
         viol[name] = float(max(0.0, np.max(lo - x), np.max(x - hi)))
-    clearance, worst_obstacle = float("inf"), None
-    if scene.obstacles:
-        c, which = sample_clearances(vehicle, q, scene.obstacles)
+    clearance, near = math.inf, None
+    if obstacles:
+        c, which = sample_clearances(vehicle, q, obstacles)
         i = int(np.argmin(c))
-        clearance, worst_obstacle = float(c[i]), scene.obstacles[which[i]].name
+        clearance, near = float(c[i]), obstacles[which[i]].name
     viol["collision"] = float(max(0.0, -clearance))
-    swept, swept_obstacle = (
-        swept_collisions(vehicle, q, scene.obstacles) if scene.obstacles else (0.0, None)
-    )
+    regions = swept_regions(vehicle, q) if obstacles else []
+    swept, swept_obstacle = swept_collisions(vehicle, q, obstacles, regions)
     viol["swept_collision"] = swept
+    names = {"collision": f"collision with {near}"}
+    names["swept_collision"] = f"collision with {swept_obstacle} between samples"
+    if margin is not None:
+        viol["margin"] = float(max(0.0, margin - clearance))
+        names["margin"] = f"clearance {clearance:.6g} < margin {margin:g} to {near}"
+        gap, gap_obstacle = swept_clearance(vehicle, q, obstacles, margin, regions)
+        viol["swept_margin"] = float(max(0.0, margin - gap))
+        names["swept_margin"] = (
+            f"clearance {gap:.6g} < margin {margin:g} to {gap_obstacle} between samples"
+        )
     broken = {name: v / _tolerance(name) for name, v in viol.items() if v > _tolerance(name)}
+    if "collision" in broken or "swept_collision" in broken:  # a collision before a margin
+        broken = {k: v for k, v in broken.items() if k not in ("margin", "swept_margin")}
+    if "margin" in broken:  # short of it at a sample: so is the region between
+        broken.pop("swept_margin", None)
     worst = None
     if broken:
         worst = max(broken, key=broken.get)
-        if worst == "collision":
-            worst = f"collision with {worst_obstacle}"
-        elif worst == "swept_collision":
-            worst = f"collision with {swept_obstacle} between samples"
+        worst = names.get(worst, worst)
     if goal_error >= tol:
-        verdict = Status.NOT_REACHED.label
+        status = Status.NOT_REACHED
     elif broken:
-        verdict = Status.INFEASIBLE.label
+        status = Status.INFEASIBLE
     else:
-        verdict = Status.CONVERGED.label
+        status = Status.CONVERGED
     return Check(
-        verdict,
+        status,
         goal_error,
         viol,
         float(clearance),
@@ -408,6 +652,7 @@ def check(scene, basis, lam, steps: int, tol: float | None = None) -> Check:
         u,
         path_length(q),
         reversals(u[:, 0]),
+        margin,
     )
 
 
@@ -416,4 +661,6 @@ def _tolerance(name: str) -> float:
         return PENETRATION_TOL
     if name == "swept_collision":
         return SWEPT_AREA_TOL
+    if name in ("margin", "swept_margin"):
+        return MARGIN_TOL
     return BOUND_TOL

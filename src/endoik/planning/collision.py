@@ -144,10 +144,3 @@ def _body_points(body) -> np.ndarray:
 def body_radius(body) -> float:
     """Radius of the discs of a body (0 for a rectangle)."""
     return body.radius if isinstance(body, Discs) else 0.0
-
-
-def inscribed_radius(body) -> float:
-    """Radius of a disc about the reference point inside the body (the search's relaxation)."""
-    if isinstance(body, Discs):
-        return body.radius
-    return min(body.rear_overhang, body.length - body.rear_overhang, 0.5 * body.width)

@@ -44,6 +44,15 @@ class Circle:
     radius: float
     name: str = "circle"
 
+    def describe(self) -> dict:
+        """Plain data: ``type``, ``name``, ``center``, ``radius``."""
+        return dict(
+            type="circle",
+            name=self.name,
+            center=[float(c) for c in self.center],
+            radius=float(self.radius),
+        )
+
 
 @dataclass(frozen=True)
 class Polygon:
@@ -56,6 +65,10 @@ class Polygon:
     def array(self) -> np.ndarray:
         return np.asarray(self.points, dtype=float)
 
+    def describe(self) -> dict:
+        """Plain data: ``type``, ``name``, ``points`` (counter-clockwise vertices)."""
+        return dict(type="polygon", name=self.name, points=self.array.tolist())
+
 
 @dataclass(frozen=True)
 class HalfPlane:
@@ -64,6 +77,15 @@ class HalfPlane:
     normal: tuple[float, float]
     offset: float
     name: str = "halfplane"
+
+    def describe(self) -> dict:
+        """Plain data: ``type``, ``name``, ``normal``, ``offset``."""
+        return dict(
+            type="halfplane",
+            name=self.name,
+            normal=[float(c) for c in self.normal],
+            offset=float(self.offset),
+        )
 
 
 def box(center, size, angle: float = 0.0, name: str = "box") -> Polygon:
@@ -103,6 +125,15 @@ class Rectangle:
         b, f, w = -self.rear_overhang, self.length - self.rear_overhang, 0.5 * self.width
         return np.array([[b, -w], [f, -w], [f, w], [b, w]])
 
+    def describe(self) -> dict:
+        """Plain data: ``shape``, ``length``, ``width``, ``rear_overhang``."""
+        return dict(
+            shape="rectangle",
+            length=float(self.length),
+            width=float(self.width),
+            rear_overhang=float(self.rear_overhang),
+        )
+
 
 @dataclass(frozen=True)
 class Discs:
@@ -110,6 +141,11 @@ class Discs:
 
     radius: float
     centers: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
+
+    def describe(self) -> dict:
+        """Plain data: ``shape``, ``radius``, ``centers`` (local coordinates)."""
+        centers = np.asarray(self.centers, dtype=float).tolist()
+        return dict(shape="discs", radius=float(self.radius), centers=centers)
 
 
 def rotation(theta):
@@ -130,7 +166,7 @@ def _disc_centers(discs: Discs, pose):
 def sat_clearance(A, B, xp=jnp):
     """``−min overlap`` over the edge normals of the convex polygons ``A`` and ``B`` (vertex
     arrays): minus the shortest separating translation when they overlap.  ``xp`` is the
-    array module (``numpy`` for the independent check)."""
+    array module (``numpy`` for :func:`obstacle_clearance`)."""
 
     def normals(P):
         E = xp.roll(P, -1, axis=0) - P
@@ -258,3 +294,37 @@ def packed_clearances(body, pose, packed: PackedObstacles):
             d = c @ jnp.asarray(P.planes[:, :2]).T - jnp.asarray(P.planes[:, 2]) - body.radius
             out.append(d.ravel())
     return jnp.concatenate(out) if out else jnp.zeros(0)
+
+
+# ---------------------------------------------------------------- exact clearances (shapely)
+
+
+def obstacle_clearance(body, obstacle) -> float:
+    """Signed clearance of a body drawn by :func:`~endoik.planning.vehicles.body_polygons` (a
+    shapely polygon, or ``(centre, r)`` for a disc) from ``obstacle``: the distance when apart,
+    minus the penetration depth when overlapping (exact; the planner's scene checks use it)."""
+    import shapely
+
+    if isinstance(obstacle, HalfPlane):
+        n = np.asarray(obstacle.normal)
+        if isinstance(body, tuple):
+            return float(body[0] @ n - obstacle.offset - body[1])
+        pts = np.asarray(body.exterior.coords)[:-1]
+        return float(np.min(pts @ n - obstacle.offset))
+    if isinstance(obstacle, Circle):
+        center, r = shapely.Point(obstacle.center), obstacle.radius
+        if isinstance(body, tuple):
+            return float(np.linalg.norm(body[0] - np.asarray(obstacle.center)) - r - body[1])
+        if body.contains(center):
+            return -(r + body.exterior.distance(center))
+        return float(body.distance(center) - r)
+    poly = shapely.Polygon(obstacle.points)
+    if isinstance(body, tuple):
+        point, r = shapely.Point(body[0]), body[1]
+        if poly.contains(point):
+            return -(r + poly.exterior.distance(point))
+        return float(poly.distance(point) - r)
+    gap = body.distance(poly)
+    if gap > 0:
+        return float(gap)
+    return float(sat_clearance(np.asarray(body.exterior.coords)[:-1], obstacle.array, np))

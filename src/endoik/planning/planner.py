@@ -2,10 +2,12 @@
 
 The pipeline of :func:`plan`, as hybrid A* + OBCA planners do it:
 
+0. **Proof** (:mod:`~endoik.planning.proof`): when the obstacles, widened by the
+   disc inside the body, cut the start off from the goal in the whole plane,
+   no path exists (``no_path``; the only place this is said).
 1. **Front end** (:mod:`~endoik.planning.search`): hybrid A* with
    Reeds–Shepp shots finds a collision-free path of the scene's footprint with
-   the gear changes a driver would use, or proves that none exists
-   (``no_path``).
+   the gear changes a driver would use.
 2. **Seed** (:mod:`~endoik.planning.seeding`): the path becomes an
    endogenous configuration, one block of controls per forward or reverse
    part, at rest at every change of gear; ``λ0`` is fitted to it.
@@ -36,8 +38,9 @@ import time
 from dataclasses import dataclass, replace
 
 from ..solving.status import Status
-from .collision import Collider, inscribed_radius
+from .collision import Collider
 from .plans import Plan, PlannerSettings, PlanningError
+from .proof import prove_no_path
 from .refine import refine
 from .region import (
     CANDIDATES,
@@ -48,7 +51,7 @@ from .region import (
     search_pad,
     search_settings,
 )
-from .search import SearchOutcome, SearchSettings, search, separated
+from .search import SearchEnd, SearchOutcome, SearchSettings, search
 from .seeding import seed_from_path
 
 __all__ = ["Plan", "PlannerSettings", "PlanningError", "plan"]
@@ -121,16 +124,11 @@ def _plan_local(scene, settings) -> Plan:
 
 def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
     """The front-end candidates in turn, each path refined, until one plan passes."""
+    proof = prove_no_path(scene.start, scene.goal, scene.vehicle.bodies[0], scene.obstacles)
+    if proof is not None:
+        return _proven(scene, settings, proof)
     base, curvature = search_settings(scene, settings.search)
     box = search_box(scene, search_pad(scene, curvature))
-    if separated(
-        scene.start[:2],
-        scene.goal[:2],
-        Collider(scene.vehicle.bodies[0], scene.obstacles),
-        box,
-        inscribed_radius(scene.vehicle.bodies[0]),
-    ):
-        return _cut_off(scene, settings, box)
     total, last, found, info, failed = 0, None, None, {}, []
     count = int(settings.candidates)
     share = SEARCH_SHARE * (deadline - time.perf_counter()) / count  # per search, the last: all
@@ -151,7 +149,7 @@ def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
             last = replace(result, iterations=total, path=found.path, seed=seed.lam, search=info)
             if last.success:
                 break
-        if found.reason == "no_path" or time.perf_counter() > deadline:
+        if time.perf_counter() > deadline:  # a candidate's failure never stops the next
             break
     if last is None:
         return _no_plan(scene, settings, found, info)
@@ -193,30 +191,33 @@ class _Candidate:
         return found, _search_info(found, S)
 
 
-def _cut_off(scene, settings, box) -> Plan:
-    """The ``no_path`` plan of a start that the obstacles separate from the goal."""
-    (x0, y0), (x1, y1) = box
-    message = (
-        f"{Status.NO_PATH.message}; the obstacles, widened by the disc inside the body, "
-        f"cut the start off from the goal in the region searched, x in [{x0:.4g}, "
-        f"{x1:.4g}], y in [{y0:.4g}, {y1:.4g}] (local frame)"
-    )
+def _proven(scene, settings, proof) -> Plan:
+    """The ``no_path`` plan of a scene whose start a :class:`~endoik.planning.proof.Proof`
+    cuts off from the goal."""
     search_info = dict(outcome="no_path", expansions=0, seconds=0.0)
     return Plan(
-        Status.NO_PATH, message, scene, settings.method, None, None, 0, None, search=search_info
+        Status.NO_PATH,
+        proof.message,
+        scene,
+        settings.method,
+        None,
+        None,
+        0,
+        None,
+        search=search_info,
     )
 
 
 def _no_plan(scene, settings, found, info) -> Plan:
-    """The plan of a front end that gave no path to refine."""
-    reason = None if found is None else found.reason
-    status = {"no_path": Status.NO_PATH, "time_limit": Status.TIME_LIMIT}.get(
-        reason, Status.NOT_REACHED
-    )
+    """The plan of a front end that gave no path to refine (never ``no_path``: a search
+    that finds nothing proves nothing)."""
+    end = SearchEnd.EXHAUSTED if found is None else found.end
+    status = end.status
     message = (
         status.message
         if status != Status.NOT_REACHED
-        else f"the front end found no drivable path ({info.get('outcome', 'none tried')})"
+        else f"the front end found no drivable path ({info.get('outcome', 'none tried')}: "
+        f"{end.message})"
     )
     return Plan(status, message, scene, settings.method, None, None, 0, None, search=info)
 
@@ -224,7 +225,7 @@ def _no_plan(scene, settings, found, info) -> Plan:
 def _search_info(found: SearchOutcome, S: SearchSettings) -> dict:
     p = found.path
     out = dict(
-        outcome=found.reason,
+        outcome=found.end.label,
         expansions=found.expansions,
         seconds=found.seconds,
         margin=S.margin,

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..common.errors import EndoikError
 from ..solving.status import Status
 from .checker import Check
 from .search import SearchSettings
@@ -112,7 +113,7 @@ class Plan:
         return plan_dict(self, samples)
 
 
-class PlanningError(RuntimeError):
+class PlanningError(EndoikError, RuntimeError):
     """Raised by ``plan(..., throw=True)`` when the plan is not converged; ``.plan`` holds it."""
 
     def __init__(self, result: Plan):

@@ -20,8 +20,8 @@ from .seeding import Seed
 
 CONVERGED_MESSAGE = (
     "converged: the independent check re-integrated the plan; it reaches the goal within the "
-    "tolerance, holds every bound, and its footprint meets no obstacle, at the samples or "
-    "between them"
+    "tolerance, holds every bound, and its footprint meets no obstacle (and keeps the scene's "
+    "margin, where the scene sets one), at the samples and between them"
 )
 
 TRACKING = (1.0, 0.03, 0.0)
@@ -185,8 +185,8 @@ def nearby_obstacles(scene, reference) -> tuple:
     """The obstacles the refinement needs: those near the footprints along ``reference``."""
     import shapely
 
-    from .checker import body_polygons
     from .geometry import Circle, HalfPlane
+    from .vehicles import body_polygons
 
     step = max(1, len(reference) // 200)
     shapes = [

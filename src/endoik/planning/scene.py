@@ -8,7 +8,7 @@ Keys (``[...]`` tables, ``[[...]]`` arrays of tables)::
     goal = [x, y, θ, φ]         # the task-space point k(q(T)) (the whole state)
     rest = false                # optional: u(0) = u(T) = 0
     tol = 1e-3                  # optional: goal tolerance
-    margin = 0.02               # optional: clearance kept from obstacles in the plan
+    margin = 0.02               # optional: clearance kept from obstacles (checked if given)
     harmonics, steps, weight, starts   # optional overrides of the planner's settings
     name, description           # optional
     [parameters]                # wheelbase; hitch_length for car-trailer
@@ -101,6 +101,8 @@ class Scene:
     source: str = ""
     overridden: tuple[str, ...] = field(default_factory=tuple)
     origin: tuple[float, float] = (0.0, 0.0)
+    given: tuple[str, ...] = field(default_factory=tuple)
+    """The top-level keys the scene's table gave (``margin`` among them: a margin to check)."""
 
     @classmethod
     def from_toml(cls, path) -> Scene:
@@ -118,6 +120,24 @@ class Scene:
         from .tpcap import read_tpcap
 
         return scene_from_dict(read_tpcap(path), Path(path).stem, str(path))
+
+    def describe(self) -> dict:
+        """The problem as plain data, in the local frame (what the independent check reads):
+        ``vehicle`` (:meth:`Vehicle.describe`), ``start``, ``goal``, ``bounds`` by name
+        (``[low, high]``), ``obstacles`` (each a convex piece: ``type`` ``polygon`` with
+        counter-clockwise ``points``, ``circle`` with ``center`` and ``radius``, ``halfplane``
+        with ``normal`` and ``offset``; and its ``name``), ``tol``, ``margin`` and
+        ``margin_given`` (whether the scene set its margin: only then is it checked)."""
+        return dict(
+            vehicle=self.vehicle.describe(),
+            start=np.asarray(self.start, dtype=float).tolist(),
+            goal=np.asarray(self.goal, dtype=float).tolist(),
+            bounds={k: [float(lo), float(hi)] for k, (lo, hi) in self.bounds.items()},
+            obstacles=[o.describe() for o in self.obstacles],
+            tol=float(self.tol),
+            margin=float(self.margin),
+            margin_given="margin" in self.given,
+        )
 
     def to_world(self, q) -> np.ndarray:
         """States ``(..., n)`` of the local frame in world coordinates."""
@@ -209,6 +229,7 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
         source=source,
         overridden=overridden,
         origin=(float(origin[0]), float(origin[1])),
+        given=tuple(data),
         **_task_keys(data),
         **_planner_keys(data, vehicle.system.n_inputs),
     )
@@ -338,7 +359,8 @@ def _planner_keys(data: dict, n_inputs: int) -> dict:
 
 
 def _check_start_goal(scene: Scene):
-    from .checker import body_polygons, obstacle_clearance
+    from .geometry import obstacle_clearance
+    from .vehicles import body_polygons
 
     s = scene.vehicle.system
     for name, (lo, hi) in scene.bounds.items():

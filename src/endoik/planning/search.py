@@ -12,14 +12,15 @@ obstacles (OMPL's ``ReedsSheppStateSpace``) and the length of the shortest
 whose heuristic is short, OMPL's Reeds–Shepp curve to the exact goal is tried
 (the analytic expansion) and taken when it is collision-free.
 
-The grid path is also a proof: its free cells over-approximate where the
-reference point can be (every cell within half a diagonal of a pose with the
-inscribed disc clear), so when the goal's cell is not connected to the
-start's, no path exists (``no_path``).
+The grid is a heuristic, not a proof: it is built with the search's margin and
+a conservative free test, so when the goal's cell is not connected to the
+start's the search ends :attr:`SearchEnd.DISCONNECTED`, which says nothing about
+the world.  ``no_path`` is proven by :mod:`~endoik.planning.proof` alone.
 """
 
 from __future__ import annotations
 
+import enum
 import heapq
 import math
 import time
@@ -27,9 +28,10 @@ from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
-import shapely
 
-from .collision import Collider, inscribed_radius
+from ..solving.status import Status
+from .collision import Collider
+from .proof import reference_disc
 
 
 @dataclass(frozen=True)
@@ -130,12 +132,45 @@ class SearchPath:
         return [slice(a, b + 1) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
 
 
+class SearchEnd(enum.Enum):
+    """How a search ended; none of them is a claim about the world."""
+
+    FOUND = "found"
+    DISCONNECTED = "disconnected"
+    TIME_LIMIT = "time_limit"
+    NODE_LIMIT = "node_limit"
+    EXHAUSTED = "exhausted"
+
+    @property
+    def label(self) -> str:
+        return self.value
+
+    @property
+    def message(self) -> str:
+        return _SEARCH_MESSAGES[self]
+
+    @property
+    def status(self) -> Status:
+        """The plan's status when the front end gave no path."""
+        return Status.TIME_LIMIT if self is SearchEnd.TIME_LIMIT else Status.NOT_REACHED
+
+
+_SEARCH_MESSAGES = {
+    SearchEnd.FOUND: "a path was found",
+    SearchEnd.DISCONNECTED: "the start and the goal are apart on the search's grid, which "
+    "keeps the search's margin (not a proof that no path exists)",
+    SearchEnd.TIME_LIMIT: "the search ran out of time",
+    SearchEnd.NODE_LIMIT: "the search reached its limit of expansions",
+    SearchEnd.EXHAUSTED: "the search explored every lattice cell it could reach",
+}
+
+
 @dataclass(frozen=True)
 class SearchOutcome:
-    """The path, or why there is none (``no_path``: proven; ``time_limit``, ``node_limit``)."""
+    """The path, or how the search ended without one."""
 
     path: SearchPath | None
-    reason: str
+    end: SearchEnd
     expansions: int
     seconds: float
 
@@ -328,7 +363,7 @@ class _Space:
         self.rs = _ReedsShepp(1.0 / curvature)
         self.lo, self.hi = np.asarray(box[0], dtype=float), np.asarray(box[1], dtype=float)
         hgrid, self.origin = grid_distances(
-            collider, box, S.resolution, goal[:2], inscribed_radius(collider.body)
+            collider, box, S.resolution, goal[:2], reference_disc(collider.body) or 0.0
         )
         self.hgrid = _fill_blocked(hgrid, S.resolution)
         self.shape = np.array(self.hgrid.shape) - 1
@@ -413,8 +448,8 @@ def hybrid_astar(
     S = settings
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     space = _Space(goal, collider, box, curvature, S)
-    if not np.isfinite(space.h_grid(start)):  # not even the relaxation connects them
-        return SearchOutcome(None, "no_path", 0, time.perf_counter() - t0)
+    if not np.isfinite(space.h_grid(start)):  # the grid (with the search's margin) has no way
+        return SearchOutcome(None, SearchEnd.DISCONNECTED, 0, time.perf_counter() - t0)
     nodes = [_Node(start, 0.0, -1, 0, 0.0, start[None], 0)]
     heap = [(space.heuristic(start), 0, 0)]
     closed = set()
@@ -428,9 +463,9 @@ def hybrid_astar(
         closed.add(k)
         pops += 1
         if pops % 64 == 0 and time.perf_counter() > deadline:
-            return SearchOutcome(None, "time_limit", pops, time.perf_counter() - t0)
+            return SearchOutcome(None, SearchEnd.TIME_LIMIT, pops, time.perf_counter() - t0)
         if pops > S.max_nodes:
-            return SearchOutcome(None, "node_limit", pops, time.perf_counter() - t0)
+            return SearchOutcome(None, SearchEnd.NODE_LIMIT, pops, time.perf_counter() - t0)
         h = (f - node.g) / S.heuristic_weight  # shots often near the goal, rarely far away
         if h < 4.0 / curvature or pops % max(1, int(h / S.step / 2)) == 0:
             shot = space.shot(node.pose)
@@ -441,34 +476,7 @@ def hybrid_astar(
             heapq.heappush(
                 heap, (child.g + space.heuristic(child.pose), len(nodes) - 1, len(nodes) - 1)
             )
-    return SearchOutcome(None, "exhausted", pops, time.perf_counter() - t0)
-
-
-def separated(start_xy, goal_xy, collider: Collider, box, radius: float) -> bool:
-    """True when no path of the reference point joins ``start_xy`` to ``goal_xy`` inside
-    ``box`` with the disc of ``radius`` clear: they lie in different parts of the box minus
-    the obstacles widened by ``radius`` (exact shapely geometry; a thin wall too).  The
-    disc about the reference point lies inside the body, so then no path of the body
-    exists in the box either."""
-    (x0, y0), (x1, y1) = box
-    region = shapely.box(x0, y0, x1, y1)
-    shapes = [shapely.Polygon(v).buffer(radius) for v in collider.polygons]
-    shapes += [shapely.Point(c[:2]).buffer(c[2] + radius) for c in collider.circles]
-    far = 4.0 * max(x1 - x0, y1 - y0)
-    for n0, n1, off in collider.planes:
-        n, t = np.array([n0, n1]), np.array([-n1, n0])
-        p = n * (off + radius)
-        shapes.append(
-            shapely.Polygon(
-                [p - far * t, p + far * t, p + far * t - far * n, p - far * t - far * n]
-            )
-        )
-    free = region.difference(shapely.union_all(shapes)) if shapes else region
-    a, b = shapely.Point(start_xy), shapely.Point(goal_xy)
-    for part in shapely.get_parts(free):
-        if part.covers(a):
-            return not part.covers(b)
-    return False  # the start itself is not in the free part: leave it to the search
+    return SearchOutcome(None, SearchEnd.EXHAUSTED, pops, time.perf_counter() - t0)
 
 
 def room(pose, collider: Collider, box, curvature: float, settings: SearchSettings) -> int:
@@ -504,7 +512,7 @@ def search(
         until = deadline if n else now + 0.5 * (deadline - now)
         a, b = (goal, start) if reverse else (start, goal)
         out = hybrid_astar(a, b, collider, box, curvature, settings, until)
-        if out.path is not None or out.reason == "no_path":
+        if out.path is not None or out.end is SearchEnd.DISCONNECTED:
             break
     p = out.path
     if p is not None and reverse:
@@ -520,7 +528,7 @@ def search(
     poses = p.poses.copy()  # headings unwrapped from the start's own
     poses[:, 2] += 2 * math.pi * round((start[2] - poses[0, 2]) / (2 * math.pi))
     poses[0], poses[-1, :2] = start, goal[:2]
-    return SearchOutcome(replace(p, poses=poses), out.reason, out.expansions, out.seconds)
+    return SearchOutcome(replace(p, poses=poses), out.end, out.expansions, out.seconds)
 
 
 def _finish(nodes, i, shot, pops, t0, goal) -> SearchOutcome:
@@ -558,5 +566,8 @@ def _finish(nodes, i, shot, pops, t0, goal) -> SearchOutcome:
         P = np.stack([P[0], P[0]])
         D, K = np.ones(1, int), np.zeros(1)
     return SearchOutcome(
-        SearchPath(P, D, K, pops, time.perf_counter() - t0), "found", pops, time.perf_counter() - t0
+        SearchPath(P, D, K, pops, time.perf_counter() - t0),
+        SearchEnd.FOUND,
+        pops,
+        time.perf_counter() - t0,
     )

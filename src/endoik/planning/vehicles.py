@@ -103,6 +103,18 @@ class Vehicle:
         headings = [q[..., 2]] + [q[..., 4 + i] for i in range(len(self.derived_names))]
         return jnp.stack([a - b for a, b in zip(headings[:-1], headings[1:], strict=True)], axis=-1)
 
+    def describe(self) -> dict:
+        """The vehicle as plain data (what the independent check reads): ``model`` (the
+        ``system`` name), ``wheelbase`` and ``hitch_lengths`` where it has them, and
+        ``bodies``, one footprint per rigid body (``shape`` ``rectangle`` with ``length``,
+        ``width``, ``rear_overhang``; or ``discs`` with ``radius`` and local ``centers``)."""
+        out = dict(model=self.name, bodies=[b.describe() for b in self.bodies])
+        if "wheelbase" in self.parameters:
+            out["wheelbase"] = float(self.parameters["wheelbase"])
+        if "hitch_lengths" in self.parameters:
+            out["hitch_lengths"] = [float(d) for d in self.parameters["hitch_lengths"]]
+        return out
+
     def poses(self, q):
         """The pose ``(x, y, θ)`` of each body, ``(bodies, 3)``; NumPy in, NumPy out."""
         xp = jnp if not isinstance(q, np.ndarray) else np
@@ -114,6 +126,24 @@ class Vehicle:
                 p = p - d * xp.stack([xp.cos(th), xp.sin(th)])
                 poses.append(xp.stack([p[0], p[1], th]))
         return xp.stack(poses)
+
+
+def body_polygons(vehicle: Vehicle, q) -> list:
+    """The bodies at one state: shapely polygons for rectangles, ``(centre, r)`` for discs
+    (the planner's scene checks and pictures; the independent check draws its own)."""
+    import shapely
+
+    poses = np.asarray(vehicle.poses(np.asarray(q, dtype=float)))
+    out = []
+    for body, pose in zip(vehicle.bodies, poses, strict=True):
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        R = np.array([[c, -s], [s, c]])
+        if isinstance(body, Rectangle):
+            out.append(shapely.Polygon(pose[:2] + body.corners_local() @ R.T))
+        else:
+            for center in np.asarray(body.centers, dtype=float):
+                out.append((pose[:2] + R @ center, body.radius))
+    return out
 
 
 def make_vehicle(name: str, parameters: dict, footprint: dict | None) -> Vehicle:

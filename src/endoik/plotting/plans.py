@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from ..common.output import save_figure, written_whole
-from ..planning.checker import body_polygons
 from ..planning.geometry import Circle, HalfPlane, Rectangle
+from ..planning.vehicles import body_polygons
 
 WHEEL_LENGTH, WHEEL_WIDTH = 0.7, 0.25
 

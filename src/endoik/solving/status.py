@@ -53,7 +53,7 @@ _MESSAGES = {
     "than the tolerance",
     Status.STALLED: "the iteration stopped making progress (its damping grew past its limit) "
     "before reaching the goal within the constraints",
-    Status.NO_PATH: "no path exists in the region searched: the start and the goal are not "
-    "connected even in a relaxation of the free space",
+    Status.NO_PATH: "no path exists: the start and the goal are not connected even in a "
+    "relaxation that contains the whole free space (a proof)",
     Status.TIME_LIMIT: "the time limit ran out before a plan passed the independent check",
 }
