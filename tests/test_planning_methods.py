@@ -27,7 +27,7 @@ from endoik.planning.constraints import Constraints
 from endoik.planning.geometry import Discs
 from endoik.planning.methods import REACHED, STALLED, iterate
 from endoik.planning.search import SearchSettings
-from endoik.planning.vehicles import Vehicle
+from endoik.planning.vehicles import SystemVehicle
 
 RADIUS = 0.3
 """The unicycle's disc in every scene here."""
@@ -117,7 +117,7 @@ def test_levenberg_marquardt_finds_the_closed_form_minimiser_of_a_linear_fit():
     T, N = 2.0, 100
     G = jnp.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
     system = ek.ControlSystem.from_functions(lambda q: G + 0.0 * q[0], n_states=3)
-    vehicle = Vehicle("integrator", system, (Discs(RADIUS),), {})
+    vehicle = SystemVehicle(system, (Discs(RADIUS),), pose=tuple(system.state_names))
     cons = Constraints(vehicle, (), (), margin=0.0, weight=1.0)  # no bound, no obstacle
 
     t = np.linspace(0.0, T, N + 1)  # the RK4 grid

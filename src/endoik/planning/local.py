@@ -22,7 +22,7 @@ def make_basis(scene):
     """The scene's Fourier basis on ``[0, T]``, restricted to rest-to-rest when asked."""
     from ..model.bases import FourierBasis, RestBasis
 
-    harmonics = scene.harmonics or ((3, 3) if scene.vehicle.name == "unicycle" else (3, 4))
+    harmonics = scene.harmonics or scene.vehicle.default_harmonics
     base = FourierBasis(harmonics, scene.T)
     return RestBasis(base) if scene.rest else base
 

@@ -27,9 +27,10 @@ The pipeline of :func:`plan`, as hybrid A* + OBCA planners do it:
 When a candidate fails, the next one
 (:data:`~endoik.planning.region.CANDIDATES`) comes from the front end with
 other clearance and steering; the settings and the result are
-:mod:`~endoik.planning.plans`.  The car with a trailer is not searched yet:
-it is planned by the local planner (:mod:`~endoik.planning.local`), which
-needs ``T``.
+:mod:`~endoik.planning.plans`.  A vehicle the front end does not search
+(:attr:`~endoik.planning.vehicles.Vehicle.searchable`: the car with trailers and a
+user's own system, for now) is planned by the local planner
+(:mod:`~endoik.planning.local`), which needs ``T``.
 """
 
 from __future__ import annotations
@@ -99,7 +100,7 @@ def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) ->
         raise InputError("settings", "a PlannerSettings", type(settings).__name__)
     compile0 = _CompileClock.install()
     t0 = time.perf_counter()
-    if settings.method == "local" or scene.vehicle.name == "car-trailer":
+    if settings.method == "local" or not scene.vehicle.searchable:
         result = _plan_local(scene, settings)
     else:
         result = _plan_global(scene, settings, t0 + settings.time_limit)

@@ -3,8 +3,6 @@ arcs it drives, and the candidates it tries in turn."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .search import SearchSettings
@@ -34,12 +32,7 @@ LOCK = 0.9
 def search_settings(scene, given: SearchSettings | None = None) -> tuple[SearchSettings, float]:
     """The front end's settings for ``scene`` (``given``, else derived from the scene) and
     the largest curvature its arcs use."""
-    v = scene.vehicle
-    body = v.bodies[0]
-    if v.name == "unicycle":
-        size = length = 2.0 * body.radius
-    else:
-        size, length = body.width, body.length
+    size, length = scene.vehicle.scale()
     curvature = arc_curvature(scene, LOCK)
     if given is not None:
         return given, curvature
@@ -50,20 +43,15 @@ def search_settings(scene, given: SearchSettings | None = None) -> tuple[SearchS
 
 
 def arc_curvature(scene, lock: float) -> float:
-    """The largest curvature of the front end's arcs: ``tan(lock · φ_max) / L`` for a car
-    (``lock``, a fraction of the steering bound), one over the radius for a unicycle."""
-    v = scene.vehicle
-    if v.name == "unicycle":
-        return 1.0 / max(v.bodies[0].radius, 0.25)
-    phi = min(abs(x) for x in scene.bounds.get("phi", (-0.6, 0.6)))
-    return math.tan(lock * min(phi, 1.4)) / v.parameters["wheelbase"]
+    """The largest curvature of the front end's arcs (``lock``: the fraction of the
+    steering bound they use): the vehicle's own."""
+    return scene.vehicle.arc_curvature(scene.bounds, lock)
 
 
 def search_pad(scene, curvature: float) -> float:
     """Room around the start, the goal and the obstacles: two body lengths and a turning
     diameter, or a tenth of the start–goal distance if more."""
-    body = scene.vehicle.bodies[0]
-    size = body.length if hasattr(body, "length") else 2.0 * body.radius
+    size = scene.vehicle.scale()[1]
     far = float(np.linalg.norm(scene.goal[:2] - scene.start[:2]))
     return max(2.0 * size + 2.0 / curvature, 0.1 * far)
 

@@ -65,11 +65,6 @@ class Seed:
     goal: np.ndarray
 
 
-def steering_state(vehicle) -> int:
-    """The state the second input drives: a car's steering angle, a unicycle's heading."""
-    return 2 if vehicle.name == "unicycle" else 3
-
-
 def harmonics_for(path, vehicle) -> tuple[int, int]:
     """Speed and steering harmonics per segment from the path's curvature changes."""
     changes = []
@@ -95,7 +90,7 @@ def seed_from_path(path, vehicle, start, goal) -> Seed:
     for j, seg in enumerate(segs):
         direction = path.directions[seg.start]
         lam[basis.segment_index(0, j).start] = direction * math.pi * lengths[j] / (2 * durations[j])
-    k = steering_state(vehicle)
+    k = vehicle.steering_state
     lam[basis.offset(1) :] = _fit_integral(basis, t, ref[:, k] - start[k])
     goal = np.array(goal, dtype=float)
     goal[2] += 2 * math.pi * round((path.poses[-1, 2] - goal[2]) / (2 * math.pi))
@@ -122,10 +117,8 @@ def nominal_timing(lengths, harmonic: int) -> tuple[list[float], int]:
 
 def _reference(path, segs, lengths, basis, t, vehicle, start) -> np.ndarray:
     """The path's state at the instants ``t`` of the nominal timing."""
-    n = len(start)
     ref = np.tile(np.asarray(start, dtype=float), (len(t), 1))
     edges = basis.edges
-    L = vehicle.parameters.get("wheelbase", 1.0)
     for j, seg in enumerate(segs):
         P = path.poses[seg]
         s_nodes = np.concatenate(
@@ -137,9 +130,10 @@ def _reference(path, segs, lengths, basis, t, vehicle, start) -> np.ndarray:
         s = lengths[j] * 0.5 * (1.0 - np.cos(math.pi * tau))
         for c in range(3):
             ref[inside, c] = np.interp(s, s_nodes, P[:, c])
-        if n > 3 and vehicle.name != "unicycle" and len(kappa):
+        steering = vehicle.steering_of(0.0)
+        if steering is not None and len(kappa):
             mids = 0.5 * (s_nodes[:-1] + s_nodes[1:])
-            ref[inside, 3] = np.arctan(L * np.interp(s, mids, kappa))
+            ref[inside, vehicle.steering_state] = vehicle.steering_of(np.interp(s, mids, kappa))
     return ref
 
 

@@ -1,16 +1,24 @@
-"""The built-in vehicles a scene can name: their systems, bodies, parameters and default bounds.
+"""The vehicles a scene can name: their systems, bodies, parameters and default bounds.
 
 A :class:`Vehicle` joins a :class:`~endoik.model.systems.ControlSystem` to what a
 planner needs beyond it: the poses ``(x, y, θ)`` of its rigid bodies along a
 state (the car and each trailer), its footprints, the derived quantities a
-bound may name (the hitch angles ``hitch_i = θ_{i−1} − θ_i``) and the bounds a
+bound may name (the hitch angles ``hitch_i = θ_{i−1} − θ_i``), the bounds a
 driver accepts by default (steering ``|φ| ≤ 0.6`` rad, hitch ``|hitch_i| ≤ 1``
-rad).
+rad), and what the front end needs: the sharpest arc it drives, its scale, the
+state the second input steers.  Each kind of vehicle is one final class:
+:class:`Car`, :class:`CarTrailer` (any number of trailers), :class:`Unicycle`,
+and :class:`SystemVehicle` for a user's own system.  No code outside a vehicle
+asks for a vehicle's kind; a new vehicle is a new class registered in
+:data:`VEHICLES`.
 """
 
 from __future__ import annotations
 
+import abc
+import math
 from dataclasses import dataclass, field
+from typing import ClassVar, final
 
 import jax.numpy as jnp
 import numpy as np
@@ -25,26 +33,18 @@ DEFAULT_STEERING_LIMIT = 0.6
 DEFAULT_HITCH_LIMIT = 1.0
 """Default hitch bound ``|θ_{i−1} − θ_i| ≤ 1`` rad (about 57°, short of a jackknife)."""
 
-VEHICLES = ("car", "car-trailer", "unicycle")
-"""The system names a scene may give."""
 
-PARAMETERS = {
-    "car": ("wheelbase",),
-    "car-trailer": ("wheelbase", "hitch_length"),
-    "unicycle": (),
-}
-"""The parameters each vehicle accepts in ``[parameters]``."""
+def _xp(q):
+    return np if isinstance(q, np.ndarray) else jnp
 
 
 @dataclass(frozen=True, eq=False)
-class Vehicle:
+class Vehicle(abc.ABC):
     """A system with its bodies: what a scene's footprint and bounds refer to,
     and the bounds a driver accepts by default.
 
     Attributes
     ----------
-    name : str
-        ``car``, ``car-trailer`` or ``unicycle``.
     system : ControlSystem
     bodies : tuple
         One footprint per rigid body (:class:`Rectangle` or :class:`Discs`).
@@ -53,23 +53,46 @@ class Vehicle:
         ``name -> (low, high)``, applied unless a scene overrides them.
     """
 
-    name: str
     system: object
     bodies: tuple
-    parameters: dict
+    parameters: dict = field(default_factory=dict)
     default_bounds: dict = field(default_factory=dict)
+
+    kind: ClassVar[str] = ""
+    """The ``system`` name a scene gives for this vehicle."""
+
+    default_harmonics: ClassVar[tuple[int, ...]] = (3, 4)
+    """Harmonics per input of the local planner's Fourier basis."""
+
+    searchable: ClassVar[bool] = True
+    """Whether the front end (hybrid A* over the first body's pose) plans this vehicle;
+    else the local planner does, which needs ``T``."""
+
+    @property
+    def name(self) -> str:
+        return self.kind or self.system.name
+
+    # -- the model ---------------------------------------------------------------------
 
     @property
     def derived_names(self) -> tuple[str, ...]:
         """Names of the derived quantities a bound may name (the hitch angles)."""
-        n = len(self.bodies) - 1 if self.name == "car-trailer" else 0
-        return tuple(f"hitch{i + 1}" for i in range(n))
+        return ()
+
+    def derived(self, q):
+        """The derived quantities of a state (or of states, ``(..., n)``), last axis."""
+        return q[..., :0]
 
     @property
     def motion_names(self) -> tuple[str, ...]:
-        """Quantities of the motion a bound may name: ``a = dv/dt`` (the first input's rate)
-        and, for cars, the rear-axle speed ``v cos φ`` and its rate ``rear_acceleration``."""
-        return ("a",) if self.name == "unicycle" else ("rear_speed", "a", "rear_acceleration")
+        """Quantities of the motion a bound may name: ``a = dv/dt``, the first input's rate."""
+        return ("a",)
+
+    def motion(self, q, u, h):
+        """The :attr:`motion_names` quantities on a uniform grid of spacing ``h``: ``(N, k)``
+        from states ``q (N, n)`` and inputs ``u (N, m)`` at the same instants (rates by
+        central differences, one-sided at the ends)."""
+        return _xp(q).gradient(u[:, 0], h)[:, None]
 
     @property
     def bound_names(self) -> tuple[str, ...]:
@@ -85,23 +108,10 @@ class Vehicle:
             return 2
         return 0
 
-    def motion(self, q, u, h):
-        """The :attr:`motion_names` quantities on a uniform grid of spacing ``h``: ``(N, k)``
-        from states ``q (N, n)`` and inputs ``u (N, m)`` at the same instants (rates by
-        central differences, one-sided at the ends)."""
-        xp = jnp if not isinstance(q, np.ndarray) else np
-        v = u[:, 0]
-        if self.name == "unicycle":
-            return xp.gradient(v, h)[:, None]
-        rear = v * xp.cos(q[:, 3])
-        return xp.stack([rear, xp.gradient(v, h), xp.gradient(rear, h)], axis=1)
-
-    def derived(self, q):
-        """The derived quantities of a state (or of states, ``(..., n)``), last axis."""
-        if not self.derived_names:
-            return q[..., :0]
-        headings = [q[..., 2]] + [q[..., 4 + i] for i in range(len(self.derived_names))]
-        return jnp.stack([a - b for a, b in zip(headings[:-1], headings[1:], strict=True)], axis=-1)
+    def poses(self, q):
+        """The pose ``(x, y, θ)`` of each body, ``(bodies, 3)``; NumPy in, NumPy out."""
+        xp = _xp(q)
+        return xp.stack([xp.stack([q[0], q[1], q[2]])])
 
     def describe(self) -> dict:
         """The vehicle as plain data (what the independent check reads): ``model`` (the
@@ -115,17 +125,136 @@ class Vehicle:
             out["hitch_lengths"] = [float(d) for d in self.parameters["hitch_lengths"]]
         return out
 
+    # -- what the front end needs -------------------------------------------------------
+
+    steering_state: ClassVar[int] = 2
+    """The state the second input drives, fitted by the seed (a car's steering angle, a
+    unicycle's heading)."""
+
+    def scale(self) -> tuple[float, float]:
+        """``(width, length)`` of the first body: the search's cells and its cost of a gear
+        change follow them."""
+        body = self.bodies[0]
+        if isinstance(body, Discs):
+            c = np.asarray(body.centers, dtype=float).reshape(-1, 2)
+            size = 2.0 * (body.radius + float(np.max(np.abs(c)))) if len(c) else 0.0
+            return size, size
+        return body.width, body.length
+
+    @abc.abstractmethod
+    def arc_curvature(self, bounds: dict, lock: float) -> float:
+        """The largest curvature of the front end's arcs under ``bounds`` (``lock``: the
+        fraction of the steering bound used, for vehicles that steer)."""
+
+    def steering_of(self, curvature):
+        """The steering state along arcs of ``curvature`` (seeded from the path), or ``None``
+        when the vehicle has no steering state."""
+        return None
+
+
+@final
+@dataclass(frozen=True, eq=False)
+class Unicycle(Vehicle):
+    """The unicycle ``(x, y, θ)`` with inputs ``(v, ω)`` and a disc body."""
+
+    kind: ClassVar[str] = "unicycle"
+    default_harmonics: ClassVar[tuple[int, ...]] = (3, 3)
+
+    def arc_curvature(self, bounds: dict, lock: float) -> float:
+        """One over the body's radius (at least 25 cm): turns about as tight as the body."""
+        return 1.0 / max(self.bodies[0].radius, 0.25)
+
+
+@dataclass(frozen=True, eq=False)
+class _Steered(Vehicle):
+    """A vehicle with a kinematic car in front: states ``(x, y, θ, φ, …)``, inputs
+    ``(v, w)``, ``θ' = v tan φ / L``."""
+
+    steering_state: ClassVar[int] = 3
+
+    @property
+    def motion_names(self) -> tuple[str, ...]:
+        """``a = dv/dt``, the rear-axle speed ``v cos φ`` and its rate ``rear_acceleration``."""
+        return ("rear_speed", "a", "rear_acceleration")
+
+    def motion(self, q, u, h):
+        xp = _xp(q)
+        v = u[:, 0]
+        rear = v * xp.cos(q[:, 3])
+        return xp.stack([rear, xp.gradient(v, h), xp.gradient(rear, h)], axis=1)
+
+    def arc_curvature(self, bounds: dict, lock: float) -> float:
+        """``tan(lock · φ_max) / L`` (``φ_max`` the steering bound, at most 1.4 rad)."""
+        phi = min(abs(x) for x in bounds.get("phi", (-DEFAULT_STEERING_LIMIT,) * 2))
+        return math.tan(lock * min(phi, 1.4)) / self.parameters["wheelbase"]
+
+    def steering_of(self, curvature):
+        return np.arctan(self.parameters["wheelbase"] * np.asarray(curvature))
+
+
+@final
+@dataclass(frozen=True, eq=False)
+class Car(_Steered):
+    """The kinematic car ``(x, y, θ, φ)`` with a rectangular body."""
+
+    kind: ClassVar[str] = "car"
+
+
+@final
+@dataclass(frozen=True, eq=False)
+class CarTrailer(_Steered):
+    """The car with trailers ``(x, y, θ, φ, θ_1, …, θ_N)``: a body per trailer, hitched at
+    the car's rear axle (``hitch_lengths``, axle to axle)."""
+
+    kind: ClassVar[str] = "car-trailer"
+    searchable: ClassVar[bool] = False
+
+    @property
+    def derived_names(self) -> tuple[str, ...]:
+        return tuple(f"hitch{i + 1}" for i in range(len(self.bodies) - 1))
+
+    def derived(self, q):
+        n = len(self.bodies) - 1
+        headings = [q[..., 2]] + [q[..., 4 + i] for i in range(n)]
+        return jnp.stack([a - b for a, b in zip(headings[:-1], headings[1:], strict=True)], axis=-1)
+
     def poses(self, q):
-        """The pose ``(x, y, θ)`` of each body, ``(bodies, 3)``; NumPy in, NumPy out."""
-        xp = jnp if not isinstance(q, np.ndarray) else np
+        xp = _xp(q)
         poses = [xp.stack([q[0], q[1], q[2]])]
-        if self.name == "car-trailer":
-            p = xp.stack([q[0], q[1]])
-            for i, d in enumerate(self.parameters["hitch_lengths"]):
-                th = q[4 + i]
-                p = p - d * xp.stack([xp.cos(th), xp.sin(th)])
-                poses.append(xp.stack([p[0], p[1], th]))
+        p = xp.stack([q[0], q[1]])
+        for i, d in enumerate(self.parameters["hitch_lengths"]):
+            th = q[4 + i]
+            p = p - d * xp.stack([xp.cos(th), xp.sin(th)])
+            poses.append(xp.stack([p[0], p[1], th]))
         return xp.stack(poses)
+
+
+@final
+@dataclass(frozen=True, eq=False)
+class SystemVehicle(Vehicle):
+    """A user's own system: its body's pose is ``(x, y, θ)`` at the state coordinates named
+    in ``pose`` (the heading may be absent: ``None``, a body that does not turn), and the
+    bounds are by the system's own input and state names.  Planned by the local planner
+    (with ``T``); its arcs' curvature, for a search, is one over its body's size."""
+
+    pose: tuple = ("x", "y", "theta")
+    searchable: ClassVar[bool] = False
+
+    def __post_init__(self):
+        names = tuple(self.system.state_names)
+        for name in self.pose:
+            if name is not None and name not in names:
+                raise InputError("pose", f"state names of {self.system.name}", repr(name))
+
+    def poses(self, q):
+        xp = _xp(q)
+        idx = [self.system.state_names.index(n) if n is not None else None for n in self.pose]
+        x, y = q[idx[0]], q[idx[1]]
+        th = q[idx[2]] if idx[2] is not None else 0.0 * x
+        return xp.stack([xp.stack([x, y, th])])
+
+    def arc_curvature(self, bounds: dict, lock: float) -> float:
+        return 2.0 / max(self.scale()[1], 0.5)
 
 
 def body_polygons(vehicle: Vehicle, q) -> list:
@@ -146,12 +275,67 @@ def body_polygons(vehicle: Vehicle, q) -> list:
     return out
 
 
-def make_vehicle(name: str, parameters: dict, footprint: dict | None) -> Vehicle:
-    """Build a built-in vehicle from a scene's ``system``, ``[parameters]`` and ``[footprint]``."""
-    from ..robots.car import car
-    from ..robots.trailers import car_trailers
+def _unicycle(parameters: dict, footprint: dict) -> Vehicle:
     from ..robots.unicycle import unicycle
 
+    radius = _positive(footprint.pop("radius", 0.3), "footprint.radius")
+    _no_more(footprint, "footprint", ("radius",))
+    return Unicycle(unicycle(), (Discs(radius),), {})
+
+
+def _car(parameters: dict, footprint: dict) -> Vehicle:
+    from ..robots.car import car
+
+    wheelbase = _positive(parameters.get("wheelbase", 2.7), "parameters.wheelbase")
+    if "trailers" in footprint:
+        raise InputError("footprint.trailers", "no trailer for system = 'car' (use 'car-trailer')")
+    body = _rectangle(footprint, "footprint", wheelbase)
+    bounds = {"phi": (-DEFAULT_STEERING_LIMIT, DEFAULT_STEERING_LIMIT)}
+    return Car(car(wheelbase), (body,), {"wheelbase": wheelbase}, bounds)
+
+
+def _car_trailer(parameters: dict, footprint: dict) -> Vehicle:
+    """The car with as many trailers as ``[[footprint.trailers]]`` tables (one if none);
+    ``hitch_length`` one length for all, or one per trailer."""
+    from ..robots.trailers import MAX_TRAILERS, car_trailers
+
+    wheelbase = _positive(parameters.get("wheelbase", 2.7), "parameters.wheelbase")
+    prints = footprint.pop("trailers", None)
+    prints = prints if prints is not None else [{}]
+    if not isinstance(prints, list) or not 1 <= len(prints) <= MAX_TRAILERS:
+        raise InputError("footprint.trailers", f"1 to {MAX_TRAILERS} [[footprint.trailers]] tables")
+    if any(not isinstance(t, dict) for t in prints):
+        raise InputError("footprint.trailers", "[[footprint.trailers]] tables")
+    n = len(prints)
+    given = parameters.get("hitch_length", 3.0)
+    lengths = given if isinstance(given, list) else [given] * n
+    if len(lengths) != n:
+        raise InputError("parameters.hitch_length", f"one length or {n} (one per trailer)")
+    ds = tuple(_positive(d, "parameters.hitch_length") for d in lengths)
+    body = _rectangle(footprint, "footprint", wheelbase)
+    trailers = tuple(
+        _rectangle(dict(t), "footprint.trailers", d, trailer=True)
+        for t, d in zip(prints, ds, strict=True)
+    )
+    bounds = {"phi": (-DEFAULT_STEERING_LIMIT, DEFAULT_STEERING_LIMIT)}
+    bounds |= {f"hitch{i + 1}": (-DEFAULT_HITCH_LIMIT, DEFAULT_HITCH_LIMIT) for i in range(n)}
+    params = {"wheelbase": wheelbase, "hitch_length": ds[0], "hitch_lengths": ds}
+    return CarTrailer(car_trailers(n, wheelbase, ds), (body, *trailers), params, bounds)
+
+
+VEHICLES = {"car": _car, "car-trailer": _car_trailer, "unicycle": _unicycle}
+"""The system names a scene may give, each with the builder of its vehicle."""
+
+PARAMETERS = {
+    "car": ("wheelbase",),
+    "car-trailer": ("wheelbase", "hitch_length"),
+    "unicycle": (),
+}
+"""The parameters each vehicle accepts in ``[parameters]``."""
+
+
+def make_vehicle(name: str, parameters: dict, footprint: dict | None) -> Vehicle:
+    """Build a built-in vehicle from a scene's ``system``, ``[parameters]`` and ``[footprint]``."""
     if name not in VEHICLES:
         raise InputError("system", f"one of {', '.join(VEHICLES)}", repr(name))
     allowed = PARAMETERS[name]
@@ -162,29 +346,7 @@ def make_vehicle(name: str, parameters: dict, footprint: dict | None) -> Vehicle
                 f"a parameter of {name} ({', '.join(allowed) or 'none'})",
                 repr(key),
             )
-    footprint = dict(footprint or {})
-    if name == "unicycle":
-        radius = _positive(footprint.pop("radius", 0.3), "footprint.radius")
-        _no_more(footprint, "footprint", ("radius",))
-        return Vehicle(name, unicycle(), (Discs(radius),), {})
-    wheelbase = _positive(parameters.get("wheelbase", 2.7), "parameters.wheelbase")
-    trailer_prints = footprint.pop("trailers", None)
-    body = _rectangle(footprint, "footprint", wheelbase)
-    bounds = {"phi": (-DEFAULT_STEERING_LIMIT, DEFAULT_STEERING_LIMIT)}
-    if name == "car":
-        if trailer_prints is not None:
-            raise InputError(
-                "footprint.trailers", "no trailer for system = 'car' (use 'car-trailer')"
-            )
-        return Vehicle(name, car(wheelbase), (body,), {"wheelbase": wheelbase}, bounds)
-    d = _positive(parameters.get("hitch_length", 3.0), "parameters.hitch_length")
-    trailer_prints = trailer_prints if trailer_prints is not None else [{}]
-    if not isinstance(trailer_prints, list) or len(trailer_prints) != 1:
-        raise InputError("footprint.trailers", "one [[footprint.trailers]] table")
-    trailer = _rectangle(dict(trailer_prints[0]), "footprint.trailers", d, trailer=True)
-    bounds["hitch1"] = (-DEFAULT_HITCH_LIMIT, DEFAULT_HITCH_LIMIT)
-    params = {"wheelbase": wheelbase, "hitch_length": d, "hitch_lengths": (d,)}
-    return Vehicle(name, car_trailers(1, wheelbase, d), (body, trailer), params, bounds)
+    return VEHICLES[name](parameters, dict(footprint or {}))
 
 
 def _rectangle(table: dict, where: str, scale: float, trailer: bool = False) -> Rectangle:
