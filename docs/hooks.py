@@ -6,6 +6,8 @@
 * The benchmark pictures of ``benchmarks/`` under ``benchmarks/`` in the site.
 * ``<!-- results: NAME -->`` in a page: the table of a results file
   (:data:`REPORTS`), rendered while the site is built.
+* ``<!-- imports: PACKAGE -->`` in a page: the import graph of a subpackage, read
+  from the source by the layers test's own reader (``tests/test_layers.py``).
 """
 
 from __future__ import annotations
@@ -87,5 +89,34 @@ def _table(match) -> str:
     return render(json.loads((ROOT / path).read_text()))
 
 
+def _imports(match) -> str:
+    package = match.group(1)
+    sys.path.insert(0, str(ROOT / "tests"))
+    try:
+        from test_layers import imports, layer, modules
+    finally:
+        sys.path.pop(0)
+    known = modules()
+    inside = sorted(m for m in known if m.startswith(package + "."))
+    if not inside:
+        raise ValueError(f"<!-- imports: {package} -->: no modules")
+    rows = ["| module | imports in the package | imports below it |", "|---|---|---|"]
+    for mod in inside:
+        found = imports(mod, known[mod], known)
+        own = sorted(t.removeprefix(package + ".") for t in found if t.startswith(package + "."))
+        below = sorted(
+            {".".join(t.split(".")[:2]) for t in found if not t.startswith(package + ".")}
+            - {package},
+            key=layer,
+        )
+        name = mod.removeprefix(package + ".")
+        rows.append(
+            f"| `{name}` | {', '.join(f'`{t}`' for t in own) or '–'} | "
+            f"{', '.join(f'`{t}`' for t in below) or '–'} |"
+        )
+    return "\n".join(rows)
+
+
 def on_page_markdown(markdown, page, config, files):
+    markdown = re.sub(r"<!-- imports: ([\w.]+) -->", _imports, markdown)
     return re.sub(r"<!-- results: ([\w-]+) -->", _table, markdown)

@@ -69,6 +69,11 @@ SCENES = {
         system="car-trailer", start=[0.0, 0.0, 0.0, 0.0, 0.0], goal=[5.0, 0.0, 0.0, 0.0, 0.0],
         T=4.0, parameters={"wheelbase": 2.3, "hitch_length": 3.1},
     ),
+    "car-2-trailers": dict(
+        system="car-trailer", start=[0.0] * 6, goal=[5.0] + [0.0] * 5, T=4.0,
+        parameters={"wheelbase": 2.3, "hitch_length": [3.1, 1.7]},
+        footprint={"trailers": [{}, {"length": 2.0}]},
+    ),
     "unicycle": dict(system="unicycle", start=[0.0, 0.0, 0.0], goal=[5.0, 0.0, 0.0], T=4.0),
 }  # fmt: skip
 
@@ -99,15 +104,15 @@ def test_the_checker_models_agree_with_the_planner_vehicles(kind):
 
 
 def test_the_car_model_has_its_closed_form_turn():
-    # v, φ constant: a circle of radius l / tan φ about the rear axle (front-wheel speed v,
-    # rear-axle speed v cos φ): after time t the heading is v sin φ t / l.
-    l, phi, v, T = 2.0, 0.3, 1.5, 3.0
+    # v, φ constant: a circle of radius L / tan φ about the rear axle (front-wheel speed v,
+    # rear-axle speed v cos φ): after time t the heading is v sin φ t / L.
+    L, phi, v, T = 2.0, 0.3, 1.5, 3.0
     basis = FourierBasis((0, 0), T)
     t, q, _ = checker.integrate(
-        checker.CarModel(l).fields, basis, [0.0, 0.0, 0.0, phi], [v, 0.0], 1001
+        checker.CarModel(L).fields, basis, [0.0, 0.0, 0.0, phi], [v, 0.0], 1001
     )
-    theta = v * np.sin(phi) * t / l
-    R = l / np.tan(phi)
+    theta = v * np.sin(phi) * t / L
+    R = L / np.tan(phi)
     np.testing.assert_allclose(q[:, 2], theta, atol=1e-9)
     np.testing.assert_allclose(q[:, 0], R * np.sin(theta), atol=1e-9)
     np.testing.assert_allclose(q[:, 1], R * (1.0 - np.cos(theta)), atol=1e-9)
@@ -197,3 +202,15 @@ def test_a_margin_kept_at_the_samples_but_not_between_them_is_broken():
     assert result.max_violation["swept_margin"] == pytest.approx(margin - between, abs=1e-6)
     assert result.status.label == "infeasible"
     assert result.worst.endswith("to post between samples")
+
+
+def test_the_car_model_with_several_trailers_agrees_with_the_robot():
+    from endoik.robots.trailers import car_trailers
+
+    lengths = (1.5, 2.5, 0.8)
+    model = checker.CarModel(2.1, lengths)
+    system = car_trailers(3, 2.1, lengths)
+    assert model.state_names == tuple(system.state_names)
+    for q in np.random.default_rng(3).uniform(-1.4, 1.4, size=(10, 7)):
+        expected = np.asarray(system.vector_fields(q))
+        np.testing.assert_allclose(model.fields(q), expected, rtol=1e-13, atol=1e-13)

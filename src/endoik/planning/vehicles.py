@@ -65,8 +65,9 @@ class Vehicle(abc.ABC):
     """Harmonics per input of the local planner's Fourier basis."""
 
     searchable: ClassVar[bool] = True
-    """Whether the front end (hybrid A* over the first body's pose) plans this vehicle;
-    else the local planner does, which needs ``T``."""
+    """Whether the front end (hybrid A* over the :attr:`pose_states`: the first body's pose
+    and the trailers' headings) plans this vehicle; else the local planner does, which
+    needs ``T``."""
 
     @property
     def name(self) -> str:
@@ -151,6 +152,18 @@ class Vehicle(abc.ABC):
         when the vehicle has no steering state."""
         return None
 
+    @property
+    def pose_states(self) -> tuple[int, ...]:
+        """The state coordinates a front-end node carries: the first body's ``(x, y, θ)``,
+        then the states its path drives (the trailers' headings), :meth:`pose_rates`."""
+        return (0, 1, 2)
+
+    def pose_rates(self, heading, extra):
+        """Rates of the :attr:`pose_states` after the first three per metre of the first
+        body's signed travel, given its ``heading`` (``(...)``) and their values ``extra``
+        (``(..., E)``); NumPy.  None for a single body."""
+        return np.zeros_like(extra)
+
 
 @final
 @dataclass(frozen=True, eq=False)
@@ -168,7 +181,8 @@ class Unicycle(Vehicle):
 @dataclass(frozen=True, eq=False)
 class _Steered(Vehicle):
     """A vehicle with a kinematic car in front: states ``(x, y, θ, φ, …)``, inputs
-    ``(v, w)``, ``θ' = v tan φ / L``."""
+    ``(v, w)`` (front-wheel speed and steering rate), ``θ' = v sin φ / L``: its rear axle
+    follows arcs of curvature ``tan φ / L``."""
 
     steering_state: ClassVar[int] = 3
 
@@ -207,7 +221,6 @@ class CarTrailer(_Steered):
     the car's rear axle (``hitch_lengths``, axle to axle)."""
 
     kind: ClassVar[str] = "car-trailer"
-    searchable: ClassVar[bool] = False
 
     @property
     def derived_names(self) -> tuple[str, ...]:
@@ -216,7 +229,24 @@ class CarTrailer(_Steered):
     def derived(self, q):
         n = len(self.bodies) - 1
         headings = [q[..., 2]] + [q[..., 4 + i] for i in range(n)]
-        return jnp.stack([a - b for a, b in zip(headings[:-1], headings[1:], strict=True)], axis=-1)
+        pairs = zip(headings[:-1], headings[1:], strict=True)
+        return _xp(q).stack([a - b for a, b in pairs], axis=-1)
+
+    @property
+    def pose_states(self) -> tuple[int, ...]:
+        """The car's ``(x, y, θ)`` and each trailer's heading."""
+        return (0, 1, 2) + tuple(range(4, 3 + len(self.bodies)))
+
+    def pose_rates(self, heading, extra):
+        """``dθ_i/dσ = ∏_{j<i} cos(θ_{j−1} − θ_j) · sin(θ_{i−1} − θ_i) / d_i`` per metre ``σ``
+        of the car's rear axle: the system's drift field divided by ``v cos φ``."""
+        out = np.empty_like(extra)
+        speed, ahead = 1.0, heading
+        for i, d in enumerate(self.parameters["hitch_lengths"]):
+            th = extra[..., i]
+            out[..., i] = speed * np.sin(ahead - th) / d
+            speed, ahead = speed * np.cos(ahead - th), th
+        return out
 
     def poses(self, q):
         xp = _xp(q)
