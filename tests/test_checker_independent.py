@@ -214,3 +214,17 @@ def test_the_car_model_with_several_trailers_agrees_with_the_robot():
     for q in np.random.default_rng(3).uniform(-1.4, 1.4, size=(10, 7)):
         expected = np.asarray(system.vector_fields(q))
         np.testing.assert_allclose(model.fields(q), expected, rtol=1e-13, atol=1e-13)
+
+
+def test_the_planner_keeps_a_margin_the_scene_sets():
+    """A safety distance a user sets is kept by the plan and confirmed by the check: the
+    parallel slot with 15 cm kept from the cars and the curb."""
+    import tomllib
+
+    from endoik.planning import plan
+    from endoik.planning.scene import builtin_text, scene_from_dict
+
+    data = tomllib.loads(builtin_text("parallel-parking")) | {"margin": 0.15}
+    result = plan(scene_from_dict(data))
+    assert result.status.label == "converged", result.message
+    assert result.check.margin == 0.15 and result.check.min_clearance >= 0.15 - 1e-9

@@ -72,11 +72,19 @@ def initial_guesses(scene, basis, count: int) -> np.ndarray:
     return out
 
 
+MARGIN_GUARD = 0.01
+"""Metres added to a margin the scene sets when the plan is refined: the exterior penalty
+ends a little inside its constraint, and the body moves between the grid's instants,
+while the independent check holds the margin itself at every instant."""
+
+
 def constraints_of(scene, weight: float | None = None, names=None) -> Constraints:
-    """The scene's constraints (only the bounds in ``names``, when given)."""
+    """The scene's constraints (only the bounds in ``names``, when given); a margin the scene
+    sets is kept with :data:`MARGIN_GUARD` to spare."""
     bounds = tuple((k, tuple(v)) for k, v in scene.bounds.items() if names is None or k in names)
     weight = (scene.weight or DEFAULT_WEIGHT) if weight is None else weight
-    return Constraints(scene.vehicle, scene.obstacles, bounds, margin=scene.margin, weight=weight)
+    margin = scene.margin + (MARGIN_GUARD if "margin" in scene.given else 0.0)
+    return Constraints(scene.vehicle, scene.obstacles, bounds, margin=margin, weight=weight)
 
 
 RELAXATION = (2.0, 1.0, 0.5, 0.3, 0.2, 0.12, 0.06, 0.03, 0.0)
