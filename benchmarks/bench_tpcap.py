@@ -160,8 +160,9 @@ def casadi_row(scene, plan) -> dict | None:
     from plan_peers import casadi_plan
 
     from endoik.planning.seeding import seed_from_path
+    from endoik.planning.settings import SeedSettings
 
-    seed = seed_from_path(plan.path, scene.vehicle, scene.start, scene.goal)
+    seed = seed_from_path(plan.path, scene.vehicle, scene.start, scene.goal, SeedSettings())
     N = 80
     idx = np.linspace(0, len(seed.reference) - 1, N + 1).round().astype(int)
     guess = seed.reference[idx]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 import tomllib
+from pathlib import Path
 
 import numpy as np
 from hypothesis import given, settings
@@ -31,6 +32,9 @@ numbers = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
     st.floats(min_value=-50, max_value=50),
 )
+OWN = str(Path(__file__).resolve().parents[1] / "examples" / "differential_drive.toml")
+"""A system file of one's own: a scene may name it instead of a built-in vehicle."""
+
 leaves = st.one_of(numbers, st.booleans(), st.text(max_size=12))
 trees = st.recursive(
     leaves,
@@ -59,7 +63,10 @@ obstacle = st.one_of(
     trees,
 )
 scene_values = {
-    "system": st.sampled_from(["car", "unicycle", "car-trailer", "boat", 3]),
+    "system": st.sampled_from(["car", "unicycle", "car-trailer", "boat", 3, OWN, OWN + "x"]),
+    "pose": st.one_of(
+        st.lists(st.sampled_from(["x", "y", "theta", "phi", "z"]), max_size=4), trees
+    ),
     "start": st.one_of(states, trees),
     "goal": st.one_of(states, trees),
     "T": numbers,

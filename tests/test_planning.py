@@ -11,6 +11,7 @@ import pytest
 import shapely
 from helpers import run_cli as run
 
+import endoik as ek
 from endoik.common.errors import InputError
 from endoik.model.bases import FourierBasis, LegendreBasis, OrthogonalBasis, RestBasis
 from endoik.planning import geometry as geo
@@ -247,6 +248,7 @@ system = "car"
 T = 1.0
 start = [0.0, 0.0, 0.0, 0.0]
 goal = [0.0, -0.5, 0.0, 0.0]
+[planner.local]
 harmonics = [1, 2]
 [parameters]
 wheelbase = 1.0
@@ -356,13 +358,28 @@ def test_a_batch_stops_at_the_first_start_that_reaches(tmp_path):
     assert np.all(k == k.max())  # one loop: every start made the same number of steps
 
 
-def test_the_planner_keys_of_a_scene(tmp_path):
-    scene = load_scene(_write(tmp_path, "weight = 2.5\nstarts = 4\n" + _valid(SCENE)))
-    assert (scene.weight, scene.starts) == (2.5, 4)
-    assert load_scene(_write(tmp_path, _valid(SCENE))).starts is None  # derived by the planner
-    for bad in ("weight = 0.0", "starts = 0", "starts = 1.5"):
-        with pytest.raises(InputError):
-            load_scene(_write(tmp_path, bad + "\n" + _valid(SCENE)))
+def test_the_planner_table_of_a_scene(tmp_path):
+    """Planner settings are the [planner] table's, checked by name; the scene's own keys
+    describe the problem only (a setting at the top is refused, naming its new place)."""
+    text = "[planner]\nweight = 2.5\n[planner.local]\nstarts = 4\n"
+    scene = load_scene(_write(tmp_path, _valid(SCENE) + "\n" + text))
+    assert dict(scene.planner) == {"weight": 2.5, "local.starts": 4}
+    settings = ek.PlannerSettings().with_overrides(dict(scene.planner))
+    assert (settings.weight, settings.local.starts) == (2.5, 4)
+    assert load_scene(_write(tmp_path, _valid(SCENE))).planner == ()
+    for bad, key in (
+        ("[planner]\nweight = 0.0", "planner.weight"),
+        ("[planner.local]\nstarts = 0", "planner.local.starts"),
+        ("[planner.local]\nstarts = 1.5", "planner.local.starts"),
+        ("[planner]\nspeed = 3", "planner.speed"),
+        ("[planner.seed]\nnominal_speed = -1", "planner.seed.nominal_speed"),
+    ):
+        with pytest.raises(InputError) as info:
+            load_scene(_write(tmp_path, _valid(SCENE) + "\n" + bad + "\n"))
+        assert info.value.argument == key, bad
+    with pytest.raises(InputError) as info:
+        load_scene(_write(tmp_path, "weight = 2.5\n" + _valid(SCENE)))
+    assert info.value.argument == "weight" and "[planner]" in str(info.value)
 
 
 # -- the checker on piecewise-constant controls and headings ---------------------------------

@@ -118,7 +118,7 @@ def test_levenberg_marquardt_finds_the_closed_form_minimiser_of_a_linear_fit():
     G = jnp.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
     system = ek.ControlSystem.from_functions(lambda q: G + 0.0 * q[0], n_states=3)
     vehicle = SystemVehicle(system, (Discs(RADIUS),), pose=tuple(system.state_names))
-    cons = Constraints(vehicle, (), (), margin=0.0, weight=1.0)  # no bound, no obstacle
+    cons = Constraints(vehicle, (), (), margin=0.0, weight=1.0, contacts=4)  # no bound, no obstacle
 
     t = np.linspace(0.0, T, N + 1)  # the RK4 grid
     w = 2.0 * np.pi / T
@@ -155,7 +155,7 @@ def test_levenberg_marquardt_recovers_the_controls_that_traced_a_unicycle_path()
     problem = ek.Problem.create(
         scene.vehicle.system, q[0], q[-1], basis=ek.FourierBasis(h, T), integrator=ek.RK4(N)
     )
-    cons = Constraints(scene.vehicle, (), (), margin=0.0, weight=1.0)
+    cons = Constraints(scene.vehicle, (), (), margin=0.0, weight=1.0, contacts=4)
     lam0 = lam_star + 0.15 * np.random.default_rng(4).standard_normal(lam_star.size)
     out = iterate(problem, cons, lam0, "stacked", 0.0, 300, reference=q, track=1.0)
     assert int(out.code) == STALLED
@@ -173,7 +173,7 @@ def test_penalty_method_clears_the_obstacle_and_reaches_the_goal():
     obstacles = [dict(type="circle", center=[2.0, 0.1], radius=0.6)]
     bounds = dict(v=[-2.0, 2.0], omega=[-1.5, 1.5])
     T, h = 6.0, (3, 3)
-    scene = unicycle_scene(obstacles, bounds, T=T, harmonics=list(h))
+    scene = unicycle_scene(obstacles, bounds, T=T)
     basis = ek.FourierBasis(h, T)
     problem = local.make_problem(scene, basis)
     cons = local.constraints_of(scene)

@@ -77,12 +77,12 @@ def test_a_huge_box_is_refused():
 
 @pytest.mark.parametrize("harmonics", [[2**63 - 1, 3], [10_000, 10_000], [1.5, 2]])
 def test_harmonics_beyond_the_cap_are_refused(harmonics):
-    refused(car_scene(harmonics=harmonics), "harmonics")
+    refused(car_scene(planner={"local": {"harmonics": harmonics}}), "planner.local.harmonics")
 
 
 @pytest.mark.parametrize("starts", [1_000_000, 2**63 - 1])
 def test_starts_beyond_the_cap_are_refused(starts):
-    refused(car_scene(starts=starts), "starts")
+    refused(car_scene(planner={"local": {"starts": starts}}), "planner.local.starts")
 
 
 @pytest.mark.parametrize("T", [1e308, 5e-324])

@@ -18,6 +18,15 @@ _INVERSE_HELP = (
 )
 
 
+_SET = typer.Option(  # repeatable (B008 wants it as a module constant)
+    None,
+    "--set",
+    help="A planner setting by dotted name, NAME=VALUE (repeatable; over the scene's "
+    "[planner] table): e.g. seed.nominal_speed=2, search.resolution=0.2, "
+    "local.harmonics=3,5.",
+)
+
+
 def register(app) -> None:
     """Add ``plan`` and ``scenes`` to the app."""
     app.command("plan")(plan_command)
@@ -36,6 +45,7 @@ def plan_command(
     time_limit: float = typer.Option(
         60.0, "--time-limit", help="Seconds for the whole plan (search, refinement, checks)."
     ),
+    set_: list[str] = _SET,
 ):
     """Plan a motion that reaches the scene's goal within its bounds and clear of obstacles."""
     from ..planning import PlannerSettings, load_scene, plan
@@ -47,8 +57,10 @@ def plan_command(
     method = _method(inverse)
     _check_max_iter(max_iter)
     _check_time_limit(time_limit)
-    settings = PlannerSettings(time_limit=time_limit, method=method or "stacked", max_iter=max_iter)
     loaded = load_scene(scene)
+    settings = PlannerSettings(time_limit=time_limit, method=method or "stacked", max_iter=max_iter)
+    settings = settings.with_overrides(dict(loaded.planner), "planner")
+    settings = settings.with_overrides(_settings_given(set_ or []), "--set")
     result = _with_progress(lambda: plan(loaded, settings), loaded.name, json_out)
     report = result.to_dict()
     _draw(result, report, plot_path, gif_path)
@@ -59,6 +71,30 @@ def plan_command(
     if not result.success:
         typer.echo(f"endoik: {report['status']}: {report['message']}", err=True)
     raise typer.Exit(result.exit_code)
+
+
+def _settings_given(items: list[str]) -> dict:
+    """``NAME=VALUE`` pairs as settings: numbers, ``true``/``false``, comma-separated lists."""
+    from ..common.errors import InputError
+
+    out = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            raise InputError("--set", "NAME=VALUE (a planner setting by dotted name)", item)
+        out[name.strip()] = _value(text.strip())
+    return out
+
+
+def _value(text: str):
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        numbers = [float(p) if any(c in p for c in ".eE") else int(p) for p in parts]
+    except ValueError:
+        return text
+    return numbers if len(parts) > 1 or text.endswith(",") else numbers[0]
 
 
 def _with_progress(work, name: str, quiet: bool):
@@ -137,9 +173,10 @@ def scenes_command(
     if json_out:
         print_json(rows)
         return
+    width = max(len(r["system"]) for r in rows)
     for r in rows:
         T = "free" if r["T"] is None else f"{r['T']:g}"
-        typer.echo(f"{r['name']:<18} {r['system']:<12} T={T:<5} {r['description']}")
+        typer.echo(f"{r['name']:<18} {r['system']:<{width}} T={T:<5} {r['description']}")
 
 
 def _finite(obj):

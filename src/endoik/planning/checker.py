@@ -90,7 +90,7 @@ class Check:
     path_length : float
         Length of the path of the reference point ``(x, y)``.
     reversals : int
-        Sign changes of the speed ``v``.
+        Changes of gear: sign changes of the reference point's speed along its heading.
     margin : float or None
         The margin checked (None: the scene set none, so none was checked).
     """
@@ -215,10 +215,66 @@ class UnicycleModel:
         return np.gradient(u[:, 0], h)[:, None]
 
 
+class SystemModel:
+    """A user's own system, one body at the pose named by ``pose``.
+
+    From a system file's expressions (``description["expressions"]``: the rows of ``G`` as
+    text and the named ``parameters``), SymPy turns the entries into a NumPy function here,
+    apart from the planner's JAX compilation of the same file; a system given in Python
+    brings its own ``fields`` (``G(q)`` in NumPy), the one thing the check then shares:
+    the user's model itself.
+    """
+
+    derived_names = ()
+    motion_names = ("a",)
+    n_bodies = 1
+
+    def __init__(self, d: dict):
+        self.state_names = tuple(d["states"])
+        self.input_names = tuple(d["inputs"])
+        self.index = tuple(self.state_names.index(n) for n in d["pose"])
+        self.angle_names = (d["pose"][2],)
+        if "expressions" in d:
+            self._G = _lambdified(d["expressions"], self.state_names)
+        else:
+            self._G = d["fields"]
+
+    def fields(self, q) -> np.ndarray:
+        return np.asarray(self._G(np.asarray(q, dtype=float)), dtype=float).reshape(
+            len(self.state_names), len(self.input_names)
+        )
+
+    def poses(self, q) -> np.ndarray:
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        return q[:, None, list(self.index)]
+
+    def derived(self, q) -> np.ndarray:
+        return np.zeros((len(np.atleast_2d(q)), 0))
+
+    def motion(self, q, u, h: float) -> np.ndarray:
+        return np.gradient(u[:, 0], h)[:, None]
+
+
+def _lambdified(expressions: dict, states):
+    """``G(q)`` in NumPy from a system file's entries (text, already checked by the file's
+    loader) and parameters."""
+    import sympy as sp
+
+    symbols = {name: sp.Symbol(name, real=True) for name in states}
+    values = {k: float(v) for k, v in expressions.get("parameters", {}).items()}
+    rows = [
+        [sp.sympify(str(e).replace("^", "**"), locals=symbols).subs(values) for e in row]
+        for row in expressions["G"]
+    ]
+    f = sp.lambdify([list(symbols.values())], sp.Matrix(rows), modules="numpy")
+    return lambda q: np.asarray(f(q), dtype=float)
+
+
 MODELS = {
     "car": lambda d: CarModel(d["wheelbase"]),
     "car-trailer": lambda d: CarModel(d["wheelbase"], d["hitch_lengths"]),
     "unicycle": lambda d: UnicycleModel(),
+    "system": SystemModel,
 }
 """The checker's own vehicle models, by a description's ``model``."""
 
@@ -394,8 +450,9 @@ def goal_offset(model, q, goal) -> np.ndarray:
     """``q − goal`` (the goal is the whole state) with the headings (``theta…``) wrapped to
     ``[−π, π)``: a pose reached with a heading 2π away is reached."""
     d = np.asarray(q, dtype=float) - np.asarray(goal, dtype=float)
+    angles = getattr(model, "angle_names", ())
     for i, name in enumerate(model.state_names):
-        if name.startswith("theta"):
+        if name.startswith("theta") or name in angles:
             d[i] = (d[i] + np.pi) % (2.0 * np.pi) - np.pi
     return d
 
@@ -409,6 +466,15 @@ def reversals(v, eps: float = 1e-9) -> int:
     """How often the speed ``v`` changes sign (values within ``eps`` of 0 are skipped)."""
     s = np.sign(v[np.abs(v) > eps])
     return int(np.sum(s[1:] != s[:-1]))
+
+
+def forward_speed(model, q, u) -> np.ndarray:
+    """The speed of the first body's reference point along its heading at each sample
+    (positive forward, negative in reverse): the gear a driver would be in."""
+    pose = model.poses(q)[:, 0]
+    velocity = np.stack([model.fields(qk) @ uk for qk, uk in zip(q, u, strict=True)])
+    index = getattr(model, "index", (0, 1, 2))
+    return velocity[:, index[0]] * np.cos(pose[:, 2]) + velocity[:, index[1]] * np.sin(pose[:, 2])
 
 
 def sample_count(steps: int) -> int:
@@ -651,7 +717,7 @@ def check(scene, basis, lam, steps: int, tol: float | None = None) -> Check:
         q,
         u,
         path_length(q),
-        reversals(u[:, 0]),
+        reversals(forward_speed(model, q, u)),
         margin,
     )
 

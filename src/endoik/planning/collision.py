@@ -6,13 +6,27 @@ polygons use the separating-axis test of the (margin-inflated) rectangle
 against each piece; discs and half-planes use exact distances.  It is the
 search's model of the scene, not the checker's: the independent check of a
 plan uses shapely (:mod:`~endoik.planning.checker`).
+
+The geometry is :mod:`~endoik.planning.geometry`'s, run with NumPy: the packing
+(:class:`~endoik.planning.geometry.PackedObstacles`, shared with the JAX
+constraints), the separating-axis gap
+(:func:`~endoik.planning.geometry.separating_gap`) and the point–rectangle
+distance (:func:`~endoik.planning.geometry.rect_sdf`).  This module adds only
+what the batched test needs on top: the pieces' bounding boxes and their
+extents along their own normals, computed once from the packed arrays.
+
+Inflating the rectangle by ``margin`` makes the test conservative against
+``packed_clearances(...) ≥ margin``: along the pieces' normals the inflated
+rectangle reaches up to ``√2·margin`` beyond the rectangle, so a pose is free
+whenever every clearance exceeds ``√2·margin``, and a free pose is at least
+``margin`` from every obstacle.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .geometry import Circle, Discs, HalfPlane, Polygon, Rectangle
+from .geometry import Discs, PackedObstacles, Polygon, Rectangle, rect_sdf, separating_gap
 
 
 class Collider:
@@ -28,30 +42,16 @@ class Collider:
 
     def __init__(self, body, obstacles, margin: float = 0.0):
         self.body, self.margin = body, float(margin)
-        polys = [o.array for o in obstacles if isinstance(o, Polygon)]
-        self.polygons = polys
-        V = max((len(p) for p in polys), default=3)
-        verts = np.zeros((len(polys), V, 2))
-        normals = np.zeros((len(polys), V, 2))
-        for i, p in enumerate(polys):
-            e = np.roll(p, -1, axis=0) - p
-            n = np.stack([e[:, 1], -e[:, 0]], axis=1)
-            n /= np.linalg.norm(n, axis=1, keepdims=True)
-            verts[i] = np.concatenate([p, np.repeat(p[-1:], V - len(p), 0)])
-            normals[i] = np.concatenate([n, np.repeat(n[-1:], V - len(p), 0)])
-        self.verts, self.normals = verts, normals
+        self.polygons = [o.array for o in obstacles if isinstance(o, Polygon)]
+        self.packed = packed = PackedObstacles.of(obstacles)
+        self.verts, self.normals, self.offsets = packed.verts, packed.normals, packed.offsets
+        self.circles, self.planes = packed.circles, packed.planes
+        verts, normals = self.verts, self.normals
         self.piece_box = np.concatenate([verts.min(1), verts.max(1)], axis=1).reshape(-1, 4)
         reach = np.max(np.linalg.norm(_body_points(body), axis=1)) + body_radius(body)
         self.reach = reach + self.margin
         proj = np.einsum("mvk,mek->mev", verts, normals)
         self.piece_lo, self.piece_hi = proj.min(-1), proj.max(-1)
-        self.offsets = np.einsum("mvk,mvk->mv", verts, normals)  # inside: n·p < offset
-        self.planes = np.array(
-            [(*o.normal, o.offset) for o in obstacles if isinstance(o, HalfPlane)]
-        ).reshape(-1, 3)
-        self.circles = np.array(
-            [(*o.center, o.radius) for o in obstacles if isinstance(o, Circle)]
-        ).reshape(-1, 3)
 
     def free(self, poses) -> np.ndarray:
         """``(N,)`` booleans: the body at each pose ``(N, 3)`` keeps the margin from everything."""
@@ -84,24 +84,25 @@ class Collider:
         if len(near):
             verts, normals = self.verts[near], self.normals[near]
             plo, phi = self.piece_lo[near], self.piece_hi[near]
-            gap = np.full((len(poses), len(near)), -np.inf)
-            for axis, half in ((u, hl), (n, hw)):
-                pv = np.einsum("mvk,nk->nmv", verts, axis)
-                pc = np.einsum("nk,nk->n", center, axis)[:, None]
-                gap = np.maximum(
-                    gap, np.maximum(pv.min(-1) - (pc + half), (pc - half) - pv.max(-1))
-                )
-            pr = np.einsum("nck,mek->nmec", corners, normals)
-            gap = np.maximum(gap, np.max(np.maximum(plo - pr.max(-1), pr.min(-1) - phi), -1))
+            N, (M, V, _) = len(poses), verts.shape
+            # along the rectangle's axes (u, n) its extent is its centre's projection ± half
+            axes = np.stack([u, n], axis=1)  # (N, 2, 2)
+            pv = (verts.reshape(-1, 2) @ axes.reshape(-1, 2).T).reshape(M, V, N, 2)
+            pc = np.einsum("nk,nak->na", center, axes)[:, None, :]  # (N, 1, 2)
+            half = np.array([hl, hw])
+            lo_v, hi_v = pv.min(1).transpose(1, 0, 2), pv.max(1).transpose(1, 0, 2)
+            gap = separating_gap(pc - half, pc + half, lo_v, hi_v)  # (N, M)
+            # along the pieces' normals, whose extents the pieces keep
+            pr = (corners.reshape(-1, 2) @ normals.reshape(-1, 2).T).reshape(N, 4, M, V)
+            gap = np.maximum(gap, separating_gap(pr.min(1), pr.max(1), plo, phi))
             ok &= np.all(gap > 0.0, axis=1)
         if len(self.planes):
             d = np.einsum("nck,pk->ncp", corners, self.planes[:, :2]) - self.planes[:, 2]
             ok &= np.all(d.min(1) >= 0.0, axis=1)
         if len(self.circles):
             rel = self.circles[None, :, :2] - center[:, None, :]
-            lx = np.abs(np.einsum("nmk,nk->nm", rel, u)) - (hl - m)
-            ly = np.abs(np.einsum("nmk,nk->nm", rel, n)) - (hw - m)
-            out = np.hypot(np.maximum(lx, 0), np.maximum(ly, 0)) + np.minimum(np.maximum(lx, ly), 0)
+            local = np.stack([np.einsum("nmk,nk->nm", rel, u), np.einsum("nmk,nk->nm", rel, n)], -1)
+            out = rect_sdf(local, np.array([hl - m, hw - m]), np)
             ok &= np.all(out >= self.circles[:, 2] + m, axis=1)
         return ok
 
@@ -144,3 +145,75 @@ def _body_points(body) -> np.ndarray:
 def body_radius(body) -> float:
     """Radius of the discs of a body (0 for a rectangle)."""
     return body.radius if isinstance(body, Discs) else 0.0
+
+
+class BodyChain:
+    """The bodies of a vehicle that tows others, packed for batched tests of its search states.
+
+    A search state is the vehicle's :attr:`~endoik.planning.vehicles.Vehicle.pose_states`:
+    the first body's ``(x, y, θ)`` and the states its path drives (the trailers'
+    headings).  A state is free when every body (:meth:`Vehicle.poses
+    <endoik.planning.vehicles.Vehicle.poses>`) keeps ``margin`` from every obstacle (one
+    :class:`Collider` per body) and every derived quantity (the hitch angles) lies within
+    ``share`` of its bound.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    obstacles : sequence of Circle, Polygon, HalfPlane
+    margin : float
+    bounds : dict
+        ``name -> (low, high)``; the vehicle's defaults where a derived name is absent.
+    share : float
+        Fraction of each derived bound the search uses (room for the refinement).
+    """
+
+    def __init__(self, vehicle, obstacles, margin: float = 0.0, bounds=None, share: float = 0.9):
+        bounds = dict(vehicle.default_bounds) | dict(bounds or {})
+        self.vehicle, self.margin = vehicle, float(margin)
+        self.colliders = [Collider(b, obstacles, margin) for b in vehicle.bodies]
+        self.body = vehicle.bodies[0]
+        self.index = np.asarray(vehicle.pose_states, dtype=int)
+        self.n = len(vehicle.system.state_names)
+        lim = [bounds.get(name, (-np.inf, np.inf)) for name in vehicle.derived_names]
+        self.limits = share * np.asarray(lim, dtype=float).reshape(-1, 2)
+
+    def states(self, poses) -> np.ndarray:
+        """Full states ``(N, n)`` of search states ``(N, 3 + E)`` (the other states 0)."""
+        poses = np.asarray(poses, dtype=float).reshape(-1, len(self.index))
+        q = np.zeros((len(poses), self.n))
+        q[:, self.index] = poses
+        return q
+
+    def within(self, poses) -> np.ndarray:
+        """``(N,)`` booleans: every derived quantity within its (shared) bound."""
+        q = self.states(poses)
+        der = np.asarray(self.vehicle.derived(q)).reshape(len(q), -1)
+        return np.all((der >= self.limits[:, 0]) & (der <= self.limits[:, 1]), axis=1)
+
+    def free(self, poses) -> np.ndarray:
+        """``(N,)`` booleans: within the derived bounds and every body clear."""
+        q = self.states(poses)
+        ok = self.within(poses)
+        if not ok.any():
+            return ok
+        body_poses = np.asarray(self.vehicle.poses(q[ok].T))  # (bodies, 3, M)
+        good = np.ones(int(ok.sum()), dtype=bool)
+        for b, col in enumerate(self.colliders):
+            good[good] = col.free(body_poses[b].T[good])
+            if not good.any():
+                break
+        ok[ok] = good
+        return ok
+
+    def points_free(self, pts, radius: float) -> np.ndarray:
+        """The first body's :meth:`Collider.points_free` (the search's grid heuristic)."""
+        return self.colliders[0].points_free(pts, radius)
+
+
+def search_collider(vehicle, obstacles, margin: float, bounds=None):
+    """What the front end tests its states with: a :class:`Collider` of the one body of a
+    vehicle whose search state is ``(x, y, θ)``, else a :class:`BodyChain`."""
+    if len(vehicle.pose_states) == 3 and len(vehicle.bodies) == 1:
+        return Collider(vehicle.bodies[0], obstacles, margin)
+    return BodyChain(vehicle, obstacles, margin, bounds)

@@ -11,7 +11,9 @@ and ask the extended end point ``K̃(λ) = (k(q(T)), z(T))`` to equal
 * input bounds ``low + μ ≤ u_i(t) ≤ high − μ``,
 * state bounds (and derived quantities such as hitch angles), alike,
 * footprint–obstacle clearances ``clearance(body, obstacle) ≥ margin``
-  (:func:`~endoik.planning.geometry.clearance`),
+  (:func:`~endoik.planning.geometry.clearance`, all obstacles at once by
+  :func:`~endoik.planning.geometry.packed_clearances` on the packing the search's
+  :class:`~endoik.planning.collision.Collider` reads too),
 
 with small margins ``μ`` that keep the exterior penalty's solution (which sits
 on the constraint boundary) strictly inside the true bounds.
@@ -41,10 +43,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from .geometry import PackedObstacles, packed_clearances
-
-CONTACTS = 4
-"""Collision rows per grid point in the stacked residual: the largest violations (a body
-meets at most a few obstacles at once; the rest are zero rows that only cost time)."""
 
 
 @functools.lru_cache(maxsize=64)
@@ -80,6 +78,10 @@ class Constraints:
         Clearance kept from every obstacle in the plan (metres).
     weight : float
         Penalty weight ``w``.
+    contacts : int
+        Collision rows per grid point in the stacked residual: the largest violations (a
+        body meets at most a few obstacles at once; the rest are zero rows that only cost
+        time).
     bound_margin : float
         Fraction of each bound's width kept inside it.
     input_refine : int
@@ -97,7 +99,8 @@ class Constraints:
     obstacles: tuple
     bounds: tuple
     margin: float  # the scene's (Scene.margin): no second default here
-    weight: float  # the planner's (DEFAULT_WEIGHT, or the scene's override)
+    weight: float  # the planner's (PlannerSettings.weight)
+    contacts: int  # the planner's (PlannerSettings.refine.contacts)
     bound_margin: float = 0.005
     input_refine: int = 4
     relax_length: float = 1.0
@@ -216,8 +219,8 @@ class Constraints:
         h = problem.basis.T / (t.shape[0] - 1)
         w = jnp.sqrt(weight * h)
         win = jnp.sqrt(weight * h / self.input_refine)
-        if v_col.shape[1] > CONTACTS:  # the deepest few at each instant: every row of a
-            v_col = jax.lax.top_k(v_col, CONTACTS)[0]  # feasible plan is zero all the same
+        if v_col.shape[1] > self.contacts:  # the deepest few at each instant: every row of
+            v_col = jax.lax.top_k(v_col, self.contacts)[0]  # a feasible plan is zero anyway
         rows = [
             self.goal_error(problem, q[-1]),
             win * v_in.ravel(),

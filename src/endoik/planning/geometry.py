@@ -23,15 +23,41 @@ number that is positive when they are apart and negative when they overlap:
 
 The functions are piecewise smooth (``min``/``max`` of smooth functions); the
 planner takes their derivatives with ``jax.jacfwd``.
+
+This module is the one home of the planner's plane geometry.  The primitives
+below take an array module ``xp`` (``numpy`` or ``jax.numpy``; by default
+:func:`~endoik.common.arrays.array_module` of the first argument), so the NumPy
+:class:`~endoik.planning.collision.Collider` (the search's batched test), the JAX
+constraints (:func:`clearance`, :func:`packed_clearances`) and the plots share
+them:
+
+* :func:`edge_normals`: the outward unit edge normals of counter-clockwise polygons
+  (and :func:`polygon_halfplanes`, with the offsets);
+* :func:`extents` and :func:`separating_gap`: the separating-axis test (projections
+  along axes and the widest gap between them); :func:`sat_clearance` combines them
+  over the edge normals of two polygons;
+* :func:`rect_sdf`: the signed distance of points to an axis-aligned rectangle;
+* :func:`clip_halfplane` and :func:`halfplane_in_box`: a half-plane cut to a box,
+  as a polygon (for drawing);
+* :class:`PackedObstacles`: a scene's obstacles as arrays by kind, the one packing
+  that the constraints and the collider both read.
+
+The independent check of a plan (:mod:`~endoik.planning.checker`) keeps its own
+geometry on purpose and uses none of this.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import jax
 import jax.numpy as jnp
 import numpy as np
+
+from ..common.arrays import array_module
+
+SMOOTH_EPS = 1e-18
+"""Added under the square roots of the JAX clearances, so that their derivatives stay finite
+where a distance is 0 (it shifts a value by at most ``1e-9``)."""
 
 # ---------------------------------------------------------------- obstacles
 
@@ -97,12 +123,95 @@ def box(center, size, angle: float = 0.0, name: str = "box") -> Polygon:
     return Polygon(tuple(map(tuple, pts.tolist())), name)
 
 
-def polygon_halfplanes(points: np.ndarray):
+# ---------------------------------------------------------------- shared primitives (NumPy or JAX)
+
+
+def edge_normals(points, xp=None):
+    """Outward unit normals ``(..., k, 2)`` of the edges ``points[i] → points[i + 1]`` of
+    counter-clockwise polygons ``points (..., k, 2)`` (the right of a CCW edge is outside)."""
+    xp = xp or array_module(points)
+    E = xp.roll(points, -1, axis=-2) - points
+    N = xp.stack([E[..., 1], -E[..., 0]], axis=-1)
+    return N / xp.linalg.norm(N, axis=-1, keepdims=True)
+
+
+def polygon_halfplanes(points: np.ndarray, xp=None):
     """Outward unit normals ``N`` (k, 2) and offsets ``b`` (k,): inside is ``N p < b``."""
-    edges = np.roll(points, -1, axis=0) - points
-    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)  # right of a CCW edge: outward
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    return normals, np.sum(normals * points, axis=1)
+    xp = xp or array_module(points)
+    normals = edge_normals(points, xp)
+    return normals, xp.sum(normals * points, axis=-1)
+
+
+def extents(points, axes, xp=None):
+    """``(lo, hi)``, each ``(..., a)``: the extent of the vertex sets ``points (..., k, 2)``
+    along the ``axes (..., a, 2)`` (leading dimensions broadcast)."""
+    xp = xp or array_module(points)
+    p = points @ xp.swapaxes(axes, -1, -2)  # (..., k, a)
+    return p.min(-2), p.max(-2)
+
+
+def separating_gap(lo_a, hi_a, lo_b, hi_b, xp=None):
+    """The separating-axis value of two convex sets from their extents along the same axes
+    (the last dimension): the widest gap ``max_axes max(lo_b − hi_a, lo_a − hi_b)``.
+
+    Positive when an axis separates them (then a lower bound of their distance); when the
+    axes are the edge normals of two polygons and they overlap, minus the penetration
+    depth (``−min_axes overlap``)."""
+    xp = xp or array_module(lo_a)
+    return xp.max(xp.maximum(lo_b - hi_a, lo_a - hi_b), axis=-1)
+
+
+def sat_clearance(A, B, xp=None, normals_a=None, normals_b=None):
+    """``−min overlap`` over the edge normals of the convex polygons ``A (..., ka, 2)`` and
+    ``B (..., kb, 2)`` (vertex arrays; leading dimensions broadcast): minus the shortest
+    separating translation when they overlap.  ``normals_a``/``normals_b`` are their
+    :func:`edge_normals` where known (a padded polygon's repeat its last normal)."""
+    xp = xp or array_module(A)
+    na = edge_normals(A, xp) if normals_a is None else xp.asarray(normals_a)
+    nb = edge_normals(B, xp) if normals_b is None else xp.asarray(normals_b)
+    batch = np.broadcast_shapes(na.shape[:-2], nb.shape[:-2])
+    axes = xp.concatenate(
+        [xp.broadcast_to(na, batch + na.shape[-2:]), xp.broadcast_to(nb, batch + nb.shape[-2:])],
+        axis=-2,
+    )
+    return separating_gap(*extents(A, axes, xp), *extents(B, axes, xp), xp)
+
+
+def rect_sdf(p, half, xp=None, eps: float = 0.0):
+    """Signed distance of points ``p (..., 2)`` to the rectangle ``[−half, half]`` (``half``
+    broadcasts against ``p``; ``p`` in the rectangle's frame, about its centre): exact,
+    negative inside.  ``eps`` is added under the square root (:data:`SMOOTH_EPS` in JAX,
+    for finite derivatives on the boundary)."""
+    xp = xp or array_module(p)
+    d = xp.abs(p) - half
+    outside = xp.sqrt(xp.sum(xp.maximum(d, 0.0) ** 2, axis=-1) + eps)
+    return outside + xp.minimum(xp.max(d, axis=-1), 0.0)
+
+
+def clip_halfplane(points, normal, offset, xp=None):
+    """The part ``n·p ≤ offset`` of the convex counter-clockwise polygon ``points (k, 2)``:
+    its counter-clockwise vertices (at most ``k + 1``; none when it misses).  The shape of the
+    result depends on the values (JAX: not under ``jit``)."""
+    xp = xp or array_module(points)
+    normal = xp.asarray(normal)
+    s = points @ normal - offset
+    nxt, s_nxt = xp.roll(points, -1, axis=0), xp.roll(s, -1)
+    crossing = ((s < 0) & (s_nxt > 0)) | ((s > 0) & (s_nxt < 0))
+    t = s / xp.where(crossing, s - s_nxt, 1.0)
+    cut = points + t[:, None] * (nxt - points)
+    cand = xp.stack([points, cut], axis=1).reshape(-1, 2)
+    keep = xp.stack([s <= 0, crossing], axis=1).reshape(-1)
+    return cand[keep]
+
+
+def halfplane_in_box(normal, offset, lo, hi, xp=None):
+    """The blocked side ``n·p ≤ offset`` of a :class:`HalfPlane` within the box ``[lo, hi]``,
+    as counter-clockwise vertices (none when the box is all free); the free side is
+    ``halfplane_in_box(−n, −offset, …)``."""
+    xp = xp or array_module(lo)
+    lo, hi = xp.asarray(lo, dtype=float), xp.asarray(hi, dtype=float)
+    corners = xp.stack([lo, xp.stack([hi[0], lo[1]]), hi, xp.stack([lo[0], hi[1]])], axis=0)
+    return clip_halfplane(corners, normal, offset, xp)
 
 
 # ---------------------------------------------------------------- footprints
@@ -163,29 +272,11 @@ def _disc_centers(discs: Discs, pose):
     return jnp.asarray(pose[:2]) + jnp.asarray(np.asarray(discs.centers, dtype=float)) @ R.T
 
 
-def sat_clearance(A, B, xp=jnp):
-    """``−min overlap`` over the edge normals of the convex polygons ``A`` and ``B`` (vertex
-    arrays): minus the shortest separating translation when they overlap.  ``xp`` is the
-    array module (``numpy`` for :func:`obstacle_clearance`)."""
-
-    def normals(P):
-        E = xp.roll(P, -1, axis=0) - P
-        N = xp.stack([E[:, 1], -E[:, 0]], axis=1)
-        return N / xp.linalg.norm(N, axis=1, keepdims=True)
-
-    axes = xp.concatenate([normals(A), normals(B)], axis=0)
-    pa, pb = A @ axes.T, B @ axes.T  # (ka, axes), (kb, axes)
-    overlap = xp.minimum(pa.max(0) - pb.min(0), pb.max(0) - pa.min(0))
-    return -xp.min(overlap)
-
-
 def _point_rect_sdf(p_local, rect: Rectangle):
-    """Signed distance of a point (body frame) to the rectangle."""
+    """Signed distance of points ``(..., 2)`` (body frame) to the rectangle (:func:`rect_sdf`)."""
     center = jnp.array([0.5 * rect.length - rect.rear_overhang, 0.0])
     half = jnp.array([0.5 * rect.length, 0.5 * rect.width])
-    d = jnp.abs(p_local - center) - half
-    outside = jnp.sqrt(jnp.sum(jnp.maximum(d, 0.0) ** 2) + 1e-18)
-    return outside + jnp.minimum(jnp.max(d), 0.0)
+    return rect_sdf(p_local - center, half, jnp, SMOOTH_EPS)
 
 
 def clearance(body, pose, obstacle):
@@ -195,7 +286,8 @@ def clearance(body, pose, obstacle):
     """
     if isinstance(body, Rectangle):
         if isinstance(obstacle, Polygon):
-            return sat_clearance(_rect_corners(body, pose), jnp.asarray(obstacle.array))[None]
+            corners = _rect_corners(body, pose)
+            return sat_clearance(corners, jnp.asarray(obstacle.array), jnp)[None]
         if isinstance(obstacle, Circle):
             R = rotation(pose[2])
             local = R.T @ (jnp.asarray(obstacle.center) - pose[:2])
@@ -206,10 +298,10 @@ def clearance(body, pose, obstacle):
     if isinstance(body, Discs):
         c = _disc_centers(body, pose)
         if isinstance(obstacle, Polygon):
-            N, b = polygon_halfplanes(obstacle.array)
+            N, b = polygon_halfplanes(obstacle.array, np)
             return jnp.max(c @ jnp.asarray(N).T - b, axis=1) - body.radius
         if isinstance(obstacle, Circle):
-            gap = jnp.sqrt(jnp.sum((c - jnp.asarray(obstacle.center)) ** 2, axis=1) + 1e-18)
+            gap = jnp.sqrt(jnp.sum((c - jnp.asarray(obstacle.center)) ** 2, axis=1) + SMOOTH_EPS)
             return gap - obstacle.radius - body.radius
         if isinstance(obstacle, HalfPlane):
             return c @ jnp.asarray(obstacle.normal) - obstacle.offset - body.radius
@@ -225,7 +317,9 @@ class PackedObstacles:
     number of them (the compiled program does not grow with the scene).
 
     Polygons are padded to the most corners by repeating their last corner and edge
-    normal (a repeated corner or normal changes no projection's extent).
+    normal (a repeated corner or normal changes no projection's extent).  The one packing
+    of the planner: :func:`packed_clearances` (JAX) and
+    :class:`~endoik.planning.collision.Collider` (NumPy) both read it.
     """
 
     verts: np.ndarray  # (P, V, 2)
@@ -240,7 +334,7 @@ class PackedObstacles:
         V = max((len(p) for p in polys), default=3)
         verts, normals = np.zeros((len(polys), V, 2)), np.zeros((len(polys), V, 2))
         for i, p in enumerate(polys):
-            N, _ = polygon_halfplanes(p)
+            N = edge_normals(p, np)
             verts[i] = np.concatenate([p, np.repeat(p[-1:], V - len(p), 0)])
             normals[i] = np.concatenate([N, np.repeat(N[-1:], V - len(p), 0)])
         circles = [(*o.center, o.radius) for o in obstacles if isinstance(o, Circle)]
@@ -262,22 +356,13 @@ def packed_clearances(body, pose, packed: PackedObstacles):
     if isinstance(body, Rectangle):
         corners = _rect_corners(body, pose)  # (4, 2)
         if len(P.verts):
-            verts = jnp.asarray(P.verts)
-            E = jnp.roll(corners, -1, axis=0) - corners
-            rn = jnp.stack([E[:, 1], -E[:, 0]], axis=1)
-            rn = rn / jnp.linalg.norm(rn, axis=1, keepdims=True)
-            axes = jnp.concatenate(
-                [jnp.broadcast_to(rn, (len(P.verts), 4, 2)), jnp.asarray(P.normals)], axis=1
+            out.append(
+                sat_clearance(corners, jnp.asarray(P.verts), jnp, normals_b=jnp.asarray(P.normals))
             )
-            pa = jnp.einsum("ck,mak->mca", corners, axes)
-            pb = jnp.einsum("mvk,mak->mva", verts, axes)
-            overlap = jnp.minimum(pa.max(1) - pb.min(1), pb.max(1) - pa.min(1))
-            out.append(-jnp.min(overlap, axis=1))
         if len(P.circles):
             R = rotation(pose[2])
             local = (jnp.asarray(P.circles[:, :2]) - pose[:2]) @ R
-            sdf = jax.vmap(lambda p: _point_rect_sdf(p, body))(local)
-            out.append(sdf - jnp.asarray(P.circles[:, 2]))
+            out.append(_point_rect_sdf(local, body) - jnp.asarray(P.circles[:, 2]))
         if len(P.planes):
             d = corners @ jnp.asarray(P.planes[:, :2]).T - jnp.asarray(P.planes[:, 2])
             out.append(jnp.min(d, axis=0))
@@ -288,7 +373,8 @@ def packed_clearances(body, pose, packed: PackedObstacles):
             sd = jnp.einsum("ck,pvk->cpv", c, jnp.asarray(P.normals)) - b
             out.append((jnp.max(sd, axis=2) - body.radius).ravel())
         if len(P.circles):
-            gap = jnp.sqrt(jnp.sum((c[:, None] - jnp.asarray(P.circles[:, :2])) ** 2, -1) + 1e-18)
+            rel = c[:, None] - jnp.asarray(P.circles[:, :2])
+            gap = jnp.sqrt(jnp.sum(rel**2, -1) + SMOOTH_EPS)
             out.append((gap - jnp.asarray(P.circles[:, 2]) - body.radius).ravel())
         if len(P.planes):
             d = c @ jnp.asarray(P.planes[:, :2]).T - jnp.asarray(P.planes[:, 2]) - body.radius

@@ -18,41 +18,48 @@ from .constraints import Constraints
 from .methods import REACHED, Outcome, iterate
 
 
-def make_basis(scene):
-    """The scene's Fourier basis on ``[0, T]``, restricted to rest-to-rest when asked."""
+def _settings(settings):
+    from .settings import PlannerSettings
+
+    return PlannerSettings() if settings is None else settings
+
+
+def make_basis(scene, settings=None):
+    """The scene's Fourier basis on ``[0, T]``, restricted to rest-to-rest when asked, with
+    the harmonics of ``settings.local`` (else the vehicle's)."""
+    from ..common.errors import InputError
     from ..model.bases import FourierBasis, RestBasis
 
-    harmonics = scene.harmonics or scene.vehicle.default_harmonics
-    base = FourierBasis(harmonics, scene.T)
+    harmonics = _settings(settings).local.harmonics or scene.vehicle.default_harmonics
+    m = scene.vehicle.system.n_inputs
+    if len(harmonics) != m or not all(float(h).is_integer() and 0 <= h <= 50 for h in harmonics):
+        raise InputError("planner.local.harmonics", f"{m} integers within 0..50", harmonics)
+    base = FourierBasis(tuple(int(h) for h in harmonics), scene.T)
     return RestBasis(base) if scene.rest else base
 
 
-def make_problem(scene, basis, steps=None, goal=None):
+def make_problem(scene, basis, steps=None, goal=None, settings=None):
+    """The scene's problem on ``basis`` with ``steps`` RK4 steps (else ``settings.local``'s)."""
     from ..model.integrators import RK4
     from ..solving.problem import Problem
 
-    steps = steps or scene.steps or DEFAULT_STEPS
+    steps = steps or _settings(settings).local.steps
     goal = scene.goal if goal is None else goal
     return Problem.create(
         scene.vehicle.system, scene.start, goal, basis=basis, integrator=RK4(int(steps))
     )
 
 
-DEFAULT_STEPS = 200
-"""RK4 steps of the local planner's horizon."""
-
-DEFAULT_WEIGHT = 10.0
-"""The local planner's penalty weight."""
-
-
-def initial_guess(scene, basis) -> np.ndarray:
-    """A small forward-and-back speed and no steering: a regular configuration."""
-    if scene.lam0 is not None:
-        lam = np.asarray(scene.lam0, dtype=float)
+def initial_guess(scene, basis, settings=None) -> np.ndarray:
+    """``settings.local.lam0``, else a small forward-and-back speed and no steering: a
+    regular configuration."""
+    lam0 = _settings(settings).local.lam0
+    if lam0 is not None:
+        lam = np.asarray(lam0, dtype=float)
         if lam.shape != (basis.size,):
             from ..common.errors import InputError
 
-            raise InputError("lam0", f"{basis.size} coefficients", lam.size)
+            raise InputError("planner.local.lam0", f"{basis.size} coefficients", lam.size)
         return lam
     lam = np.zeros(basis.size)
     lam[basis.offset(0)] = 0.1
@@ -60,47 +67,34 @@ def initial_guess(scene, basis) -> np.ndarray:
     return lam
 
 
-def initial_guesses(scene, basis, count: int) -> np.ndarray:
+def initial_guesses(scene, basis, count: int, settings=None) -> np.ndarray:
     """``count`` initial guesses ``(count, p)``: :func:`initial_guess` first, then copies of it
-    with random coefficients (normal, :data:`GUESS_SPREAD`, seed :data:`GUESS_SEED`) added
+    with random coefficients (normal, ``settings.local.guess_spread``, seeded) added
     to every input but the first (the steering of a car)."""
-    lam = initial_guess(scene, basis)
+    local = _settings(settings).local
+    lam = initial_guess(scene, basis, settings)
     out = np.tile(lam, (count, 1))
     o = basis.offset(1) if len(basis.sizes) > 1 else 0
-    rng = np.random.default_rng(GUESS_SEED)
-    out[1:, o:] += GUESS_SPREAD * rng.standard_normal((count - 1, basis.size - o))
+    rng = np.random.default_rng(local.guess_seed)
+    out[1:, o:] += local.guess_spread * rng.standard_normal((count - 1, basis.size - o))
     return out
 
 
-MARGIN_GUARD = 0.01
-"""Metres added to a margin the scene sets when the plan is refined: the exterior penalty
-ends a little inside its constraint, and the body moves between the grid's instants,
-while the independent check holds the margin itself at every instant."""
-
-
-def constraints_of(scene, weight: float | None = None, names=None) -> Constraints:
-    """The scene's constraints (only the bounds in ``names``, when given); a margin the scene
-    sets is kept with :data:`MARGIN_GUARD` to spare."""
+def constraints_of(scene, settings=None, names=None, weight=None) -> Constraints:
+    """The scene's constraints (only the bounds in ``names``, when given) with the weight
+    of ``settings`` (or ``weight``); a margin the scene sets is kept with
+    ``settings.refine.margin_guard`` to spare."""
+    S = _settings(settings)
     bounds = tuple((k, tuple(v)) for k, v in scene.bounds.items() if names is None or k in names)
-    weight = (scene.weight or DEFAULT_WEIGHT) if weight is None else weight
-    margin = scene.margin + (MARGIN_GUARD if "margin" in scene.given else 0.0)
-    return Constraints(scene.vehicle, scene.obstacles, bounds, margin=margin, weight=weight)
-
-
-RELAXATION = (2.0, 1.0, 0.5, 0.3, 0.2, 0.12, 0.06, 0.03, 0.0)
-"""The continuation schedule of the relaxation ``ρ`` (:class:`Constraints`): each stage
-starts from the last one's plan; ``ρ = 0`` is the scene itself."""
-
-GUESS_SPREAD = 0.1
-"""Spread of the random steering coefficients of the extra initial guesses."""
-
-GUESS_SEED = 0
-"""Seed of the extra initial guesses (plans are deterministic)."""
-
-REFINE = -0.02
-"""The relaxation of the refinement of a plan that the checker finds infeasible: a
-negative ``ρ`` keeps 2 cm more clearance and tightens the bounds by 1 % of their
-half-width, which closes a corner cut between two grid points."""
+    margin = scene.margin + (S.refine.margin_guard if "margin" in scene.given else 0.0)
+    return Constraints(
+        scene.vehicle,
+        scene.obstacles,
+        bounds,
+        margin=margin,
+        weight=S.weight if weight is None else weight,
+        contacts=S.refine.contacts,
+    )
 
 
 def _attempts(weight: float):
@@ -141,6 +135,7 @@ class _Local(NamedTuple):
     tol: float
     max_iter: int
     steps: int
+    settings: object
 
     def run(self, lam, weight=None, relax=0.0, **options) -> Outcome:
         return iterate(
@@ -160,39 +155,45 @@ class _Local(NamedTuple):
 
 
 def plan_local(
-    scene, method: str = "stacked", max_iter: int = 300, continuation: bool = True
+    scene,
+    method: str = "stacked",
+    max_iter: int = 300,
+    continuation: bool = True,
+    settings=None,
 ) -> LocalPlan:
     """Plan ``scene`` with ``method`` (one of :data:`~endoik.planning.methods.METHODS`).
 
-    A first run works on the scene itself, from ``scene.starts`` initial
+    A first run works on the scene itself, from ``settings.local.starts`` initial
     guesses at once (:func:`initial_guesses`, one batched loop that stops when
     one of them reaches the goal).  If none gives a plan that passes the
     check, and ``continuation`` is on, the constraints are relaxed (bounds
     widened, obstacle margins reduced) and tightened stage by stage along
-    :data:`RELAXATION`, each stage at most ``max_iter`` iterations; if that
+    ``settings.local.relaxation``, each stage at most ``max_iter`` iterations; if that
     plan fails the check, the continuation is tried again from another
     guess and with another weight (:func:`_attempts`); the first plan that
     passes is kept.  A plan the checker finds ``infeasible`` (a corner cut
-    between grid points) is refined once with more clearance (:data:`REFINE`).
+    between grid points) is refined once with more clearance (``settings.refine.repair``).
     """
     from ..common.errors import InputError
 
     if scene.T is None:
         raise InputError("T", f"a horizon for the local planner of {scene.vehicle.name}")
-    steps = scene.steps or DEFAULT_STEPS
-    starts = scene.starts or 1
-    basis = make_basis(scene)
+    settings = _settings(settings)
+    steps = settings.local.steps
+    starts = settings.local.starts
+    basis = make_basis(scene, settings)
     task = _Local(
         scene,
         basis,
-        make_problem(scene, basis),
-        constraints_of(scene),
+        make_problem(scene, basis, settings=settings),
+        constraints_of(scene, settings),
         method,
         0.1 * scene.tol,
         max_iter,
         steps,
+        settings,
     )
-    guesses = initial_guesses(scene, basis, max(starts, 2))
+    guesses = initial_guesses(scene, basis, max(starts, 2), settings)
     runs, total = _first_runs(task, guesses[:starts])
     result, out = None, runs[0]
     for out in runs:
@@ -227,10 +228,10 @@ def _first_runs(task: _Local, guesses) -> tuple[list[Outcome], int]:
 
 
 def _checked(task: _Local, out: Outcome, weight) -> tuple[object, Outcome, int]:
-    """The check of one plan, refined once (:data:`REFINE`) if it is infeasible."""
+    """The check of one plan, refined once (``settings.refine.repair``) if it is infeasible."""
     result = task.verdict(out.lam)
     if int(out.code) == REACHED and result.status == Status.INFEASIBLE:
-        refined = task.run(out.lam, weight, relax=REFINE)
+        refined = task.run(out.lam, weight, relax=task.settings.refine.repair)
         again = task.verdict(refined.lam)
         if again.status == Status.CONVERGED:
             return again, refined, int(refined.iterations)
@@ -243,7 +244,7 @@ def _continued(task: _Local, guesses) -> tuple[object, Outcome, int]:
     total = 0
     for guess, weight in _attempts(task.constraints.weight):
         lam = guesses[guess]
-        for relax in RELAXATION:
+        for relax in task.settings.local.relaxation:
             out = task.run(lam, weight, relax=relax)
             lam = out.lam
             total += int(out.iterations)

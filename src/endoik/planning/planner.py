@@ -16,7 +16,7 @@ The pipeline of :func:`plan`, as hybrid A* + OBCA planners do it:
    Tchoń's penalty, one residual per violation,
    :mod:`~endoik.planning.methods`) from the seed to the exact goal, with
    every state bound and obstacle, and rest to rest.  It first stays near the
-   path (tracking rows with weights :data:`~endoik.planning.refine.TRACKING`),
+   path (tracking rows with weights :attr:`~endoik.planning.settings.RefineSettings.tracking`),
    then drops it.
 4. **Timing** (:mod:`~endoik.planning.timing`): each part is run as fast
    as the speed, steering-rate and acceleration bounds allow (exact for a
@@ -25,11 +25,13 @@ The pipeline of :func:`plan`, as hybrid A* + OBCA planners do it:
    re-integration and a swept-footprint geometry check decide the status.
 
 When a candidate fails, the next one
-(:data:`~endoik.planning.region.CANDIDATES`) comes from the front end with
+(:attr:`~endoik.planning.settings.FrontEndSettings.candidates`) comes from the front end with
 other clearance and steering; the settings and the result are
 :mod:`~endoik.planning.plans`.  A vehicle the front end does not search
-(:attr:`~endoik.planning.vehicles.Vehicle.searchable`: the car with trailers and a
-user's own system, for now) is planned by the local planner
+(:attr:`~endoik.planning.vehicles.Vehicle.searchable`: a user's own system, for now;
+the car with trailers is searched with its trailers' headings, and on a scene with ``T``
+falls back to the local planner when the front end's plan fails) is planned by the local
+planner
 (:mod:`~endoik.planning.local`), which needs ``T``.
 """
 
@@ -39,28 +41,16 @@ import time
 from dataclasses import dataclass, replace
 
 from ..solving.status import Status
-from .collision import Collider
-from .plans import Plan, PlannerSettings, PlanningError
+from .collision import search_collider
+from .plans import CONVERGED_MESSAGE, Plan, PlannerSettings, PlanningError
 from .proof import prove_no_path
 from .refine import refine
-from .region import (
-    CANDIDATES,
-    LOCK,
-    MAX_REVERSALS,
-    arc_curvature,
-    search_box,
-    search_pad,
-    search_settings,
-)
+from .region import arc_curvature, search_box, search_pad, search_settings
 from .search import SearchEnd, SearchOutcome, SearchSettings, search
 from .seeding import seed_from_path
+from .settings import Candidate
 
 __all__ = ["Plan", "PlannerSettings", "PlanningError", "plan"]
-
-SEARCH_SHARE = 1 / 3
-"""Fraction of the time limit, split evenly among the candidates, that their searches may
-take (the last candidate's may take all that is left): a search that finds a path
-usually does so in a small part of it, and one that does not leaves time for the next."""
 
 
 class _CompileClock:
@@ -86,6 +76,9 @@ class _CompileClock:
 def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) -> Plan:
     """Plan ``scene`` (a :class:`~endoik.planning.scene.Scene`); a :class:`Plan`.
 
+    ``settings`` (a :class:`~endoik.planning.settings.PlannerSettings`) default to those of
+    the scene's ``[planner]`` table; given, they are used as they are.
+
     ``throw=True`` raises :class:`PlanningError` when the plan is not ``converged``.
     """
     from ..common.errors import InputError
@@ -95,13 +88,20 @@ def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) ->
         raise InputError(
             "scene", "a Scene (Scene.from_toml, from_dict or from_tpcap)", type(scene).__name__
         )
-    settings = PlannerSettings() if settings is None else settings
+    if settings is None:
+        settings = PlannerSettings().with_overrides(dict(scene.planner), "planner")
     if not isinstance(settings, PlannerSettings):
         raise InputError("settings", "a PlannerSettings", type(settings).__name__)
     compile0 = _CompileClock.install()
     t0 = time.perf_counter()
     if settings.method == "local" or not scene.vehicle.searchable:
         result = _plan_local(scene, settings)
+    elif scene.vehicle.local_fallback and scene.T is not None:
+        share = settings.front_end.fallback_share
+        result = _plan_global(scene, settings, t0 + share * settings.time_limit)
+        if not result.success and result.status != Status.NO_PATH:
+            local = _plan_local(scene, settings)
+            result = local if local.success else result
     else:
         result = _plan_global(scene, settings, t0 + settings.time_limit)
     result = replace(
@@ -118,8 +118,9 @@ def _plan_local(scene, settings) -> Plan:
     from .local import plan_local
 
     method = "stacked" if settings.method == "local" else settings.method
-    out = plan_local(scene, method, settings.max_iter)
-    status, message = out.status, out.status.message
+    out = plan_local(scene, method, settings.max_iter, settings=settings)
+    status = out.status
+    message = CONVERGED_MESSAGE if status == Status.CONVERGED else status.message
     return Plan(status, message, scene, "local", out.lam, out.basis, out.iterations, out.check)
 
 
@@ -128,13 +129,14 @@ def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
     proof = prove_no_path(scene.start, scene.goal, scene.vehicle.bodies[0], scene.obstacles)
     if proof is not None:
         return _proven(scene, settings, proof)
-    base, curvature = search_settings(scene, settings.search)
+    base, curvature = search_settings(scene, settings)
     box = search_box(scene, search_pad(scene, curvature))
     total, last, found, info, failed = 0, None, None, {}, []
     count = int(settings.candidates)
-    share = SEARCH_SHARE * (deadline - time.perf_counter()) / count  # per search, the last: all
+    front = settings.front_end
+    share = front.search_share * (deadline - time.perf_counter()) / count  # the last: all
     for c in range(count):
-        candidate = _Candidate.of(base, CANDIDATES[c])
+        candidate = _Candidate.of(base, front.candidates[c])
         if candidate.known_to_fail(failed):
             continue
         until = deadline if c == count - 1 else min(deadline, time.perf_counter() + share)
@@ -144,7 +146,7 @@ def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
         elif found.path.reversals > candidate.reversals:
             info["outcome"] = f"rejected: {found.path.reversals} reversals"
         else:
-            seed = seed_from_path(found.path, scene.vehicle, scene.start, scene.goal)
+            seed = seed_from_path(found.path, scene.vehicle, scene.start, scene.goal, settings.seed)
             result, k = refine(scene, settings, seed, deadline)
             total += k
             last = replace(result, iterations=total, path=found.path, seed=seed.lam, search=info)
@@ -169,10 +171,11 @@ class _Candidate:
     reversals: int
 
     @classmethod
-    def of(cls, base: SearchSettings, entry: dict) -> _Candidate:
-        over = dict(entry)
-        lock, most = over.pop("lock", LOCK), over.pop("reversals", MAX_REVERSALS)
-        return cls(replace(base, **(over | dict(margin=base.margin * over["margin"]))), lock, most)
+    def of(cls, base: SearchSettings, entry: Candidate) -> _Candidate:
+        over = dict(margin=base.margin * entry.margin)
+        if entry.steering is not None:
+            over["steering"] = tuple(entry.steering)
+        return cls(replace(base, **over), entry.lock, entry.reversals)
 
     def known_to_fail(self, failed) -> bool:
         """Whether a candidate with no less clearance and no more steering found no path."""
@@ -186,9 +189,11 @@ class _Candidate:
 
     def search(self, scene, box, until: float) -> tuple[SearchOutcome, dict]:
         S = self.settings
-        collider = Collider(scene.vehicle.bodies[0], scene.obstacles, S.margin)
+        vehicle = scene.vehicle
+        collider = search_collider(vehicle, scene.obstacles, S.margin, scene.bounds)
         kappa = arc_curvature(scene, self.lock)
-        found = search(scene.start[:3], scene.goal[:3], collider, box, kappa, S, until)
+        idx = list(vehicle.pose_states)  # (x, y, θ) and the trailers' headings
+        found = search(scene.start[idx], scene.goal[idx], collider, box, kappa, S, until)
         return found, _search_info(found, S)
 
 

@@ -1,4 +1,4 @@
-"""The planner's settings and its result: :class:`PlannerSettings`, :class:`Plan`."""
+"""The planner's result, :class:`Plan` (its settings are :mod:`~endoik.planning.settings`)."""
 
 from __future__ import annotations
 
@@ -9,56 +9,14 @@ import numpy as np
 from ..common.errors import EndoikError
 from ..solving.status import Status
 from .checker import Check
-from .search import SearchSettings
+from .settings import PlannerSettings
 
-
-@dataclass(frozen=True)
-class PlannerSettings:
-    """Everything the planner may be told; ``None`` fields are derived from the scene.
-
-    Attributes
-    ----------
-    time_limit : float
-        Seconds for the whole plan (search, refinement, checks).
-    method : str
-        ``"stacked"`` (the default) or ``"penalty"``; ``"local"``
-        skips the front end (the local planner, which needs ``T``).
-    max_iter : int
-        Iterations per refinement stage.
-    candidates : int
-        Front-end paths tried in turn (:data:`~endoik.planning.region.CANDIDATES`).
-    weight : float or None
-        Penalty weight of the violations (default 10, or the scene's ``weight``).
-    search : SearchSettings or None
-        The front end's settings (default :meth:`SearchSettings.for_scene`).
-    """
-
-    time_limit: float = 60.0
-    method: str = "stacked"
-    max_iter: int = 300
-    candidates: int = 4
-    weight: float | None = None
-    search: SearchSettings | None = None
-
-    def __post_init__(self):
-        from ..common.errors import InputError
-        from .methods import METHODS
-        from .region import CANDIDATES
-
-        if self.method not in METHODS + ("local",):
-            raise InputError(
-                "method", f"one of {', '.join(METHODS + ('local',))}", repr(self.method)
-            )
-        for name, lo, hi in (
-            ("time_limit", 0.1, 86_400.0),
-            ("max_iter", 1, 100_000),
-            ("candidates", 1, len(CANDIDATES)),
-        ):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not lo <= v <= hi:
-                raise InputError(name, f"a number within [{lo:g}, {hi:g}]", repr(v))
-        if self.weight is not None and not 1e-6 <= self.weight <= 1e6:
-            raise InputError("weight", "a number within [1e-6, 1e6]", self.weight)
+CONVERGED_MESSAGE = (  # the message of every converged plan
+    "converged: the independent check re-integrated the plan; it reaches the goal within the "
+    "tolerance, holds every bound, and its footprint meets no obstacle (and keeps the scene's "
+    "margin, where the scene sets one), at the samples and between them"
+)
+"""A converged plan's message: what the independent check confirmed."""
 
 
 @dataclass(frozen=True)
@@ -111,6 +69,9 @@ class Plan:
         from .report import plan_dict
 
         return plan_dict(self, samples)
+
+
+__all__ = ["CONVERGED_MESSAGE", "Plan", "PlannerSettings", "PlanningError"]
 
 
 class PlanningError(EndoikError, RuntimeError):

@@ -13,25 +13,9 @@ import numpy as np
 
 from ..solving.status import Status
 from .checker import check
-from .local import REFINE
 from .methods import MAX_ITERATIONS, REACHED
-from .plans import Plan
+from .plans import CONVERGED_MESSAGE, Plan
 from .seeding import Seed
-
-CONVERGED_MESSAGE = (
-    "converged: the independent check re-integrated the plan; it reaches the goal within the "
-    "tolerance, holds every bound, and its footprint meets no obstacle (and keeps the scene's "
-    "margin, where the scene sets one), at the samples and between them"
-)
-
-TRACKING = (1.0, 0.03, 0.0)
-"""Weights of the path's rows in the refinement's stages: fitted to the path, then free."""
-
-FIT_TOL = 1e-3
-"""A stage that follows the path ends when a step lowers its cost by less than this fraction."""
-
-CHUNK = 25
-"""Iterations between two looks at the clock (a stage runs in chunks until its limit)."""
 
 
 class _Task(NamedTuple):
@@ -62,7 +46,8 @@ class _Timed(NamedTuple):
 def refine(scene, settings, seed: Seed, deadline: float) -> tuple[Plan, int]:
     """Refine ``seed`` to the exact goal within the constraints, retime it, check it.
 
-    Returns the plan and the iterations run.  The stages of :data:`TRACKING` take the
+    Returns the plan and the iterations run.  The stages of ``settings.refine.tracking``
+    take the
     seed to the goal; a plan the check finds ``infeasible`` is run on the scene's
     ``T`` (:func:`_at_horizon`), then repaired (:func:`_repaired`).
     """
@@ -99,23 +84,25 @@ def _task(scene, settings, seed: Seed, deadline: float) -> _Task:
 
     scalable = scalable_bounds(scene.vehicle, scene.bounds)
     keep = [k for k in scene.bounds if k not in scalable]
-    near = nearby_obstacles(scene, seed.reference)
-    cons = replace(constraints_of(scene, settings.weight, names=keep), obstacles=near)
-    problem = make_problem(scene, seed.basis, seed.steps, seed.goal)
+    near = nearby_obstacles(scene, seed.reference, settings.refine.near)
+    cons = replace(constraints_of(scene, settings, names=keep), obstacles=near)
+    problem = make_problem(scene, seed.basis, seed.steps, seed.goal, settings)
     return _Task(scene, settings, seed, problem, cons, scalable, near, 0.1 * scene.tol, deadline)
 
 
 def _stage(task: _Task, lam, problem=None, constraints=None, **options) -> tuple:
-    """One refinement stage, :data:`CHUNK` iterations at a time while the time lasts:
+    """One refinement stage, ``settings.refine.chunk`` iterations at a time while the time
+    lasts:
     ``(λ, code, iterations)``."""
     from .methods import iterate
 
     problem = task.problem if problem is None else problem
     constraints = task.constraints if constraints is None else constraints
     limit, method, done = task.settings.max_iter, task.settings.method, 0
+    chunk = task.settings.refine.chunk
     while True:
         out = iterate(
-            problem, constraints, lam, method, task.tol, min(CHUNK, limit - done), **options
+            problem, constraints, lam, method, task.tol, min(chunk, limit - done), **options
         )
         lam, code, done = out.lam, int(out.code), done + int(out.iterations)
         if code != MAX_ITERATIONS or done >= limit or task.late():
@@ -123,15 +110,16 @@ def _stage(task: _Task, lam, problem=None, constraints=None, **options) -> tuple
 
 
 def _to_goal(task: _Task) -> tuple:
-    """The stages of :data:`TRACKING`: near the seed's path, then free."""
+    """The stages of ``settings.refine.tracking``: near the seed's path, then free."""
     lam, total, code = task.seed.lam, 0, None
-    for track in TRACKING:
+    R = task.settings.refine
+    for track in R.tracking:
         lam, code, k = _stage(
             task,
             lam,
             reference=task.seed.reference,
             track=track,
-            ftol=FIT_TOL if track else 0.0,
+            ftol=R.fit_tol if track else 0.0,
         )
         total += k
         if code == REACHED or task.late():
@@ -142,11 +130,11 @@ def _to_goal(task: _Task) -> tuple:
 def _repaired(task: _Task, lam, timed: _Timed) -> tuple[_Timed, int]:
     """An ``infeasible`` plan refined again: first with the states held between grid
     points too (a steering angle at its bound in a tight slot may swing past it between
-    two of them), then with :data:`~endoik.planning.local.REFINE` more clearance;
+    two of them), then with ``settings.refine.repair`` more clearance;
     the first that passes is kept."""
     total = 0
     fine = replace(task.constraints, between_points=True)
-    for repair, relax in ((fine, 0.0), (task.constraints, REFINE)):
+    for repair, relax in ((fine, 0.0), (task.constraints, task.settings.refine.repair)):
         if timed.check.status != Status.INFEASIBLE or task.late():
             break
         lam2, code, k = _stage(task, lam, constraints=repair, relax=relax)
@@ -168,21 +156,17 @@ def _at_horizon(task: _Task, lam) -> tuple[_Timed | None, int]:
     alpha = np.full(len(seed.basis.durations), seed.basis.T / scene.T)
     basis = seed.basis.scaled(alpha)
     lam = seed.basis.scale_coefficients(lam, alpha)
-    problem = make_problem(scene, basis, seed.steps, seed.goal)
-    cons = replace(constraints_of(scene, task.settings.weight), obstacles=task.near)
+    problem = make_problem(scene, basis, seed.steps, seed.goal, task.settings)
+    cons = replace(constraints_of(scene, task.settings), obstacles=task.near)
     lam, code, k = _stage(task, lam, problem=problem, constraints=cons)
     if code != REACHED:
         return None, k
     return _Timed(basis, lam, check(scene, basis, lam, seed.steps)), k
 
 
-NEAR = 2.0
-"""Obstacles farther than this (metres, or half the body's length if more) from every
-footprint along the seed's path are left out of the refinement (the check sees them all)."""
-
-
-def nearby_obstacles(scene, reference) -> tuple:
-    """The obstacles the refinement needs: those near the footprints along ``reference``."""
+def nearby_obstacles(scene, reference, near: float) -> tuple:
+    """The obstacles the refinement needs: those within ``near`` metres (or half the body's
+    length if more) of the footprints along ``reference`` (the check sees them all)."""
     import shapely
 
     from .geometry import Circle, HalfPlane
@@ -196,7 +180,7 @@ def nearby_obstacles(scene, reference) -> tuple:
     ]
     swept = shapely.union_all(shapes)
     body = scene.vehicle.bodies[0]
-    reach = max(NEAR, 0.5 * getattr(body, "length", 0.0))
+    reach = max(near, 0.5 * getattr(body, "length", 0.0))
     out = []
     for o in scene.obstacles:
         if isinstance(o, HalfPlane):
@@ -228,6 +212,8 @@ def _retime_and_check(task: _Task, lam) -> _Timed:
     def q_of_t(s):
         return np.stack([np.interp(s, t, q[:, i]) for i in range(q.shape[1])], axis=1)
 
-    alpha = shortest_factors(scene.vehicle, seed.basis, q_of_t, lam, task.scalable)
+    alpha = shortest_factors(
+        scene.vehicle, seed.basis, q_of_t, lam, task.scalable, task.settings.timing
+    )
     basis, lam_t = retime(seed.basis, lam, alpha, scene.T)
     return _Timed(basis, lam_t, check(scene, basis, lam_t, seed.steps))

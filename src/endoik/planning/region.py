@@ -1,5 +1,5 @@
-"""Where the front end searches and with what: the region around a scene, the sharpest
-arcs it drives, and the candidates it tries in turn."""
+"""Where the front end searches and with what: the region around a scene and the sharpest
+arcs it drives (its candidates are :class:`~endoik.planning.settings.FrontEndSettings`)."""
 
 from __future__ import annotations
 
@@ -7,39 +7,27 @@ import numpy as np
 
 from .search import SearchSettings
 
-CANDIDATES = (
-    dict(margin=1.0),
-    dict(margin=3.0),
-    dict(margin=0.4, steering=(-1.0, -0.5, 0.0, 0.5, 1.0)),
-    dict(margin=0.4, lock=1.0, reversals=40),
-)
-"""The front end's settings for each candidate: its clearance in multiples of the default
-margin, finer steering for the third, and for the last the whole steering range and
-the many short moves that a slot barely longer than the car takes (``lock``: the
-fraction of the steering bound its sharpest arcs use, :data:`LOCK` unless given;
-``reversals``: the most changes of gear, :data:`MAX_REVERSALS` unless given).  A
-candidate is skipped when one with no more clearance and at least its steering
-found no path."""
 
-MAX_REVERSALS = 12
-"""A front-end path with more changes of gear is no manoeuvre a driver makes: the next
-candidate is tried instead."""
+def search_settings(scene, settings=None) -> tuple[SearchSettings, float]:
+    """The front end's settings for ``scene`` and the largest curvature its arcs use: the
+    ``search`` of ``settings`` (a :class:`~endoik.planning.settings.PlannerSettings`) if it
+    gives one, else derived from the scene's scale (:meth:`SearchSettings.for_scene`,
+    keeping the scene's margin and ``front_end.margin_extra`` more) with its
+    ``search_overrides`` applied."""
+    from dataclasses import replace
 
-LOCK = 0.9
-"""Fraction of the steering bound the front end's sharpest arcs use (room for the refinement)."""
+    from .settings import PlannerSettings
 
-
-def search_settings(scene, given: SearchSettings | None = None) -> tuple[SearchSettings, float]:
-    """The front end's settings for ``scene`` (``given``, else derived from the scene) and
-    the largest curvature its arcs use."""
+    settings = PlannerSettings() if settings is None else settings
     size, length = scene.vehicle.scale()
-    curvature = arc_curvature(scene, LOCK)
-    if given is not None:
-        return given, curvature
+    curvature = arc_curvature(scene, settings.front_end.candidates[0].lock)
+    if settings.search is not None:
+        return settings.search, curvature
     lo, hi = search_box(scene, search_pad(scene, curvature))
     extent = float(np.max(hi - lo))
-    S = SearchSettings.for_scene(size, length, 1.0 / curvature, extent, margin=scene.margin + 0.03)
-    return S, curvature
+    margin = scene.margin + settings.front_end.margin_extra
+    S = SearchSettings.for_scene(size, length, 1.0 / curvature, extent, margin=margin)
+    return replace(S, **dict(settings.search_overrides)), curvature
 
 
 def arc_curvature(scene, lock: float) -> float:

@@ -2,14 +2,15 @@
 
 Keys (``[...]`` tables, ``[[...]]`` arrays of tables)::
 
-    system = "car"              # car, car-trailer or unicycle
+    system = "car"              # car, car-trailer, unicycle, or a system file (.toml, .py)
+    pose = ["x", "y", "theta"]  # a system file's: the state names of the body's pose
     T = 8.0                     # optional horizon (s); absent: the shortest within the bounds
     start = [x, y, θ, φ]        # the state at t = 0
     goal = [x, y, θ, φ]         # the task-space point k(q(T)) (the whole state)
     rest = false                # optional: u(0) = u(T) = 0
     tol = 1e-3                  # optional: goal tolerance
     margin = 0.02               # optional: clearance kept from obstacles (checked if given)
-    harmonics, steps, weight, starts   # optional overrides of the planner's settings
+    [planner]                   # optional: the planner's settings by name (not the problem)
     name, description           # optional
     [parameters]                # wheelbase; hitch_length for car-trailer
     [footprint]                 # length, width, rear_overhang (or radius for the unicycle)
@@ -41,7 +42,6 @@ import numpy as np
 from ..common.errors import InputError, brief
 from ..common.textfile import read_text
 from ..common.validate import finite_number as _number
-from ..common.validate import integer_at_least
 from .geometry import Circle, HalfPlane, Polygon, box
 from .polygons import convex_pieces, simple_polygon
 from .vehicles import Vehicle, make_vehicle
@@ -61,15 +61,20 @@ OPTIONAL = (
     "obstacles",
     "rest",
     "tol",
-    "harmonics",
-    "steps",
     "margin",
-    "weight",
-    "starts",
     "name",
     "description",
-    "lam0",
+    "pose",
+    "planner",
 )
+MOVED = {
+    "harmonics": "local.harmonics",
+    "steps": "local.steps",
+    "weight": "weight",
+    "starts": "local.starts",
+    "lam0": "local.lam0",
+}
+"""Planner settings that scenes once held, and their names in the ``[planner]`` table."""
 OBSTACLE_KEYS = {
     "circle": ("center", "radius"),
     "box": ("center", "size", "angle"),
@@ -91,13 +96,9 @@ class Scene:
     obstacles: tuple
     rest: bool = False
     tol: float = 1e-3
-    harmonics: tuple[int, ...] | None = None
-    steps: int | None = None
     margin: float = 0.02
-    weight: float | None = None
-    starts: int | None = None
     description: str = ""
-    lam0: tuple[float, ...] | None = None
+    planner: tuple = ()
     source: str = ""
     overridden: tuple[str, ...] = field(default_factory=tuple)
     origin: tuple[float, float] = (0.0, 0.0)
@@ -200,19 +201,26 @@ def load_scene(spec: str) -> Scene:
         raise InputError("scene", "a TOML file", f"{source}: {exc}") from None
     except RecursionError:
         raise InputError("scene", "a TOML file nested at most a few levels", source) from None
-    default_name = text_spec if source.startswith("built-in") else Path(text_spec).stem
-    return scene_from_dict(data, default_name, source)
+    builtin = source.startswith("built-in")
+    default_name = text_spec if builtin else Path(text_spec).stem
+    folder = resources.files(__package__) / "scenes" if builtin else Path(text_spec).parent
+    return scene_from_dict(data, default_name, source, folder)
 
 
-def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -> Scene:
-    """Check a parsed scene table and build a :class:`Scene`."""
+def scene_from_dict(
+    data: dict, default_name: str = "scene", source: str = "", folder=None
+) -> Scene:
+    """Check a parsed scene table and build a :class:`Scene` (a system file it names is
+    looked for in ``folder``, the scene file's, else the working folder)."""
     _check_keys(data)
     system = data["system"]
     if not isinstance(system, str):
-        raise InputError("system", "a built-in name such as 'car'", repr(system))
+        raise InputError(
+            "system", "a built-in name such as 'car', or a system file's path", repr(system)
+        )
     parameters = _table(data.get("parameters", {}), "parameters")
     footprint = _table(data.get("footprint", {}), "footprint")
-    vehicle = make_vehicle(system, parameters, footprint)
+    vehicle = make_vehicle(system, parameters, footprint, data.get("pose"), folder)
     T = _horizon(data)
     start, goal, origin = _start_and_goal(data, vehicle)
     bounds, overridden = _bounds(data, vehicle)
@@ -231,7 +239,7 @@ def scene_from_dict(data: dict, default_name: str = "scene", source: str = "") -
         origin=(float(origin[0]), float(origin[1])),
         given=tuple(data),
         **_task_keys(data),
-        **_planner_keys(data, vehicle.system.n_inputs),
+        planner=_planner_table(data),
     )
     _check_start_goal(scene)
     return scene
@@ -248,6 +256,12 @@ def _check_keys(data) -> None:
         if key not in data:
             raise InputError(key, f"the key {key!r} in the scene (required: {', '.join(REQUIRED)})")
     for key in data:
+        if key in MOVED:
+            raise InputError(
+                key,
+                f"{MOVED[key]} in the [planner] table (a setting of the planner, not the scene's)",
+                repr(key),
+            )
         if key not in REQUIRED + OPTIONAL:
             raise InputError(key, f"a scene key ({', '.join(REQUIRED + OPTIONAL)})", repr(key))
 
@@ -320,42 +334,15 @@ def _task_keys(data: dict) -> dict:
     return dict(rest=rest, tol=tol, margin=margin)
 
 
-def _planner_keys(data: dict, n_inputs: int) -> dict:
-    """The overrides of the planner's settings a scene may hold, checked (absent: None)."""
-    harmonics = data.get("harmonics")
-    if harmonics is not None and (
-        not isinstance(harmonics, list)
-        or len(harmonics) != n_inputs
-        or not all(
-            isinstance(h, int) and not isinstance(h, bool) and 1 <= h <= 50 for h in harmonics
-        )
-    ):
-        raise InputError("harmonics", f"{n_inputs} integers within 1..50", repr(harmonics))
-    steps = data.get("steps")
-    if steps is not None:
-        steps = integer_at_least(steps, "steps", 10)
-        if steps > 20_000:
-            raise InputError("steps", "an integer within 10..20000", steps)
-    weight = data.get("weight")
-    if weight is not None:
-        weight = _number(weight, "weight")
-        if not 1e-6 <= weight <= 1e6:
-            raise InputError("weight", "a number within [1e-6, 1e6]", weight)
-    starts = data.get("starts")
-    if starts is not None:
-        starts = integer_at_least(starts, "starts", 1)
-        if starts > 64:
-            raise InputError("starts", "an integer within 1..64", starts)
-    lam0 = data.get("lam0")
-    if lam0 is not None:
-        lam0 = tuple(float(v) for v in _vector(lam0, "lam0", None, None))
-    return dict(
-        harmonics=None if harmonics is None else tuple(harmonics),
-        steps=steps,
-        weight=weight,
-        starts=starts,
-        lam0=lam0,
-    )
+def _planner_table(data: dict) -> tuple:
+    """The ``[planner]`` table: settings by dotted name, checked against
+    :class:`~endoik.planning.settings.PlannerSettings` (``(name, value)`` pairs)."""
+    from .settings import PlannerSettings, flat_table
+
+    table = data.get("planner", {})
+    flat = flat_table(table, "planner")
+    PlannerSettings().with_overrides(flat, "planner")  # every name and value checked
+    return tuple((k, tuple(v) if isinstance(v, list) else v) for k, v in flat.items())
 
 
 def _check_start_goal(scene: Scene):

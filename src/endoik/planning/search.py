@@ -12,6 +12,16 @@ obstacles (OMPL's ``ReedsSheppStateSpace``) and the length of the shortest
 whose heuristic is short, OMPL's Reeds–Shepp curve to the exact goal is tried
 (the analytic expansion) and taken when it is collision-free.
 
+A vehicle that tows trailers is searched over ``(x, y, θ, θ_1, …, θ_N)`` (its
+:attr:`~endoik.planning.vehicles.Vehicle.pose_states`): along every arc and shot the
+trailers' headings are integrated with the vehicle's own model
+(:meth:`~endoik.planning.vehicles.Vehicle.pose_rates`, :func:`propagate`), every body and
+the hitch bounds are tested (:class:`~endoik.planning.collision.BodyChain`), the closed
+set bins the hitch angles too, and a shot is taken only when the trailers end within
+:attr:`SearchSettings.goal_heading_tol` of the goal's headings.  The trailers' headings
+are a function of the car's path (an equation in its travel, not in time), so a path
+searched from the goal and turned around is as valid as one searched from the start.
+
 The grid is a heuristic, not a proof: it is built with the search's margin and
 a conservative free test, so when the goal's cell is not connected to the
 start's the search ends :attr:`SearchEnd.DISCONNECTED`, which says nothing about
@@ -62,6 +72,16 @@ class SearchSettings:
         shorter are binned on a grid ``2^j`` times finer.
     max_nodes : int
         Expansions before the search gives up.
+    goal_heading_tol : float
+        How near the goal's (radians) the headings a search state carries beyond the first
+        body's (the trailers') must end; the refinement reaches the exact goal.
+        Constant-curvature shots seldom end two trailers nearer: at 0.25 rad a 3 m side
+        step of a car with two trailers found no path in 5 s, at 0.3 rad one in 0.7 s.
+    propagation_step : float
+        Longest RK4 step (metres of the first body's travel) of :func:`propagate` (RK4's
+        error per step goes as ``(h/d)^5``: about 1e-5 rad for a trailer of ``d = 2`` m).
+    hitch_bin : float
+        Cells of the hitch angles in the closed set, in heading cells.
     """
 
     resolution: float = 0.5
@@ -76,6 +96,9 @@ class SearchSettings:
     heuristic_weight: float = 1.5
     short_steps: int = 5
     max_nodes: int = 60_000
+    goal_heading_tol: float = 0.3
+    propagation_step: float = 0.5
+    hitch_bin: float = 2.0
 
     @classmethod
     def for_scene(
@@ -96,8 +119,10 @@ class SearchPath:
 
     Attributes
     ----------
-    poses : ndarray (N, 3)
-        ``(x, y, θ)`` samples, ``θ`` unwrapped along the path.
+    poses : ndarray (N, 3 + E)
+        ``(x, y, θ)`` samples, ``θ`` unwrapped along the path, then the other
+        :attr:`~endoik.planning.vehicles.Vehicle.pose_states` (the trailers' headings,
+        ``E`` of them; none for a car or a unicycle).
     directions : ndarray (N - 1,)
         ``+1`` forward, ``−1`` reverse between consecutive samples.
     curvatures : ndarray (N - 1,)
@@ -180,7 +205,48 @@ def free_poses(poses, collider: Collider, lo, hi) -> np.ndarray:
     margin) and the reference point inside ``[lo, hi]``."""
     poses = np.asarray(poses, dtype=float)
     inside = np.all((poses[..., :2] >= lo) & (poses[..., :2] <= hi), axis=-1)
-    return collider.free(poses.reshape(-1, 3)).reshape(poses.shape[:-1]) & inside
+    free = collider.free(poses.reshape(-1, poses.shape[-1]))
+    return free.reshape(poses.shape[:-1]) & inside
+
+
+def propagate(rates, extra0, headings, sigma, hmax: float) -> np.ndarray:
+    """The search states beyond ``(x, y, θ)`` (the trailers' headings) along paths of the
+    first body: ``headings (k, M)`` at signed travel ``sigma (k, M)`` (the heading linear in
+    travel between samples, exact on an arc), from ``extra0 (k, E)`` at the first sample;
+    RK4 of ``rates(heading, extra)`` (:meth:`Vehicle.pose_rates`), ``(k, M, E)``."""
+    headings, sigma = np.asarray(headings, dtype=float), np.asarray(sigma, dtype=float)
+    e = np.array(extra0, dtype=float).reshape(len(headings), -1)
+    out = np.empty(headings.shape + (e.shape[1],))
+    out[:, 0] = e
+    for j in range(headings.shape[1] - 1):
+        ds = sigma[:, j + 1] - sigma[:, j]
+        n = max(1, int(math.ceil(float(np.max(np.abs(ds), initial=0.0)) / hmax)))
+        h, dth = (ds / n)[:, None], (headings[:, j + 1] - headings[:, j]) / n
+        for m in range(n):
+            a = headings[:, j] + m * dth
+            k1 = rates(a, e)
+            k2 = rates(a + 0.5 * dth, e + 0.5 * h * k1)
+            k3 = rates(a + 0.5 * dth, e + 0.5 * h * k2)
+            k4 = rates(a + dth, e + h * k3)
+            e = e + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        out[:, j + 1] = e
+    return out
+
+
+def _arc_states(state, direction, curvature, s, collider, hmax: float) -> np.ndarray:
+    """Search states at arc lengths ``s (k, count)`` along the arcs ``(direction,
+    curvature)`` from ``state``: :func:`_arc_points`, with the states beyond ``(x, y, θ)``
+    propagated along each arc (:func:`propagate`)."""
+    state = np.asarray(state, dtype=float)
+    xyth = _arc_points(state, direction, curvature, s)
+    if len(state) == 3:
+        return xyth
+    d = np.asarray(direction, dtype=float)
+    k = len(d)
+    sig = np.concatenate([np.zeros((k, 1)), d[:, None] * np.asarray(s, dtype=float)], axis=1)
+    heads = np.concatenate([np.full((k, 1), state[2]), xyth[..., 2]], axis=1)
+    extra = propagate(collider.vehicle.pose_rates, np.tile(state[3:], (k, 1)), heads, sig, hmax)
+    return np.concatenate([xyth, extra[:, 1:]], axis=-1)
 
 
 def arcs(pose, direction, curvature, length: float, samples: int) -> np.ndarray:
@@ -278,7 +344,9 @@ def grid_distances(collider: Collider, box, resolution: float, goal_xy, radius: 
     return dist.reshape(nx, ny), np.array([x0, y0])
 
 
-def _longest_free_steps(pose, dirs, kappas, step, samples, collider, lo, hi, shortest) -> dict:
+def _longest_free_steps(
+    pose, dirs, kappas, step, samples, collider, lo, hi, shortest, hmax
+) -> dict:
     """``{move: (length, arc poses)}``: each move's full step where it is free; where none
     is, the longest free part of each (to an eighth of the sample spacing; at least ``shortest``):
     where a full step hits something the car drives until it nearly touches, as a driver
@@ -288,7 +356,7 @@ def _longest_free_steps(pose, dirs, kappas, step, samples, collider, lo, hi, sho
     def free(idx, start, lengths, count):  # the arcs from start[k] to lengths[k]
         frac = (np.arange(1, count + 1) / count)[None, :]
         s = start[:, None] + (lengths - start)[:, None] * frac
-        ends = _arc_points(pose, dirs[idx], kappas[idx], s)
+        ends = _arc_states(pose, dirs[idx], kappas[idx], s, collider, hmax)
         return free_poses(ends, collider, lo, hi), ends
 
     idx = np.arange(len(dirs))
@@ -382,21 +450,44 @@ class _Space:
     def key(self, p, level: int = 0) -> tuple:
         """The lattice cell of pose ``p`` at ``level`` (each level halves the cells)."""
         r, a = self.S.resolution / 2.0**level, self.dth / 2.0**level
-        return (
+        cell = (
             level,
             int(math.floor((p[0] - self.lo[0]) / r)),
             int(math.floor((p[1] - self.lo[1]) / r)),
             int(round(p[2] / a)) % (self.S.heading_bins * 2**level),
         )
+        if len(p) == 3:
+            return cell
+        hitch = p[2:-1] - p[3:]  # the trailers' headings, binned by their hitch angles
+        return cell + tuple(int(round(x / (self.S.hitch_bin * a))) for x in hitch)
 
     def heuristic(self, p) -> float:
         return self.S.heuristic_weight * max(self.rs.distance(p, self.goal), self.h_grid(p))
 
     def shot(self, pose):
-        """A free Reeds–Shepp path from ``pose`` to the goal, or ``None``."""
-        return self.rs.shot(
-            pose, self.goal, 0.5 * self.S.resolution, self.collider, self.lo, self.hi
-        )
+        """A free Reeds–Shepp path from ``pose`` to the goal, or ``None``; for a state beyond
+        ``(x, y, θ)`` (trailers), its other headings propagated along the curve must keep
+        every bound and end within :attr:`SearchSettings.goal_heading_tol` of the goal's."""
+        ds = 0.5 * self.S.resolution
+        if len(pose) == 3:
+            return self.rs.shot(pose, self.goal, ds, self.collider, self.lo, self.hi)
+        for spacing in (8.0 * ds, ds):
+            curve, dirs, curv = self.rs.sample(pose[:3], self.goal[:3], spacing)
+            if not free_poses(curve, self.collider.colliders[0], self.lo, self.hi).all():
+                return None  # the first body alone hits something: no need of the others
+            travel = dirs * np.linalg.norm(np.diff(curve[:, :2], axis=0), axis=1)
+            sig = np.concatenate([[0.0], np.cumsum(travel)])
+            rates = self.collider.vehicle.pose_rates
+            extra = propagate(
+                rates, pose[3:][None], curve[None, :, 2], sig[None], self.S.propagation_step
+            )[0]
+            miss = (extra[-1] - self.goal[3:] + math.pi) % (2 * math.pi) - math.pi
+            if np.any(np.abs(miss) > self.S.goal_heading_tol):
+                return None
+            states = np.concatenate([curve, extra], axis=1)
+            if not free_poses(states, self.collider, self.lo, self.hi).all():
+                return None
+        return states, dirs, curv
 
     def children(self, node: _Node, index: int, closed) -> list[_Node]:
         """The free moves from ``node``: each steering arc, both gears, shortened where blocked."""
@@ -411,6 +502,7 @@ class _Space:
             self.lo,
             self.hi,
             S.step / 2.0**S.short_steps,
+            S.propagation_step,
         )
         out = []
         for c, (step, arc) in found.items():
@@ -484,7 +576,10 @@ def room(pose, collider: Collider, box, curvature: float, settings: SearchSettin
     S = settings
     fr = np.tile(np.asarray(S.steering, dtype=float), 2)
     dirs = np.repeat([1.0, -1.0], len(S.steering))
-    ends = arcs(np.asarray(pose, dtype=float), dirs, fr * curvature, S.step, 4)
+    s = np.full((len(dirs), 1), float(S.step)) * (np.arange(1, 5) / 4)[None, :]
+    ends = _arc_states(
+        np.asarray(pose, dtype=float), dirs, fr * curvature, s, collider, S.propagation_step
+    )
     return int(np.sum(free_poses(ends, collider, np.asarray(box[0]), np.asarray(box[1])).all(1)))
 
 
@@ -526,7 +621,7 @@ def search(
     if p is None:
         return out
     poses = p.poses.copy()  # headings unwrapped from the start's own
-    poses[:, 2] += 2 * math.pi * round((start[2] - poses[0, 2]) / (2 * math.pi))
+    poses[:, 2:] += 2 * math.pi * round((start[2] - poses[0, 2]) / (2 * math.pi))
     poses[0], poses[-1, :2] = start, goal[:2]
     return SearchOutcome(replace(p, poses=poses), out.end, out.expansions, out.seconds)
 

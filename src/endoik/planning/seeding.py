@@ -24,22 +24,6 @@ import numpy as np
 
 from ..model.bases import SegmentBasis
 
-NOMINAL_SPEED = 1.0
-"""Peak speed of the nominal timing (m/s); the final timing comes from the bounds."""
-
-MIN_DURATION = 3.0
-"""Shortest nominal segment (s): a short part still leaves time to steer (the final
-timing shortens it)."""
-
-SPACING = 0.08
-"""Largest travel per integration step at the nominal peak speed (m)."""
-
-STEPS = (100, 1600)
-"""Fewest and most integration steps."""
-
-STEPS_PER_HALF_WAVE = 6
-"""Fewest RK4 steps per half-period of the fastest basis function of a segment."""
-
 
 @dataclass(frozen=True)
 class Seed:
@@ -75,14 +59,15 @@ def harmonics_for(path, vehicle) -> tuple[int, int]:
     return 3, steer
 
 
-def seed_from_path(path, vehicle, start, goal) -> Seed:
-    """The :class:`Seed` of a front-end path for ``vehicle`` from ``start`` (full state)."""
+def seed_from_path(path, vehicle, start, goal, settings) -> Seed:
+    """The :class:`Seed` of a front-end path for ``vehicle`` from ``start`` (full state), with
+    the timing of ``settings`` (:class:`~endoik.planning.settings.SeedSettings`)."""
     segs = path.segments()
     lengths = [
         float(np.sum(np.linalg.norm(np.diff(path.poses[s, :2], axis=0), axis=1))) for s in segs
     ]
     harmonics = harmonics_for(path, vehicle)
-    durations, steps = nominal_timing(lengths, max(harmonics))
+    durations, steps = nominal_timing(lengths, max(harmonics), settings)
     basis = SegmentBasis(durations, harmonics)
     t = np.linspace(0.0, basis.T, steps + 1)
     ref = _reference(path, segs, lengths, basis, t, vehicle, start)
@@ -93,23 +78,25 @@ def seed_from_path(path, vehicle, start, goal) -> Seed:
     k = vehicle.steering_state
     lam[basis.offset(1) :] = _fit_integral(basis, t, ref[:, k] - start[k])
     goal = np.array(goal, dtype=float)
-    goal[2] += 2 * math.pi * round((path.poses[-1, 2] - goal[2]) / (2 * math.pi))
+    turns = 2 * math.pi * round((path.poses[-1, 2] - goal[2]) / (2 * math.pi))
+    goal[list(vehicle.pose_states[2:])] += turns  # every heading the path carries
     return Seed(basis, lam, steps, ref, goal)
 
 
-def nominal_timing(lengths, harmonic: int) -> tuple[list[float], int]:
+def nominal_timing(lengths, harmonic: int, settings) -> tuple[list[float], int]:
     """Segment durations at the nominal speed and the RK4 steps, with every joint on the grid
     (each duration a whole number of steps: the controls' kinks fall on grid points, where
-    RK4 keeps its order), and :data:`STEPS_PER_HALF_WAVE` steps per half-wave of the
+    RK4 keeps its order), and ``settings.steps_per_half_wave`` steps per half-wave of the
     fastest function (``harmonic``) of the shortest segment."""
-    durations = [max(MIN_DURATION, math.pi * L / (2.0 * NOMINAL_SPEED)) for L in lengths]
-    h = min(SPACING / NOMINAL_SPEED, min(durations) / (STEPS_PER_HALF_WAVE * harmonic))
+    S = settings
+    durations = [max(S.min_duration, math.pi * L / (2.0 * S.nominal_speed)) for L in lengths]
+    h = min(S.spacing / S.nominal_speed, min(durations) / (S.steps_per_half_wave * harmonic))
     counts = [max(4, math.ceil(d / h)) for d in durations]
-    while sum(counts) > STEPS[1]:
+    while sum(counts) > S.steps[1]:
         h *= 1.25
         counts = [max(4, math.ceil(d / h)) for d in durations]
-    if sum(counts) < STEPS[0]:
-        f = STEPS[0] / sum(counts)
+    if sum(counts) < S.steps[0]:
+        f = S.steps[0] / sum(counts)
         h /= f
         counts = [math.ceil(c * f) for c in counts]
     return [c * h for c in counts], int(sum(counts))
@@ -128,8 +115,8 @@ def _reference(path, segs, lengths, basis, t, vehicle, start) -> np.ndarray:
         inside = (t >= edges[j]) & (t <= edges[j + 1])
         tau = (t[inside] - edges[j]) / basis.durations[j]
         s = lengths[j] * 0.5 * (1.0 - np.cos(math.pi * tau))
-        for c in range(3):
-            ref[inside, c] = np.interp(s, s_nodes, P[:, c])
+        for c, col in enumerate(vehicle.pose_states):  # (x, y, θ) and the trailers' headings
+            ref[inside, col] = np.interp(s, s_nodes, P[:, c])
         steering = vehicle.steering_of(0.0)
         if steering is not None and len(kappa):
             mids = 0.5 * (s_nodes[:-1] + s_nodes[1:])

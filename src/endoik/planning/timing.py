@@ -6,7 +6,8 @@ For a driftless system, running segment ``j`` of a
 inputs and speeds scale by ``α_j``, accelerations by ``α_j²``, states not at
 all (:meth:`Vehicle.time_exponent`).  The controls are zero at every joint,
 so segments scale independently.  The largest ``α_j`` that keeps every such
-bound of the segment (with :data:`SAFETY` of room) gives the shortest timing
+bound of the segment (with :attr:`~endoik.planning.settings.TimingSettings.safety` of
+room) gives the shortest timing
 of the path; a horizon ``T`` the scene asks for is met by slowing every
 segment by one more factor when the shortest is shorter (else the bounds
 cannot all hold at that ``T``, and the slower factor is still applied).
@@ -16,11 +17,6 @@ from __future__ import annotations
 
 import numpy as np
 
-SAFETY = 0.995
-"""Fraction of each bound a time-scaled plan may use."""
-
-SAMPLES_PER_SEGMENT = 400
-
 
 def scalable_bounds(vehicle, bounds: dict) -> dict:
     """The bounds that time scaling can meet: on inputs, speeds and accelerations, with
@@ -28,15 +24,16 @@ def scalable_bounds(vehicle, bounds: dict) -> dict:
     return {k: v for k, v in bounds.items() if vehicle.time_exponent(k) > 0 and v[0] < 0 < v[1]}
 
 
-def segment_rates(vehicle, basis, q_of_t, lam, names) -> np.ndarray:
+def segment_rates(vehicle, basis, q_of_t, lam, names, samples: int) -> np.ndarray:
     """``(segments, len(names))``: the largest ``|value| / bound`` ratio, each sign apart,
-    of each named quantity on each segment; ``q_of_t(t)`` gives the states."""
+    of each named quantity on each segment (``samples`` intervals each); ``q_of_t(t)``
+    gives the states."""
     out = np.zeros((len(basis.durations), len(names)))
     for j, (a, b) in enumerate(zip(basis.edges[:-1], basis.edges[1:], strict=True)):
-        t = np.linspace(a, b, SAMPLES_PER_SEGMENT + 1)
+        t = np.linspace(a, b, samples + 1)
         q = q_of_t(t)
         u = basis.matrix(t) @ lam
-        motion = np.asarray(vehicle.motion(q, u, (b - a) / SAMPLES_PER_SEGMENT))
+        motion = np.asarray(vehicle.motion(q, u, (b - a) / samples))
         s = vehicle.system
         for c, (name, (lo, hi)) in enumerate(names.items()):
             if name in s.input_names:
@@ -47,15 +44,17 @@ def segment_rates(vehicle, basis, q_of_t, lam, names) -> np.ndarray:
     return out
 
 
-def shortest_factors(vehicle, basis, q_of_t, lam, bounds: dict) -> np.ndarray:
-    """The factor ``α_j`` of each segment at which its quantities just meet their bounds."""
+def shortest_factors(vehicle, basis, q_of_t, lam, bounds: dict, settings) -> np.ndarray:
+    """The factor ``α_j`` of each segment at which its quantities just meet their bounds,
+    with the room and samples of ``settings`` (:class:`~.settings.TimingSettings`)."""
     names = scalable_bounds(vehicle, bounds)
     if not names:
         return np.ones(len(basis.durations))
-    rates = segment_rates(vehicle, basis, q_of_t, lam, names)
+    rates = segment_rates(vehicle, basis, q_of_t, lam, names, settings.samples_per_segment)
     exps = np.array([vehicle.time_exponent(k) for k in names])
+    room = settings.safety
     with np.errstate(divide="ignore"):
-        limits = np.where(rates > 0, (SAFETY / np.maximum(rates, 1e-300)) ** (1.0 / exps), np.inf)
+        limits = np.where(rates > 0, (room / np.maximum(rates, 1e-300)) ** (1.0 / exps), np.inf)
     alpha = limits.min(axis=1)
     return np.where(np.isfinite(alpha), alpha, 1.0)
 

@@ -69,6 +69,10 @@ class Vehicle(abc.ABC):
     and the trailers' headings) plans this vehicle; else the local planner does, which
     needs ``T``."""
 
+    local_fallback: ClassVar[bool] = False
+    """Whether a scene with ``T`` whose front-end plan fails is given to the local planner
+    too (the front end gets ``front_end.fallback_share`` of the time limit)."""
+
     @property
     def name(self) -> str:
         return self.kind or self.system.name
@@ -221,6 +225,7 @@ class CarTrailer(_Steered):
     the car's rear axle (``hitch_lengths``, axle to axle)."""
 
     kind: ClassVar[str] = "car-trailer"
+    local_fallback: ClassVar[bool] = True  # its search ends the trailers near the goal only
 
     @property
     def derived_names(self) -> tuple[str, ...]:
@@ -263,28 +268,100 @@ class CarTrailer(_Steered):
 @dataclass(frozen=True, eq=False)
 class SystemVehicle(Vehicle):
     """A user's own system: its body's pose is ``(x, y, θ)`` at the state coordinates named
-    in ``pose`` (the heading may be absent: ``None``, a body that does not turn), and the
-    bounds are by the system's own input and state names.  Planned by the local planner
-    (with ``T``); its arcs' curvature, for a search, is one over its body's size."""
+    in ``pose`` (the position the first two states, the heading any), its output the whole
+    state, and the bounds are by the system's own input and state names.
+
+    ``source`` is the system file's table when the system came from a TOML file (the
+    independent check builds its own model from its expressions), else ``None`` (the check
+    then evaluates the system's own ``G(q)`` in NumPy).  Planned by the local planner, which
+    needs ``T``.
+    """
 
     pose: tuple = ("x", "y", "theta")
+    source: dict | None = None
     searchable: ClassVar[bool] = False
 
     def __post_init__(self):
         names = tuple(self.system.state_names)
+        if len(self.pose) != 3:
+            raise InputError("pose", "three state names: x, y and the heading", repr(self.pose))
         for name in self.pose:
-            if name is not None and name not in names:
-                raise InputError("pose", f"state names of {self.system.name}", repr(name))
+            if name not in names:
+                raise InputError(
+                    "pose", f"state names of {self.system.name} ({', '.join(names)})", repr(name)
+                )
+        if tuple(self.pose[:2]) != names[:2]:
+            raise InputError(
+                "pose",
+                f"the position first: the first two states of {self.system.name} "
+                f"({', '.join(names[:2])}), then the heading",
+                repr(list(self.pose)),
+            )
+        probe = np.linspace(0.3, 0.9, len(names))
+        if self.system.n_outputs != len(names) or not np.allclose(
+            np.asarray(self.system.output(probe)), probe
+        ):
+            raise InputError(
+                "system", "a system whose output is its state (y = q: the goal is a state)"
+            )
+
+    @property
+    def pose_index(self) -> tuple[int, int, int]:
+        return tuple(self.system.state_names.index(n) for n in self.pose)
 
     def poses(self, q):
         xp = _xp(q)
-        idx = [self.system.state_names.index(n) if n is not None else None for n in self.pose]
-        x, y = q[idx[0]], q[idx[1]]
-        th = q[idx[2]] if idx[2] is not None else 0.0 * x
-        return xp.stack([xp.stack([x, y, th])])
+        i, j, k = self.pose_index
+        return xp.stack([xp.stack([q[i], q[j], q[k]])])
 
     def arc_curvature(self, bounds: dict, lock: float) -> float:
         return 2.0 / max(self.scale()[1], 0.5)
+
+    def describe(self) -> dict:
+        """Plain data for the independent check: ``model = "system"``, the state and input
+        names, ``pose``, the ``bodies``, and the system file's ``G`` and ``parameters``
+        (``expressions``) or, for a system given in Python, ``fields``, ``G(q)`` in NumPy."""
+        s = self.system
+        out = dict(
+            model="system",
+            name=s.name,
+            states=list(s.state_names),
+            inputs=list(s.input_names),
+            pose=list(self.pose),
+            bodies=[b.describe() for b in self.bodies],
+        )
+        if self.source is not None:
+            out["expressions"] = dict(
+                G=[[str(e) for e in row] for row in self.source["G"]],
+                parameters=dict(self.source.get("parameters", {})),
+            )
+        else:
+            out["fields"] = lambda q: np.asarray(s.vector_fields(q), dtype=float)
+        return out
+
+
+def own_system(path: str, footprint: dict, pose) -> SystemVehicle:
+    """A user's system file (``.toml`` or ``.py``) as a vehicle: its footprint a rectangle
+    (``length``, ``width``, ``rear_overhang``) or a disc (``radius``) about the pose."""
+    import tomllib
+    from pathlib import Path
+
+    from ..robots.sysfile import load
+
+    system = load(path, argument="system")
+    source = None
+    if Path(path).suffix.lower() == ".toml":
+        source = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    if "radius" in footprint:
+        radius = _positive(footprint.pop("radius"), "footprint.radius")
+        _no_more(footprint, "footprint", ("radius",))
+        body = Discs(radius)
+    else:
+        body = _rectangle(footprint, "footprint", 1.0)
+    pose = ("x", "y", "theta") if pose is None else pose
+    if not isinstance(pose, list | tuple) or not all(isinstance(n, str) for n in pose):
+        raise InputError("pose", "a list of three state names", repr(pose))
+    return SystemVehicle(system, (body,), {}, {}, tuple(pose), source)
 
 
 def body_polygons(vehicle: Vehicle, q) -> list:
@@ -364,10 +441,25 @@ PARAMETERS = {
 """The parameters each vehicle accepts in ``[parameters]``."""
 
 
-def make_vehicle(name: str, parameters: dict, footprint: dict | None) -> Vehicle:
-    """Build a built-in vehicle from a scene's ``system``, ``[parameters]`` and ``[footprint]``."""
+def make_vehicle(
+    name: str, parameters: dict, footprint: dict | None, pose=None, folder=None
+) -> Vehicle:
+    """Build a vehicle from a scene's ``system``, ``[parameters]`` and ``[footprint]``: a
+    built-in name, or the path of a system file of one's own (``.toml`` or ``.py``, relative
+    to ``folder``: the scene file's) with ``pose``, the state names of ``(x, y, θ)``."""
+    from pathlib import Path
+
+    if name.lower().endswith((".toml", ".py")):
+        if parameters:
+            raise InputError("parameters", "no [parameters] for a system file (it has its own)")
+        path = Path(name) if folder is None or Path(name).is_absolute() else Path(folder) / name
+        return own_system(str(path), dict(footprint or {}), pose)
+    if pose is not None:
+        raise InputError("pose", f"no pose for the built-in {name!r} (its pose is x, y, theta)")
     if name not in VEHICLES:
-        raise InputError("system", f"one of {', '.join(VEHICLES)}", repr(name))
+        raise InputError(
+            "system", f"one of {', '.join(VEHICLES)}, or a .toml or .py system file", repr(name)
+        )
     allowed = PARAMETERS[name]
     for key in parameters:
         if key not in allowed:

@@ -3,7 +3,9 @@
 The front wheels are drawn turned by ``φ``, each with a dot on its front edge:
 a wheel turned by more than ``π/2`` (driving with the wheels backwards) shows
 its dot at the rear.  The controls and the bounded states are drawn against
-their bounds.  Only matplotlib's object-oriented API is used.
+their bounds.  Only matplotlib's object-oriented API is used.  A half-plane is
+drawn as its blocked side within the view
+(:func:`~endoik.planning.geometry.halfplane_in_box`).
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common.output import save_figure, written_whole
-from ..planning.geometry import Circle, HalfPlane, Rectangle
+from ..planning.geometry import Circle, HalfPlane, Rectangle, halfplane_in_box
 from ..planning.vehicles import body_polygons
 
 WHEEL_LENGTH, WHEEL_WIDTH = 0.7, 0.25
@@ -57,18 +59,10 @@ def draw_obstacles(ax, scene, lo, hi):
         if isinstance(obs, Circle):
             ax.add_patch(CirclePatch(obs.center, obs.radius, **style))
         elif isinstance(obs, HalfPlane):
-            import shapely
-
-            n = np.asarray(obs.normal)
-            box = shapely.box(lo[0] - 5, lo[1] - 5, hi[0] + 5, hi[1] + 5)
-            big = 1e4
-            t = np.array([-n[1], n[0]])
-            p0 = n * obs.offset
-            blocked = shapely.Polygon(
-                [p0 + big * t, p0 - big * t, p0 - big * t - big * n, p0 + big * t - big * n]
-            ).intersection(box)
-            if not blocked.is_empty:
-                ax.add_patch(PolygonPatch(np.asarray(blocked.exterior.coords), hatch="//", **style))
+            lo_, hi_ = np.asarray(lo, dtype=float) - 5, np.asarray(hi, dtype=float) + 5
+            blocked = halfplane_in_box(obs.normal, obs.offset, lo_, hi_, np)
+            if len(blocked) >= 3:
+                ax.add_patch(PolygonPatch(blocked, hatch="//", **style))
         else:
             ax.add_patch(PolygonPatch(obs.array, **style))
 
