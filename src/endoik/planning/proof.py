@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from .geometry import Circle, Discs, HalfPlane, Polygon, Rectangle
+from .geometry import Circle, Discs, HalfPlane, Polygon, Rectangle, halfplane_in_box
 
 ROUND_OFF = 1e-9
 """Relative guard subtracted from the widening (metres per metre of the region's size):
@@ -97,8 +97,12 @@ def prove_no_path(start_xy, goal_xy, body, obstacles) -> Proof | None:
     w = max(0.0, r - ROUND_OFF * size)
     Q = shapely.box(x0, y0, x1, y1)
     for o in obstacles:
-        if isinstance(o, HalfPlane):
-            Q = Q.intersection(_free_side(o, w, Q))
+        if isinstance(o, HalfPlane):  # the free side n·p ≥ offset + w within the box
+            n = -np.asarray(o.normal, dtype=float)
+            side = halfplane_in_box(n, -(o.offset + w), np.array([x0, y0]), np.array([x1, y1]))
+            Q = Q.intersection(shapely.Polygon(side)) if len(side) >= 3 else shapely.Polygon()
+    if Q.is_empty:
+        return None
     shapes = []
     for o in obstacles:
         if isinstance(o, Circle):
@@ -131,16 +135,3 @@ def _region(start_xy, goal_xy, obstacles, r: float):
     pad = 2.0 * r + 1.0
     lo, hi = pts.min(0) - pad, pts.max(0) + pad
     return (float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1]))
-
-
-def _free_side(plane: HalfPlane, w: float, Q):
-    """The free side ``n·p ≥ offset + w`` of a widened half-plane, as a polygon covering ``Q``."""
-    n = np.asarray(plane.normal, dtype=float)
-    t = np.array([-n[1], n[0]])
-    x0, y0, x1, y1 = Q.bounds if not Q.is_empty else (0.0, 0.0, 1.0, 1.0)
-    center = np.array([0.5 * (x0 + x1), 0.5 * (y0 + y1)])
-    far = 2.0 * (np.hypot(x1 - x0, y1 - y0) + abs(center @ n - plane.offset)) + 1.0
-    foot = center - (center @ n - plane.offset - w) * n  # on the widened line
-    return shapely.Polygon(
-        [foot - far * t, foot + far * t, foot + far * t + far * n, foot - far * t + far * n]
-    )
