@@ -50,7 +50,7 @@ def test_every_scene_key_and_bound_is_documented():
     text = (ROOT / "docs" / "guides" / "scenes.md").read_text()
     obstacle_keys = [k for keys in OBSTACLE_KEYS.values() for k in keys]
     for key in (*REQUIRED, *OPTIONAL, *OBSTACLE_KEYS, *obstacle_keys):
-        if key in ("parameters", "footprint", "bounds", "obstacles"):
+        if key in ("parameters", "footprint", "bounds", "obstacles", "planner"):
             key = f"[{key}]" if key != "obstacles" else "[[obstacles]]"
         assert f"`{key}`" in text or f'"{key}"' in text, key
     for name in PARAMETERS:

@@ -50,11 +50,13 @@ def test_the_checkers_own_model_is_the_system_file(name):
         np.testing.assert_allclose(np.asarray(scene.vehicle.system.vector_fields(q)), exact)
 
 
-def test_the_doorway_is_planned_and_checked():
+def test_the_doorway_is_searched_planned_and_checked_without_a_horizon():
     scene = ek.Scene.from_toml("doorway")
     assert isinstance(scene.vehicle, SystemVehicle) and scene.vehicle.source is not None
+    assert scene.T is None and scene.vehicle.searchable  # a differential drive drives arcs
     result = ek.plan(scene)
     assert result.status == ek.Status.CONVERGED, result.message
+    assert result.path is not None and result.T > 0  # the front end's path, the shortest T
     c = result.check
     assert c.goal_error < scene.tol and c.min_clearance > 0.0
     assert c.max_violation["swept_collision"] == 0.0
@@ -95,3 +97,21 @@ def test_a_built_in_vehicle_takes_no_pose():
     with pytest.raises(InputError) as info:
         scene_from_dict(data)
     assert info.value.argument == "pose"
+
+
+def test_a_system_that_cannot_turn_on_the_spot_is_not_searched(tmp_path):
+    """A cart that only rolls straight (one input) drives no arc: no search, and without
+    ``T`` the local planner asks for one."""
+    (tmp_path / "cart.toml").write_text(
+        'states = ["x", "y", "theta"]\ninputs = ["v"]\nG = [["cos(theta)"], ["sin(theta)"], [0]]\n'
+    )
+    data = _scene(str(tmp_path / "cart.toml"), bounds={"v": [-1.0, 1.0]}) | {"goal": [2, 0, 0]}
+    del data["T"]
+    scene = scene_from_dict(data)
+    assert not scene.vehicle.searchable
+    with pytest.raises(InputError) as info:
+        ek.plan(scene)
+    assert info.value.argument == "T"
+    assert scene_from_dict(
+        _scene(str(EXAMPLES / "differential_drive.toml"), bounds={})
+    ).vehicle.searchable

@@ -49,14 +49,14 @@ class Seed:
     goal: np.ndarray
 
 
-def harmonics_for(path, vehicle) -> tuple[int, int]:
+def harmonics_for(path, vehicle) -> tuple[int, ...]:
     """Speed and steering harmonics per segment from the path's curvature changes."""
     changes = []
     for seg in path.segments():
         k = path.curvatures[seg][:-1] if seg.stop - seg.start > 1 else path.curvatures[seg]
         changes.append(int(np.sum(np.abs(np.diff(k)) > 1e-6)))
     steer = int(np.clip(3 + 2 * max(changes, default=0), 4, 10))
-    return 3, steer
+    return vehicle.seed_harmonics(3, steer)
 
 
 def seed_from_path(path, vehicle, start, goal, settings) -> Seed:
@@ -71,12 +71,15 @@ def seed_from_path(path, vehicle, start, goal, settings) -> Seed:
     basis = SegmentBasis(durations, harmonics)
     t = np.linspace(0.0, basis.T, steps + 1)
     ref = _reference(path, segs, lengths, basis, t, vehicle, start)
-    lam = np.zeros(basis.size)
-    for j, seg in enumerate(segs):
-        direction = path.directions[seg.start]
-        lam[basis.segment_index(0, j).start] = direction * math.pi * lengths[j] / (2 * durations[j])
     k = vehicle.steering_state
-    lam[basis.offset(1) :] = _fit_integral(basis, t, ref[:, k] - start[k])
+    if k is None:
+        lam = _fit_inputs(vehicle, basis, t, ref)
+    else:
+        lam = np.zeros(basis.size)
+        for j, seg in enumerate(segs):
+            speed = path.directions[seg.start] * math.pi * lengths[j] / (2 * durations[j])
+            lam[basis.segment_index(0, j).start] = speed
+        lam[basis.offset(1) :] = _fit_integral(basis, t, ref[:, k] - start[k])
     goal = np.array(goal, dtype=float)
     turns = 2 * math.pi * round((path.poses[-1, 2] - goal[2]) / (2 * math.pi))
     goal[list(vehicle.pose_states[2:])] += turns  # every heading the path carries
@@ -122,6 +125,20 @@ def _reference(path, segs, lengths, basis, t, vehicle, start) -> np.ndarray:
             mids = 0.5 * (s_nodes[:-1] + s_nodes[1:])
             ref[inside, vehicle.steering_state] = vehicle.steering_of(np.interp(s, mids, kappa))
     return ref
+
+
+def _fit_inputs(vehicle, basis, t, ref, ridge: float = 1e-9) -> np.ndarray:
+    """Coefficients whose controls fit, in least squares on ``t``, the inputs that drive the
+    reference: ``u(t) = G(q_ref)⁺ q_ref'(t)`` (the rates by central differences)."""
+    import jax
+
+    rates = np.gradient(ref, t, axis=0)
+    G = np.asarray(jax.vmap(vehicle.system.vector_fields)(ref), dtype=float)  # (N, n, m)
+    u = np.einsum("nij,nj->ni", np.linalg.pinv(G), rates)  # (N, m)
+    P = basis.matrix(t).reshape(-1, basis.size)  # (N m, p)
+    A = P.T @ P
+    A += ridge * np.trace(A) / basis.size * np.eye(basis.size)
+    return np.linalg.solve(A, P.T @ u.ravel())
 
 
 def _fit_integral(basis, t, target, ridge: float = 1e-6) -> np.ndarray:

@@ -16,6 +16,7 @@ asks for a vehicle's kind; a new vehicle is a new class registered in
 from __future__ import annotations
 
 import abc
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import ClassVar, final
@@ -132,9 +133,13 @@ class Vehicle(abc.ABC):
 
     # -- what the front end needs -------------------------------------------------------
 
-    steering_state: ClassVar[int] = 2
+    steering_state: ClassVar[int | None] = 2
     """The state the second input drives, fitted by the seed (a car's steering angle, a
-    unicycle's heading)."""
+    unicycle's heading); ``None``: the seed fits every input to the path instead."""
+
+    def seed_harmonics(self, speed: int, steer: int) -> tuple[int, ...]:
+        """The seed's harmonics per input, from those of the speed and of the steering."""
+        return (speed, steer)
 
     def scale(self) -> tuple[float, float]:
         """``(width, length)`` of the first body: the search's cells and its cost of a gear
@@ -273,13 +278,19 @@ class SystemVehicle(Vehicle):
 
     ``source`` is the system file's table when the system came from a TOML file (the
     independent check builds its own model from its expressions), else ``None`` (the check
-    then evaluates the system's own ``G(q)`` in NumPy).  Planned by the local planner, which
+    then evaluates the system's own ``G(q)`` in NumPy).
+
+    A system whose state is its pose and that drives every arc of the plane
+    (:attr:`drives_arcs`: a differential drive, a unicycle written as a file) is searched
+    like the unicycle, and seeded with the inputs that drive the path
+    (:attr:`steering_state` ``None``); any other is planned by the local planner, which
     needs ``T``.
     """
 
     pose: tuple = ("x", "y", "theta")
     source: dict | None = None
-    searchable: ClassVar[bool] = False
+    steering_state: ClassVar[int | None] = None
+    local_fallback: ClassVar[bool] = True
 
     def __post_init__(self):
         names = tuple(self.system.state_names)
@@ -308,6 +319,32 @@ class SystemVehicle(Vehicle):
     @property
     def pose_index(self) -> tuple[int, int, int]:
         return tuple(self.system.state_names.index(n) for n in self.pose)
+
+    @property
+    def searchable(self) -> bool:
+        return self.drives_arcs
+
+    @functools.cached_property
+    def drives_arcs(self) -> bool:
+        """Whether the state is the pose ``(x, y, θ)`` and ``G(q)`` spans every velocity of
+        an arc, ``(cos θ, sin θ, κ)`` for ``κ`` up to the search's sharpest, at sampled
+        poses (least squares, to round-off): then the front end's arcs and Reeds–Shepp
+        shots are paths the system drives."""
+        if self.system.n_states != 3 or self.pose_index != (0, 1, 2):
+            return False
+        kappa = self.arc_curvature({}, 1.0)
+        for q in np.random.default_rng(0).uniform(-3.0, 3.0, size=(8, 3)):
+            G = np.asarray(self.system.vector_fields(q), dtype=float)
+            for k in (-kappa, 0.0, kappa):
+                w = np.array([math.cos(q[2]), math.sin(q[2]), k])
+                u = np.linalg.lstsq(G, w, rcond=None)[0]
+                if np.linalg.norm(G @ u - w) > 1e-9 * (1.0 + np.linalg.norm(w)):
+                    return False
+        return True
+
+    def seed_harmonics(self, speed: int, steer: int) -> tuple[int, ...]:
+        """Every input gets the steering's harmonics (its inputs mix speed and turning)."""
+        return (max(speed, steer),) * self.system.n_inputs
 
     def poses(self, q):
         xp = _xp(q)
