@@ -2,7 +2,7 @@
 
     python benchmarks/bench_plan.py [--starts 20] [--out benchmarks] [--scenes a,b]
         [--methods stacked,penalty] [--peers casadi,ompl] [--ompl-time 20]
-        [--slots 1.6,1.5,...] [--no-picture]
+        [--slots 1.6,1.5,...] [--no-picture] [--free-time]
 
 For every built-in scene:
 
@@ -64,8 +64,8 @@ def perturbed_starts(scene, count: int, seed: int = 0):
         q = np.array(scene.start, dtype=float)
         q[:2] += rng.uniform(-0.25, 0.25, 2)
         q[2] += rng.uniform(-0.05, 0.05)
-        if scene.vehicle.name == "car-trailer":
-            q[4] = q[2]
+        for i in scene.vehicle.pose_states[3:]:  # the trailers in line with the car
+            q[i] = q[2]
         try:
             out.append(scene.with_start(q))
         except InputError:
@@ -153,6 +153,9 @@ def main(argv=None):
     ap.add_argument("--peers", default="casadi,ompl", help="casadi, ompl, or empty for none")
     ap.add_argument("--ompl-time", type=float, default=20.0, help="OMPL's seconds per scene")
     ap.add_argument("--no-picture", action="store_true")
+    ap.add_argument(
+        "--free-time", action="store_true", help="plan every scene without its T (free final time)"
+    )
     args = ap.parse_args(argv)
 
     from endoik.common.x64 import enable_x64
@@ -184,6 +187,10 @@ def main(argv=None):
         )
     for name in names:
         scene = load_scene(name)
+        if args.free_time:
+            from dataclasses import replace
+
+            scene = replace(scene, T=None)
         entry = dict(methods={}, perturbed={}, peers={})
         for m in methods:
             entry["methods"][m] = run_plan(scene, m)

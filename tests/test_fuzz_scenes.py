@@ -89,6 +89,19 @@ scene_values = {
         st.lists(numbers, max_size=3),
     ),
     "obstacles": st.one_of(st.lists(obstacle, max_size=4), trees),
+    "planner": st.one_of(
+        st.dictionaries(
+            st.sampled_from(["weight", "time_limit", "local", "seed", "search", "speed"]),
+            st.one_of(
+                numbers,
+                st.dictionaries(
+                    st.sampled_from(["steps", "harmonics", "nominal_speed", "resolution"]),
+                    st.one_of(numbers, st.lists(numbers, max_size=3)),
+                ),
+            ),
+        ),
+        trees,
+    ),
 }
 
 

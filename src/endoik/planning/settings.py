@@ -285,18 +285,24 @@ LIMITS = {
     "search.short_steps": (0, 12),
     "local.harmonics": (0, 50),
 }
-"""Bounds of the settings that set how much memory and time a plan takes (each entry of a
-list within them too)."""
+"""Bounds of the settings that set how much memory and time a plan takes: counts, so
+integers (each entry of a list within them too)."""
 
 
 def _bounded(name: str, value, where: str) -> None:
+    """Each number of a setting in :data:`LIMITS` is an integer within its bounds."""
     if name not in LIMITS:
         return
     lo, hi = LIMITS[name]
     values = value if isinstance(value, list | tuple) else [value]
     for v in values:
-        if isinstance(v, bool) or not isinstance(v, int | float) or not lo <= v <= hi:
-            raise InputError(where, f"numbers within [{lo:g}, {hi:g}]", brief(value))
+        if (
+            isinstance(v, bool)
+            or not isinstance(v, int | float)
+            or not lo <= v <= hi
+            or not float(v).is_integer()
+        ):
+            raise InputError(where, f"integers within [{lo:g}, {hi:g}]", brief(value))
 
 
 def _override(obj, path: list[str], value, where: str):
@@ -322,6 +328,16 @@ def _override(obj, path: list[str], value, where: str):
     return dataclasses.replace(obj, **{head: _checked(value, current, where)})
 
 
+def _finite(v) -> bool:
+    """A number that float64 holds, finite (an integer too large for it is not)."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
 def _checked(value, default, where: str):
     """``value`` as the kind of ``default``: a number (finite; positive where the default
     is), a string, or a tuple of numbers (candidates are set in Python only)."""
@@ -336,13 +352,10 @@ def _checked(value, default, where: str):
     if default is None or isinstance(default, tuple):
         if value is None:
             return None
-        if isinstance(value, list | tuple) and all(
-            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-            for v in value
-        ):
+        if isinstance(value, list | tuple) and all(_finite(v) for v in value):
             return tuple(value)
         raise InputError(where, "a list of finite numbers", brief(value))
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if not _finite(value):
         raise InputError(where, "a finite number", brief(value))
     if isinstance(default, int) and not float(value).is_integer():
         raise InputError(where, "an integer", brief(value))
