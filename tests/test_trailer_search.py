@@ -94,7 +94,7 @@ def test_the_search_keeps_the_hitch_bound_and_every_body_clear():
     vehicle = scene.vehicle
     S, kappa = search_settings(scene)
     box = search_box(scene, search_pad(scene, kappa))
-    chain = search_collider(vehicle, scene.obstacles, S.margin, scene.bounds)
+    chain = search_collider(vehicle, scene.obstacles, S.margin, scene.bounds, S.derived_share)
     idx = list(vehicle.pose_states)
     until = time.perf_counter() + 20
     found = search(scene.start[idx], scene.goal[idx], chain, box, kappa, S, until)

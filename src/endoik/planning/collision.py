@@ -168,7 +168,7 @@ class BodyChain:
         Fraction of each derived bound the search uses (room for the refinement).
     """
 
-    def __init__(self, vehicle, obstacles, margin: float = 0.0, bounds=None, share: float = 0.9):
+    def __init__(self, vehicle, obstacles, margin: float = 0.0, bounds=None, share: float = 1.0):
         bounds = dict(vehicle.default_bounds) | dict(bounds or {})
         self.vehicle, self.margin = vehicle, float(margin)
         self.colliders = [Collider(b, obstacles, margin) for b in vehicle.bodies]
@@ -211,9 +211,10 @@ class BodyChain:
         return self.colliders[0].points_free(pts, radius)
 
 
-def search_collider(vehicle, obstacles, margin: float, bounds=None):
+def search_collider(vehicle, obstacles, margin: float, bounds=None, share: float = 1.0):
     """What the front end tests its states with: a :class:`Collider` of the one body of a
-    vehicle whose search state is ``(x, y, θ)``, else a :class:`BodyChain`."""
+    vehicle whose search state is ``(x, y, θ)``, else a :class:`BodyChain` (its derived
+    quantities within ``share`` of their bounds)."""
     if len(vehicle.pose_states) == 3 and len(vehicle.bodies) == 1:
         return Collider(vehicle.bodies[0], obstacles, margin)
-    return BodyChain(vehicle, obstacles, margin, bounds)
+    return BodyChain(vehicle, obstacles, margin, bounds, share)

@@ -190,7 +190,9 @@ class _Candidate:
     def search(self, scene, box, until: float) -> tuple[SearchOutcome, dict]:
         S = self.settings
         vehicle = scene.vehicle
-        collider = search_collider(vehicle, scene.obstacles, S.margin, scene.bounds)
+        collider = search_collider(
+            vehicle, scene.obstacles, S.margin, scene.bounds, S.derived_share
+        )
         kappa = arc_curvature(scene, self.lock)
         idx = list(vehicle.pose_states)  # (x, y, θ) and the trailers' headings
         found = search(scene.start[idx], scene.goal[idx], collider, box, kappa, S, until)

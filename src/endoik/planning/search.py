@@ -82,6 +82,9 @@ class SearchSettings:
         error per step goes as ``(h/d)^5``: about 1e-5 rad for a trailer of ``d = 2`` m).
     hitch_bin : float
         Cells of the hitch angles in the closed set, in heading cells.
+    derived_share : float
+        Fraction of their bounds the derived quantities (the hitch angles) of a searched
+        state keep (room for the refinement).
     """
 
     resolution: float = 0.5
@@ -99,6 +102,7 @@ class SearchSettings:
     goal_heading_tol: float = 0.3
     propagation_step: float = 0.5
     hitch_bin: float = 2.0
+    derived_share: float = 0.9
 
     @classmethod
     def for_scene(
