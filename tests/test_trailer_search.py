@@ -149,18 +149,14 @@ def test_two_trailers_side_step_without_T_is_planned_by_the_front_end():
     assert result.method != "local" and result.path.poses.shape[1] == 5
 
 
-def test_a_trailer_scene_with_T_falls_back_to_the_local_planner(monkeypatch):
-    from endoik.planning import planner
-
+def test_a_trailer_scene_with_T_goes_to_the_local_planner_first():
+    """With a horizon given, the car with a trailer is planned as one smooth motion on that
+    horizon (the local planner); the front end serves the scenes that plan cannot."""
     scene = Scene.from_toml(
         resources.files("endoik.planning").joinpath("scenes", "trailer-bay.toml")
     )
-    assert scene.T is not None and scene.vehicle.local_fallback
-
-    def no_path(scene, settings, deadline):  # a front end that found nothing
-        return planner._no_plan(scene, settings, None, {})
-
-    monkeypatch.setattr(planner, "_plan_global", no_path)
+    assert scene.T is not None and scene.vehicle.local_first
     result = ek.plan(scene)
     assert result.method == "local" and result.status == ek.Status.CONVERGED, result.message
-    assert not make_vehicle("car", {}, {}).local_fallback
+    assert result.T == pytest.approx(scene.T) and result.check.reversals <= 1
+    assert not make_vehicle("car", {}, {}).local_first

@@ -30,8 +30,8 @@ other clearance and steering; the settings and the result are
 :mod:`~endoik.planning.plans`.  A vehicle the front end does not search
 (:attr:`~endoik.planning.vehicles.Vehicle.searchable`: a user's own system, for now;
 the car with trailers is searched with its trailers' headings, and on a scene with ``T``
-falls back to the local planner when the front end's plan fails) is planned by the local
-planner
+goes to the local planner first, :attr:`~endoik.planning.vehicles.Vehicle.local_first`)
+is planned by the local planner
 (:mod:`~endoik.planning.local`), which needs ``T``.
 """
 
@@ -96,12 +96,11 @@ def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) ->
     t0 = time.perf_counter()
     if settings.method == "local" or not scene.vehicle.searchable:
         result = _plan_local(scene, settings)
-    elif scene.vehicle.local_fallback and scene.T is not None:
-        share = settings.front_end.fallback_share
-        result = _plan_global(scene, settings, t0 + share * settings.time_limit)
-        if not result.success and result.status != Status.NO_PATH:
-            local = _plan_local(scene, settings)
-            result = local if local.success else result
+    elif scene.vehicle.local_first and scene.T is not None:
+        result = _plan_local(scene, settings)
+        if not result.success:
+            searched = _plan_global(scene, settings, t0 + settings.time_limit)
+            result = searched if searched.success or searched.status == Status.NO_PATH else result
     else:
         result = _plan_global(scene, settings, t0 + settings.time_limit)
     result = replace(

@@ -59,9 +59,6 @@ class FrontEndSettings:
         Fraction of the time limit, split evenly among the candidates, that their searches
         may take (the last may take all that is left): a search that finds a path usually
         does so in a small part of it, and one that does not leaves time for the next.
-    fallback_share : float
-        Fraction of the time limit the front end may take for a vehicle that the local
-        planner can also plan (given ``T``), before the local planner is tried.
     margin_extra : float
         Metres the search keeps beyond the scene's margin (room for the refinement).
     """
@@ -73,7 +70,6 @@ class FrontEndSettings:
         Candidate(margin=0.4, lock=1.0, reversals=40),
     )
     search_share: float = 1 / 3
-    fallback_share: float = 0.6
     margin_extra: float = 0.03
 
 

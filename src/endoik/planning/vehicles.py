@@ -70,9 +70,11 @@ class Vehicle(abc.ABC):
     and the trailers' headings) plans this vehicle; else the local planner does, which
     needs ``T``."""
 
-    local_fallback: ClassVar[bool] = False
-    """Whether a scene with ``T`` whose front-end plan fails is given to the local planner
-    too (the front end gets ``front_end.fallback_share`` of the time limit)."""
+    local_first: ClassVar[bool] = False
+    """Whether a scene with ``T`` goes to the local planner first (one smooth motion on that
+    very horizon), and to the front end only when that plan fails: for a vehicle whose
+    search ends near the goal only (the trailers' headings) and leaves the refinement a
+    correction to make at the end."""
 
     @property
     def name(self) -> str:
@@ -230,7 +232,7 @@ class CarTrailer(_Steered):
     the car's rear axle (``hitch_lengths``, axle to axle)."""
 
     kind: ClassVar[str] = "car-trailer"
-    local_fallback: ClassVar[bool] = True  # its search ends the trailers near the goal only
+    local_first: ClassVar[bool] = True  # its search ends the trailers near the goal only
 
     @property
     def derived_names(self) -> tuple[str, ...]:
@@ -290,7 +292,7 @@ class SystemVehicle(Vehicle):
     pose: tuple = ("x", "y", "theta")
     source: dict | None = None
     steering_state: ClassVar[int | None] = None
-    local_fallback: ClassVar[bool] = True
+    local_first: ClassVar[bool] = True
 
     def __post_init__(self):
         names = tuple(self.system.state_names)
