@@ -187,14 +187,16 @@ class BodyChain:
 
     def within(self, poses) -> np.ndarray:
         """``(N,)`` booleans: every derived quantity within its (shared) bound."""
-        q = self.states(poses)
+        return self._within(self.states(poses))
+
+    def _within(self, q) -> np.ndarray:
         der = np.asarray(self.vehicle.derived(q)).reshape(len(q), -1)
         return np.all((der >= self.limits[:, 0]) & (der <= self.limits[:, 1]), axis=1)
 
     def free(self, poses) -> np.ndarray:
         """``(N,)`` booleans: within the derived bounds and every body clear."""
         q = self.states(poses)
-        ok = self.within(poses)
+        ok = self._within(q)
         if not ok.any():
             return ok
         body_poses = np.asarray(self.vehicle.poses(q[ok].T))  # (bodies, 3, M)

@@ -1,9 +1,11 @@
 """The local planner: a Fourier basis on a fixed horizon from a forward-and-back guess.
 
 This was endoik's planner before the global front end
-(:mod:`~endoik.planning.planner`); it is kept for the vehicles the front
-end does not search (the car with a trailer) and as ``method="local"``.  It
-needs a horizon ``T``.  :func:`plan_local` returns a :class:`LocalPlan`.
+(:mod:`~endoik.planning.planner`); it plans the vehicles the front end does
+not search (a user's system that does not drive every arc), goes first for a
+vehicle with :attr:`~endoik.planning.vehicles.Vehicle.local_first` on a scene
+with ``T`` (the car with trailers), and serves ``method="local"``.  It needs a
+horizon ``T``.  :func:`plan_local` returns a :class:`LocalPlan`.
 """
 
 from __future__ import annotations

@@ -28,11 +28,11 @@ When a candidate fails, the next one
 (:attr:`~endoik.planning.settings.FrontEndSettings.candidates`) comes from the front end with
 other clearance and steering; the settings and the result are
 :mod:`~endoik.planning.plans`.  A vehicle the front end does not search
-(:attr:`~endoik.planning.vehicles.Vehicle.searchable`: a user's own system, for now;
-the car with trailers is searched with its trailers' headings, and on a scene with ``T``
-goes to the local planner first, :attr:`~endoik.planning.vehicles.Vehicle.local_first`)
-is planned by the local planner
-(:mod:`~endoik.planning.local`), which needs ``T``.
+(:attr:`~endoik.planning.vehicles.Vehicle.searchable`: a user's own system that does not
+drive every arc) is planned by the local planner (:mod:`~endoik.planning.local`), which
+needs ``T``; so is, first, a vehicle with
+:attr:`~endoik.planning.vehicles.Vehicle.local_first` (the car with trailers) on a scene
+with ``T``, the front end following when that plan fails.
 """
 
 from __future__ import annotations

@@ -253,14 +253,6 @@ def _arc_states(state, direction, curvature, s, collider, hmax: float) -> np.nda
     return np.concatenate([xyth, extra[:, 1:]], axis=-1)
 
 
-def arcs(pose, direction, curvature, length: float, samples: int) -> np.ndarray:
-    """Poses ``(k, samples, 3)`` along arcs of constant curvature from ``pose``, ``samples``
-    at equal spacing up to ``length`` (``direction`` and ``curvature`` of shape (k,))."""
-    d = np.atleast_1d(np.asarray(direction, dtype=float))
-    s = np.full((len(d), 1), float(length)) * (np.arange(1, samples + 1) / samples)[None, :]
-    return _arc_points(np.asarray(pose, dtype=float), d, np.atleast_1d(curvature), s)
-
-
 class _ReedsShepp:
     """OMPL's Reeds–Shepp curves of one turning radius, sampled."""
 

@@ -120,10 +120,11 @@ def _reference(path, segs, lengths, basis, t, vehicle, start) -> np.ndarray:
         s = lengths[j] * 0.5 * (1.0 - np.cos(math.pi * tau))
         for c, col in enumerate(vehicle.pose_states):  # (x, y, θ) and the trailers' headings
             ref[inside, col] = np.interp(s, s_nodes, P[:, c])
-        steering = vehicle.steering_of(0.0)
-        if steering is not None and len(kappa):
+        if len(kappa):
             mids = 0.5 * (s_nodes[:-1] + s_nodes[1:])
-            ref[inside, vehicle.steering_state] = vehicle.steering_of(np.interp(s, mids, kappa))
+            steering = vehicle.steering_of(np.interp(s, mids, kappa))
+            if steering is not None:  # a vehicle that steers: its angle along the arcs
+                ref[inside, vehicle.steering_state] = steering
     return ref
 
 
@@ -135,10 +136,7 @@ def _fit_inputs(vehicle, basis, t, ref, ridge: float = 1e-9) -> np.ndarray:
     rates = np.gradient(ref, t, axis=0)
     G = np.asarray(jax.vmap(vehicle.system.vector_fields)(ref), dtype=float)  # (N, n, m)
     u = np.einsum("nij,nj->ni", np.linalg.pinv(G), rates)  # (N, m)
-    P = basis.matrix(t).reshape(-1, basis.size)  # (N m, p)
-    A = P.T @ P
-    A += ridge * np.trace(A) / basis.size * np.eye(basis.size)
-    return np.linalg.solve(A, P.T @ u.ravel())
+    return _ridge_fit(basis.matrix(t).reshape(-1, basis.size), u.ravel(), ridge)
 
 
 def _fit_integral(basis, t, target, ridge: float = 1e-6) -> np.ndarray:
@@ -148,7 +146,11 @@ def _fit_integral(basis, t, target, ridge: float = 1e-6) -> np.ndarray:
     integral = np.concatenate(
         [np.zeros((1, P.shape[1])), np.cumsum(0.5 * h * (P[1:] + P[:-1]), axis=0)]
     )
-    A = integral.T @ integral + ridge * np.trace(integral.T @ integral) / integral.shape[
-        1
-    ] * np.eye(integral.shape[1])
-    return np.linalg.solve(A, integral.T @ target)
+    return _ridge_fit(integral, target, ridge)
+
+
+def _ridge_fit(X, y, ridge: float) -> np.ndarray:
+    """``argmin ‖X c − y‖² + ρ ‖c‖²`` with ``ρ = ridge · tr(XᵀX)/p`` (scale-free damping)."""
+    A = X.T @ X
+    A += ridge * np.trace(A) / A.shape[0] * np.eye(A.shape[0])
+    return np.linalg.solve(A, X.T @ y)

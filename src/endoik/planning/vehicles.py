@@ -172,7 +172,7 @@ class Vehicle(abc.ABC):
     def pose_rates(self, heading, extra):
         """Rates of the :attr:`pose_states` after the first three per metre of the first
         body's signed travel, given its ``heading`` (``(...)``) and their values ``extra``
-        (``(..., E)``); NumPy.  None for a single body."""
+        (``(..., E)``); NumPy.  Zero columns for a single body."""
         return np.zeros_like(extra)
 
 
