@@ -182,3 +182,33 @@ def test_the_planner_says_no_path_only_with_a_proof():
     shut = street + [{"type": "box", "center": [6.0, 0.0], "size": [0.5, 2.0]}]
     result = ek.plan(scene_from_dict(base | {"obstacles": shut}))
     assert result.status == Status.NO_PATH and result.wall_seconds < 5.0
+
+
+def test_the_proof_comes_before_any_planner():
+    """A walled-in goal is ``no_path`` whichever planner the scene would go to: the local
+    planner (asked for, or first for a car with a trailer on a scene with ``T``) is never
+    run on it."""
+    ring = [
+        {"type": "box", "center": [20.0, 5.0], "size": [10.05, 0.05]},
+        {"type": "box", "center": [20.0, -5.0], "size": [10.05, 0.05]},
+        {"type": "box", "center": [25.0, 0.0], "size": [0.05, 10.05]},
+        {"type": "box", "center": [15.0, 0.0], "size": [0.05, 10.05]},
+    ]
+    car = {
+        "system": "car",
+        "start": [0.0, 0.0, 0.0, 0.0],
+        "goal": [20.0, 0.0, 0.0, 0.0],
+        "T": 10.0,
+        "obstacles": ring,
+    }
+    local = ek.plan(scene_from_dict(car), ek.PlannerSettings(method="local"))
+    assert local.status == Status.NO_PATH and local.iterations == 0
+    trailer = car | {
+        "system": "car-trailer",
+        "start": [0.0, 0.0, 0.0, 0.0, 0.0],
+        "goal": [20.0, 0.0, 0.0, 0.0, 0.0],
+    }
+    scene = scene_from_dict(trailer)
+    assert scene.vehicle.local_first and scene.T is not None
+    result = ek.plan(scene)
+    assert result.status == Status.NO_PATH and result.iterations == 0

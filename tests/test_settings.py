@@ -111,5 +111,11 @@ def test_a_scene_table_and_the_command_line_set_the_planner(tmp_path, capsys):
     assert code == 0 and report["front_end"]["resolution"] == 0.25
     code, out, err = run(["plan", str(path), "--set", "search.resolution=0.3", "--json"], capsys)
     assert code == 0 and json.loads(out)["front_end"]["resolution"] == 0.3  # over the table
+    local = tmp_path / "local.toml"  # a table that asks for the local planner
+    local.write_text(text + '\n[planner]\nmethod = "local"\n')
+    code, out, err = run(["plan", str(local), "--json"], capsys)
+    assert json.loads(out)["method"] == "local"
+    code, out, err = run(["plan", str(local), "--inverse", "stacked", "--json"], capsys)
+    assert json.loads(out)["method"] == "stacked"  # an option given goes over the table
     code, out, err = run(["plan", str(path), "--set", "seed.speed=2"], capsys)
     assert code == 2 and err.count("\n") == 1 and "--set seed.speed" in err

@@ -8,6 +8,8 @@ one-line reason on stderr: ``infeasible`` names the worst constraint,
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import typer
 
 _INVERSE_HELP = (
@@ -41,9 +43,13 @@ def plan_command(
     plot: str | None = typer.Option(None, "--plot", help="Write a picture to FILE."),
     animate: str | None = typer.Option(None, "--animate", help="Write a GIF to FILE.gif."),
     inverse: str | None = typer.Option(None, "--inverse", help=_INVERSE_HELP),
-    max_iter: int = typer.Option(300, "--max-iter", help="Iteration limit per stage."),
-    time_limit: float = typer.Option(
-        60.0, "--time-limit", help="Seconds for the whole plan (search, refinement, checks)."
+    max_iter: int | None = typer.Option(
+        None, "--max-iter", help="Iteration limit per stage (default 300; over [planner])."
+    ),
+    time_limit: float | None = typer.Option(
+        None,
+        "--time-limit",
+        help="Seconds for the whole plan: search, refinement, checks (default 60; over [planner]).",
     ),
     set_: list[str] = _SET,
 ):
@@ -55,11 +61,15 @@ def plan_command(
     plot_path = None if plot is None else check_output_path(plot, "--plot")
     gif_path = None if animate is None else check_output_path(animate, "--animate", (".gif",))
     method = _method(inverse)
-    _check_max_iter(max_iter)
-    _check_time_limit(time_limit)
+    if max_iter is not None:
+        _check_max_iter(max_iter)
+    if time_limit is not None:
+        _check_time_limit(time_limit)
     loaded = load_scene(scene)
-    settings = PlannerSettings(time_limit=time_limit, method=method or "stacked", max_iter=max_iter)
-    settings = settings.with_overrides(dict(loaded.planner), "planner")
+    # the scene's [planner] table, then the options given, then --set: the later wins
+    settings = PlannerSettings().with_overrides(dict(loaded.planner), "planner")
+    given = dict(time_limit=time_limit, method=method, max_iter=max_iter)
+    settings = replace(settings, **{k: v for k, v in given.items() if v is not None})
     settings = settings.with_overrides(_settings_given(set_ or []), "--set")
     result = _with_progress(lambda: plan(loaded, settings), loaded.name, json_out)
     report = result.to_dict()

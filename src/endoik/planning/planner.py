@@ -94,13 +94,16 @@ def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) ->
         raise InputError("settings", "a PlannerSettings", type(settings).__name__)
     compile0 = _CompileClock.install()
     t0 = time.perf_counter()
-    if settings.method == "local" or not scene.vehicle.searchable:
+    proof = prove_no_path(scene.start, scene.goal, scene.vehicle.bodies[0], scene.obstacles)
+    if proof is not None:  # a claim about the world, whichever planner would have run
+        result = _proven(scene, settings, proof)
+    elif settings.method == "local" or not scene.vehicle.searchable:
         result = _plan_local(scene, settings)
     elif scene.vehicle.local_first and scene.T is not None:
         result = _plan_local(scene, settings)
         if not result.success:
             searched = _plan_global(scene, settings, t0 + settings.time_limit)
-            result = searched if searched.success or searched.status == Status.NO_PATH else result
+            result = searched if searched.success else result
     else:
         result = _plan_global(scene, settings, t0 + settings.time_limit)
     result = replace(
@@ -125,9 +128,6 @@ def _plan_local(scene, settings) -> Plan:
 
 def _plan_global(scene, settings: PlannerSettings, deadline: float) -> Plan:
     """The front-end candidates in turn, each path refined, until one plan passes."""
-    proof = prove_no_path(scene.start, scene.goal, scene.vehicle.bodies[0], scene.obstacles)
-    if proof is not None:
-        return _proven(scene, settings, proof)
     base, curvature = search_settings(scene, settings)
     box = search_box(scene, search_pad(scene, curvature))
     total, last, found, info, failed = 0, None, None, {}, []
