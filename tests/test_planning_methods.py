@@ -107,6 +107,28 @@ def assert_within_bounds(names, signals, bounds, slack=1e-6):
 # -- the Levenberg–Marquardt loop on fits with a known minimiser --------------------------------
 
 
+@pytest.mark.parametrize("rows", [3, 40])
+def test_the_damped_step_is_the_core_damped_inverse_for_wide_and_tall_jacobians(rows):
+    """``−(JᵀJ + μM)⁻¹Jᵀe = −M⁻¹Jᵀ(JM⁻¹Jᵀ + μI)⁻¹e`` (push-through), on a Legendre basis whose
+    Gram matrix is not the identity; the right-hand side is formed here with NumPy."""
+    from endoik.planning.methods import damped_step
+
+    basis = ek.LegendreBasis((3, 3), 2.0)
+    system = ek.ControlSystem.from_functions(
+        lambda q: jnp.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]) + 0.0 * q[0], n_states=3
+    )
+    problem = ek.Problem.create(system, np.zeros(3), np.ones(3), basis=basis)
+    rng = np.random.default_rng(rows)
+    p = basis.size
+    J, e, mu = rng.normal(size=(rows, p)), rng.normal(size=rows), 0.37
+    M = np.asarray(basis.gram())
+    assert not np.allclose(M, np.eye(p))  # the metric matters
+    Minv = np.linalg.inv(M)
+    expected = -Minv @ J.T @ np.linalg.solve(J @ Minv @ J.T + mu * np.eye(rows), e)
+    got = damped_step(problem, jnp.zeros(p), jnp.asarray(J), jnp.asarray(e), mu, jnp.asarray(M))
+    np.testing.assert_allclose(np.asarray(got), expected, rtol=1e-10, atol=1e-12)
+
+
 def test_levenberg_marquardt_finds_the_closed_form_minimiser_of_a_linear_fit():
     """``q' = (u1, u2, 0)`` with Fourier controls: the states on the grid are linear in λ,
     ``q_i(t) = q0_i + λ_i0 t + λ_i1 (1 − cos ωt)/ω + λ_i2 sin(ωt)/ω``, so following a

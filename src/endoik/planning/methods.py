@@ -5,12 +5,19 @@ L² metric ``M`` of the basis (eq. 2).  ``J`` is the Jacobian of the residual
 by forward-mode autodiff through the integrator (one pass per coefficient).
 
 * ``"penalty"`` — Janiak & Tchoń's: the extended error
-  ``K̃(λ) − (y_d, 0)`` (:meth:`Constraints.extended_error`) with the damped
-  right inverse ``M⁻¹J̃ᵀ(J̃M⁻¹J̃ᵀ + μI)⁻¹`` of the extended Jacobian (their
-  regularisation), ``μ`` adapted as in Levenberg–Marquardt.
+  ``K̃(λ) − (y_d, 0)`` (:meth:`Constraints.extended_error`).
 * ``"stacked"`` — the same penalty with one residual row per violation
-  (:meth:`Constraints.stacked_error`), Levenberg–Marquardt steps
-  ``−(JᵀJ + μM)⁻¹Jᵀe``.
+  (:meth:`Constraints.stacked_error`).
+
+Both step along ``−J#_μ e`` with the core's damped inverse
+``J#_μ = M⁻¹Jᵀ(JM⁻¹Jᵀ + μI)⁻¹``
+(:class:`~endoik.inverses.right.DampedPseudoinverse` with ``δ = √μ``, Janiak & Tchoń's
+regularisation), ``μ`` adapted as in Levenberg–Marquardt.  The stacked Jacobian is tall
+(one row per violation at every grid point: more rows than coefficients), so it has no
+right inverse and the core's ``rows × rows`` solve would cost more than the step; there
+the same matrix is formed as ``(JᵀJ + μM)⁻¹Jᵀ`` (the push-through identity), a
+``p × p`` solve.  ``μ`` is state carried from one iteration to the next and changes the
+direction, not only its length, which is why it is not a core step rule.
 
 A step is taken only if it lowers ``‖e‖²``; otherwise ``μ`` grows and the
 step is tried again.  The loop is one ``lax.while_loop`` under ``jit``.  It
@@ -28,6 +35,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..inverses.right import DampedPseudoinverse
 from ..solving.status import Status
 
 METHODS = ("stacked", "penalty")
@@ -125,7 +133,7 @@ def _run(problem, constraints, lam0, method, tol, max_iter, weight, relax, ref, 
     r = problem.system.n_outputs
 
     def body(c):
-        return _advance(residual, M, r, method, tol, max_iter, ftol, c)
+        return _advance(residual, problem, M, r, tol, max_iter, ftol, c)
 
     if lam0.ndim == 1:
         c = jax.lax.while_loop(lambda c: c.code == RUNNING, body, _start(residual, r, tol, lam0))
@@ -175,19 +183,18 @@ def _start(residual, r, tol, lam0) -> _Carry:
     return _Carry(lam0, cost, goal, viol, jnp.asarray(MU_START), jnp.asarray(0), code)
 
 
-def _step(method, e, J, mu, M):
-    """The damped step: ``−(JᵀJ + μM)⁻¹Jᵀe`` (stacked) or ``−M⁻¹Jᵀ(JM⁻¹Jᵀ + μI)⁻¹e`` (penalty)."""
-    if method == "stacked":
-        return -jnp.linalg.solve(J.T @ J + mu * M, J.T @ e)
-    Minv = jnp.linalg.inv(M)
-    W = J @ Minv @ J.T
-    return -Minv @ J.T @ jnp.linalg.solve(W + mu * jnp.eye(W.shape[0]), e)
+def damped_step(problem, lam, J, e, mu, M):
+    """``−J#_μ e``: the core's damped inverse with ``δ = √μ`` for a wide ``J``, its
+    ``p × p`` form ``−(JᵀJ + μM)⁻¹Jᵀe`` for a tall one (the same matrix)."""
+    if J.shape[0] <= J.shape[1]:
+        return -DampedPseudoinverse(jnp.sqrt(mu))(problem, lam, J).matrix @ e
+    return -jnp.linalg.solve(J.T @ J + mu * M, J.T @ e)
 
 
-def _advance(residual, M, r, method, tol, max_iter, ftol, c: _Carry) -> _Carry:
+def _advance(residual, problem, M, r, tol, max_iter, ftol, c: _Carry) -> _Carry:
     """One Levenberg–Marquardt iteration: the step is kept only if it lowers ``‖e‖²``."""
     J, e = jax.jacfwd(lambda x: (residual(x),) * 2, has_aux=True)(c.lam)
-    lam_new = c.lam + _step(method, e, J, c.mu, M)
+    lam_new = c.lam + damped_step(problem, c.lam, J, e, c.mu, M)
     cost, goal, viol = _measure(residual, r, lam_new)
     better = jnp.isfinite(cost) & (cost < c.cost) & jnp.all(jnp.isfinite(lam_new))
     flat = better & (c.cost - cost < ftol * c.cost)  # a fit's minimum (ftol > 0)
