@@ -5,7 +5,7 @@
 
 With ``--full`` (``make bench-atlas-full``) it runs the whole 4096 × 4096 atlas
 of the exact map instead, as a user would: ``endoik atlas --integrator exact
---resolution 4096 --chunk 65536 --no-pictures`` in a fresh process, ``--full-runs``
+--resolution 4096 --no-pictures`` in a fresh process, ``--full-runs``
 times, each into a fresh store; it writes the wall times and the sweep's own
 summary (start-up, steady rate) to ``--out``, which the documentation renders.
 
@@ -74,8 +74,9 @@ def _task_cpu(spec, workers: int) -> float:
         return sum(f.result() for f in futures)
 
 
-FULL = ("--resolution", "4096", "--integrator", "exact", "--chunk", "65536", "--no-pictures")
-"""The command line of the full atlas (after ``endoik atlas --out STORE``)."""
+FULL = ("--resolution", "4096", "--integrator", "exact", "--no-pictures")
+"""The command line of the full atlas (after ``endoik atlas --out STORE``): the default
+task size."""
 
 
 def full_atlas(runs: int, out: Path) -> None:
@@ -125,6 +126,7 @@ SUMMARY_KEYS = (
     "startup_seconds",
     "steady_seconds",
     "points_per_second",
+    "chunks_total",
 )
 
 

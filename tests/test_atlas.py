@@ -520,3 +520,31 @@ def test_spec_round_trips_through_json():
     legendre = [s for s in spec.settings if s.basis == "legendre:2,4"][0]
     assert legendre.lam0[0] == spec.settings[0].lam0[0]
     assert len(legendre.lam0) == basis_from_spec("legendre:2,4").size
+
+
+@pytest.mark.parametrize(
+    ("resolution", "workers", "tile_rows"),
+    [(4096, 2, 16), (4096, 256, 4), (129, 2, 16), (9, 1, 2), (9, 64, 1)],
+)
+def test_the_default_chunk_is_whole_rows_for_a_few_tasks_a_worker(resolution, workers, tile_rows):
+    """About four tasks a worker, at most 65,536 points (16 rows of 4096²), whole rows, one
+    row at least."""
+    spec = make_spec(resolution=resolution, workers=workers)
+    assert spec.tile_shape == (tile_rows, resolution)
+
+
+def test_a_resumed_store_keeps_its_own_chunk_when_none_is_given(tmp_path, capsys):
+    """The default chunk follows the workers, so a store resumed by another worker count
+    would change its tiles: the command reads the stored chunk instead."""
+    from endoik.cli import main
+
+    store = tmp_path / "a.zarr"
+    base = ["atlas", "--out", str(store), "--resolution", "9", "--no-pictures", "--json"]
+    for workers in ("1", "2"):
+        try:
+            main([*base, "--no-progress", "--workers", workers])
+        except SystemExit as exc:
+            assert exc.code in (0, None)
+        summary = json.loads(capsys.readouterr().out)
+    assert summary["chunks_computed"] == 0 and summary["chunks_reused"] == read_spec(store).n_tasks
+    assert read_spec(store).tile_shape == (2, 9)  # 81 points / (4 tasks × 1 worker): 2 rows

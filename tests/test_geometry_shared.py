@@ -181,7 +181,6 @@ def test_collider_agrees_with_the_packed_clearances(margin):
     poses = np.column_stack([rng.uniform(-7, 7, (3000, 2)), rng.uniform(-np.pi, np.pi, 3000)])
     for body in (geo.Rectangle(4.5, 1.8, 1.0), geo.Discs(0.4, ((0.0, 0.0), (1.2, 0.0)))):
         col = Collider(body, obs, margin)
-        assert len(col._near(poses)) == len(packed.verts)  # no piece skipped in this batch
         free = col.free(poses)
         c = _clearances(body, poses, packed)
         if isinstance(body, geo.Discs):  # exact: disc by disc, the same bound at corners

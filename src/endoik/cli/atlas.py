@@ -62,7 +62,10 @@ def atlas_command(
         DEFAULTS["extent"], "--extent", help="L: the grid covers centre ± L on both axes."
     ),
     chunk: int = typer.Option(
-        DEFAULTS["chunk"], "--chunk", help="K: grid points per task (whole rows if K ≥ N)."
+        DEFAULTS["chunk"],
+        "--chunk",
+        help="K: grid points per task (whole rows if K ≥ N; default: a store's own, else "
+        "whole rows for about 4 tasks a worker, at most 65536 points).",
     ),
     scheduler: str = typer.Option(
         None, "--scheduler", help="Address of a running Dask scheduler (tcp://host:8786)."
@@ -120,11 +123,13 @@ def atlas_command(
 
     settings = _sweep_settings(inverse, gamma, eps, lam0, basis, step)
     axis_names = _axis_names(axes)
+    out = Path(out)
     spec = make_spec(
         system=system,
         resolution=resolution,
         extent=extent,
-        chunk=chunk,
+        chunk=_stored_chunk(out) if chunk is None else chunk,
+        workers=workers,
         axes=axis_names,
         center=parse_vector(center, "--center"),
         target=parse_vector(target, "--target"),
@@ -134,7 +139,6 @@ def atlas_command(
         integrator=integrator,
         **settings,
     )
-    out = Path(out)
     run = _run(spec, out, scheduler, workers, progress)
     summary = summarize(out)
     files = []
@@ -145,6 +149,19 @@ def atlas_command(
         print_json(result)
     else:
         _print_summary(result)
+
+
+def _stored_chunk(out: Path) -> int | None:
+    """The task size of the store at ``out`` if it is one (a resumed run keeps its tiles)."""
+    from ..apps.atlas.store import read_spec
+    from ..common.errors import InputError
+
+    if not out.exists():
+        return None
+    try:
+        return read_spec(out).chunk
+    except InputError:  # not a store: AtlasStore.open says so, naming --out
+        return None
 
 
 def _sweep_settings(inverse, gamma, eps, lam0, basis, step) -> dict:

@@ -541,20 +541,84 @@ def _clearance_column(bodies, obs: Obstacle) -> np.ndarray:
     return d
 
 
-def sample_clearances(vehicle: Vehicle, q, obstacles):
+def sample_clearances(vehicle: Vehicle, q, obstacles, reach: float = 1.0):
     """``(clearance (samples,), obstacle index (samples,))``: each sample's smallest signed
     clearance over bodies and obstacles (shapely distances, vectorised; penetration depths
-    by separating axes where a body overlaps a polygon)."""
+    by separating axes where a body overlaps a polygon).
+
+    A broad phase picks the pairs: an ``STRtree`` of the obstacles' bounding boxes gives
+    each sample the obstacles whose box meets the body's box widened by ``reach`` (all
+    those within ``reach`` of it, and some a little farther), and only those are
+    measured.  A box holds its obstacle, so an obstacle left out is more than
+    ``reach`` away; a sample whose nearest candidate is farther than ``reach`` (or that has
+    none) is measured again with ``reach`` doubled.  The result is the same as measuring
+    every pair, whatever ``reach`` is: it only sets the cost.  Half-planes are measured at
+    every sample.
+    """
     n = len(q)
     best = np.full(n, np.inf)
     which = np.zeros(n, dtype=int)
+    planes = [j for j, o in enumerate(obstacles) if o.kind == "halfplane"]
+    others = np.array([j for j, o in enumerate(obstacles) if o.kind != "halfplane"], dtype=int)
+    tree = shapely.STRtree([_envelope(obstacles[j]) for j in others]) if len(others) else None
     for k in range(len(vehicle.bodies)):
         bodies = _body_column(vehicle, q, k)
-        for j, obs in enumerate(obstacles):
-            c = _clearance_column(bodies, obs)
-            better = c < best
-            best[better], which[better] = c[better], j
+        for j in planes:
+            _keep_smaller(best, which, np.arange(n), _clearance_column(bodies, obstacles[j]), j)
+        if tree is None:
+            continue
+        lo, hi = _body_boxes(bodies)
+        todo, r = np.arange(n), float(reach)
+        while todo.size:
+            col = np.full(n, np.inf)
+            got = np.zeros(n, dtype=int)
+            a, b = lo[todo] - r, hi[todo] + r  # the boxes widened by r: every box within r
+            sample, piece = tree.query(shapely.box(a[:, 0], a[:, 1], b[:, 0], b[:, 1]))
+            sample = todo[sample]
+            order = np.argsort(piece, kind="stable")
+            sample, piece = sample[order], piece[order]
+            cuts = np.flatnonzero(np.diff(piece)) + 1
+            for idx, pc in zip(np.split(sample, cuts), np.split(piece, cuts), strict=True):
+                if idx.size:
+                    j = int(others[pc[0]])
+                    _keep_smaller(
+                        col, got, idx, _clearance_column(_rows(bodies, idx), obstacles[j]), j
+                    )
+            _keep_smaller(best, which, todo, col[todo], got[todo])
+            settled = col[todo] <= r
+            if r > 1e12 or settled.all():
+                break
+            todo, r = todo[~settled], 2.0 * r
     return best, which
+
+
+def _keep_smaller(best, which, idx, values, j) -> None:
+    """``best[idx] = min(best[idx], values)``, with ``which`` set to ``j`` where it fell."""
+    better = values < best[idx]
+    best[idx[better]] = values[better]
+    which[idx[better]] = j if np.ndim(j) == 0 else np.asarray(j)[better]
+
+
+def _rows(bodies, idx):
+    """The samples ``idx`` of a body column."""
+    kind, pts, extra = bodies
+    return (kind, pts[idx], extra[idx] if kind == "rect" else extra)
+
+
+def _body_boxes(bodies):
+    """Each sample's body as its bounding box ``(lo (N, 2), hi (N, 2))``."""
+    kind, pts, extra = bodies
+    pad = 0.0 if kind == "rect" else extra
+    return pts.min(1) - pad, pts.max(1) + pad
+
+
+def _envelope(obs: Obstacle):
+    """An obstacle's bounding box (it holds the obstacle)."""
+    if obs.kind == "circle":
+        (x, y), r = obs.center, obs.radius
+        return shapely.box(x - r, y - r, x + r, y + r)
+    lo, hi = obs.points.min(0), obs.points.max(0)
+    return shapely.box(lo[0], lo[1], hi[0], hi[1])
 
 
 # ---------------------------------------------------------------- between the samples

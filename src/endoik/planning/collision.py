@@ -52,6 +52,16 @@ class Collider:
         self.reach = reach + self.margin
         proj = np.einsum("mvk,mek->mev", verts, normals)
         self.piece_lo, self.piece_hi = proj.min(-1), proj.max(-1)
+        # sin(α/2) of each piece's sharpest corner α: the edge-line test of points_free is at
+        # least this fraction of the distance (1/√2 for a box)
+        turn = np.einsum("mvk,mvk->mv", normals, np.roll(normals, 1, axis=1))
+        self.corner_sine = np.sqrt(np.clip(0.5 * (1.0 + turn), 0.0, 1.0)).min(1, initial=1.0)
+        self.tree = _box_tree(self.piece_box)
+        self.circle_box = np.concatenate(
+            [self.circles[:, :2] - self.circles[:, 2:], self.circles[:, :2] + self.circles[:, 2:]],
+            axis=1,
+        )
+        self.circle_tree = _box_tree(self.circle_box)
 
     def free(self, poses) -> np.ndarray:
         """``(N,)`` booleans: the body at each pose ``(N, 3)`` keeps the margin from everything."""
@@ -59,13 +69,6 @@ class Collider:
         if isinstance(self.body, Rectangle):
             return self._rect_free(poses)
         return self._discs_free(poses)
-
-    def _near(self, poses):
-        """Indices of the pieces whose box meets the poses' box widened by the body's reach."""
-        lo = poses[:, :2].min(0) - self.reach
-        hi = poses[:, :2].max(0) + self.reach
-        B = self.piece_box
-        return np.flatnonzero(np.all(B[:, :2] <= hi, axis=1) & np.all(B[:, 2:] >= lo, axis=1))
 
     def _rect_free(self, poses):
         b, m = self.body, self.margin
@@ -80,30 +83,33 @@ class Collider:
             + np.array([-1, -1, 1, 1])[None, :, None] * hw * n[:, None, :]
         )  # (N, 4, 2)
         ok = np.ones(len(poses), dtype=bool)
-        near = self._near(poses) if len(self.verts) else ()
-        if len(near):
-            verts, normals = self.verts[near], self.normals[near]
-            plo, phi = self.piece_lo[near], self.piece_hi[near]
-            N, (M, V, _) = len(poses), verts.shape
+        lo, hi = corners.min(1), corners.max(1)  # the inflated rectangle's boxes
+        if self.tree is not None:
+            # the pairs whose boxes meet: disjoint boxes are disjoint shapes, whose gap the
+            # separating axes (all edge normals of both) find positive anyway
+            k, j = _pairs(self.tree, lo, hi)
+            verts, normals = self.verts[j], self.normals[j]
+            axes = np.stack([u[k], n[k]], axis=1)  # (P, 2, 2)
             # along the rectangle's axes (u, n) its extent is its centre's projection ± half
-            axes = np.stack([u, n], axis=1)  # (N, 2, 2)
-            pv = (verts.reshape(-1, 2) @ axes.reshape(-1, 2).T).reshape(M, V, N, 2)
-            pc = np.einsum("nk,nak->na", center, axes)[:, None, :]  # (N, 1, 2)
+            pv = np.einsum("pvk,pak->pva", verts, axes)
+            pc = np.einsum("pk,pak->pa", center[k], axes)
             half = np.array([hl, hw])
-            lo_v, hi_v = pv.min(1).transpose(1, 0, 2), pv.max(1).transpose(1, 0, 2)
-            gap = separating_gap(pc - half, pc + half, lo_v, hi_v)  # (N, M)
+            gap = separating_gap(pc - half, pc + half, pv.min(1), pv.max(1))
             # along the pieces' normals, whose extents the pieces keep
-            pr = (corners.reshape(-1, 2) @ normals.reshape(-1, 2).T).reshape(N, 4, M, V)
-            gap = np.maximum(gap, separating_gap(pr.min(1), pr.max(1), plo, phi))
-            ok &= np.all(gap > 0.0, axis=1)
+            pr = np.einsum("pck,pvk->pcv", corners[k], normals)
+            gap = np.maximum(
+                gap, separating_gap(pr.min(1), pr.max(1), self.piece_lo[j], self.piece_hi[j])
+            )
+            ok[k[gap <= 0.0]] = False
         if len(self.planes):
             d = np.einsum("nck,pk->ncp", corners, self.planes[:, :2]) - self.planes[:, 2]
             ok &= np.all(d.min(1) >= 0.0, axis=1)
-        if len(self.circles):
-            rel = self.circles[None, :, :2] - center[:, None, :]
-            local = np.stack([np.einsum("nmk,nk->nm", rel, u), np.einsum("nmk,nk->nm", rel, n)], -1)
+        if self.circle_tree is not None:
+            k, j = _pairs(self.circle_tree, lo, hi)  # a disc off the box is clear of it
+            rel = self.circles[j, :2] - center[k]
+            local = np.stack([np.sum(rel * u[k], -1), np.sum(rel * n[k], -1)], -1)
             out = rect_sdf(local, np.array([hl - m, hw - m]), np)
-            ok &= np.all(out >= self.circles[:, 2] + m, axis=1)
+            ok[k[out < self.circles[j, 2] + m]] = False
         return ok
 
     def _discs_free(self, poses):
@@ -123,17 +129,43 @@ class Collider:
     def points_free(self, pts, radius: float) -> np.ndarray:
         """Points ``(N, 2)`` whose disc of ``radius`` keeps clear of every obstacle (a lower
         bound of the distance to a polygon near its corners: conservative)."""
+        import shapely
+
         pts = np.asarray(pts, dtype=float).reshape(-1, 2)
         ok = np.ones(len(pts), dtype=bool)
-        if len(self.verts):
-            sd = np.einsum("nk,mvk->nmv", pts, self.normals) - self.offsets
-            ok &= np.all(sd.max(-1) >= radius, axis=1)
+        if self.tree is not None:
+            # a point farther than radius / sin(α/2) from a piece's box passes its edge-line
+            # test (see corner_sine): only the pieces whose box so widened holds it are tested
+            reach = (radius / self.corner_sine)[:, None] * (1.0 + 1e-9) + 1e-12
+            box = self.piece_box + np.concatenate([-reach, -reach, reach, reach], axis=1)
+            k, j = _box_tree(box).query(shapely.points(pts))
+            sd = np.einsum("pk,pvk->pv", pts[k], self.normals[j]) - self.offsets[j]
+            ok[k[sd.max(-1) < radius]] = False
         if len(self.planes):
             ok &= np.all(pts @ self.planes[:, :2].T - self.planes[:, 2] >= radius, axis=1)
-        if len(self.circles):
-            d = np.linalg.norm(pts[:, None] - self.circles[None, :, :2], axis=-1)
-            ok &= np.all(d >= self.circles[:, 2] + radius, axis=1)
+        if self.circle_tree is not None:
+            k, j = _pairs(self.circle_tree, pts - radius, pts + radius)
+            d = np.linalg.norm(pts[k] - self.circles[j, :2], axis=-1)
+            ok[k[d < self.circles[j, 2] + radius]] = False
         return ok
+
+
+def _box_tree(boxes):
+    """A shapely ``STRtree`` of boxes ``(M, 4)`` (``xmin, ymin, xmax, ymax``), or ``None``."""
+    import shapely
+
+    if not len(boxes):
+        return None
+    return shapely.STRtree(shapely.box(boxes[:, 0], boxes[:, 1], boxes[:, 2], boxes[:, 3]))
+
+
+def _pairs(tree, lo, hi):
+    """``(query index, tree index)`` of the boxes ``[lo, hi]`` ``(N, 2)`` that meet the
+    tree's (the broad phase: cost that follows the pairs, not the scene)."""
+    import shapely
+
+    k, j = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+    return k, j
 
 
 def _body_points(body) -> np.ndarray:

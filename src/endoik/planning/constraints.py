@@ -46,7 +46,8 @@ from .geometry import PackedObstacles, packed_clearances
 
 
 @functools.lru_cache(maxsize=64)
-def _packed(obstacles: tuple) -> PackedObstacles:
+def packed_of(obstacles: tuple) -> PackedObstacles:
+    """The packing of a tuple of obstacles (made once per tuple)."""
     return PackedObstacles.of(obstacles)
 
 
@@ -132,10 +133,13 @@ class Constraints:
         x = values[:, idx]
         return jnp.concatenate([jnp.maximum(lo - x, 0.0), jnp.maximum(x - hi, 0.0)], axis=1)
 
-    def violations(self, problem, lam, relax=0.0):
+    def violations(self, problem, lam, relax=0.0, near=None):
         """Violations on the grid: ``(inputs, states, collision)``, each ``(points, k)``, ≥ 0.
 
-        Also returns the grid ``t`` and the states ``q`` on it.
+        Also returns the grid ``t`` and the states ``q`` on it.  With ``near`` (a
+        :class:`~endoik.planning.geometry.NearPieces` of the grid's instants) each instant
+        is measured against its own pieces and the half-planes only (the broad phase);
+        without, against every obstacle.
         """
         integ = problem.integrator
         t, q, _ = integ.trajectory(problem.system, problem.basis, problem.q0, lam)
@@ -164,7 +168,11 @@ class Constraints:
             axis=1,
         )
         margin = self.margin - relax * self.relax_length
-        v_col = jnp.maximum(margin - jax.vmap(self._clearances_jvp)(q), 0.0)
+        if near is None:
+            clear = jax.vmap(self._clearances_jvp)(q)
+        else:
+            clear = jax.vmap(self._clearances_jvp)(q, near)
+        v_col = jnp.maximum(margin - clear, 0.0)
         return t, q, (v_in, v_st, v_col)
 
     def _motion_violation(self, q, u, rows, relax, T):
@@ -174,16 +182,19 @@ class Constraints:
         h = T / (q.shape[0] - 1)
         return self._bound_violation(self.vehicle.motion(q, u, h), rows, relax)
 
-    def _clearances(self, q):
-        """Every body's clearance from every obstacle at one state ``q``."""
+    def _clearances(self, q, near=None):
+        """Every body's clearance from every obstacle (or from an instant's ``near`` pieces
+        and the half-planes) at one state ``q``."""
         poses = self.vehicle.poses(q)
-        packed = _packed(self.obstacles)
+        packed = packed_of(self.obstacles)
+        if near is not None:
+            packed = near.packed(packed.planes)
         parts = [
             packed_clearances(body, poses[b], packed) for b, body in enumerate(self.vehicle.bodies)
         ]
         return jnp.concatenate(parts)
 
-    def _clearances_jvp(self, q):
+    def _clearances_jvp(self, q, near=None):
         """:meth:`_clearances` whose derivative is taken with respect to ``q`` once.
 
         The planner differentiates the residual in the direction of every
@@ -191,23 +202,27 @@ class Constraints:
         with respect to the few states is formed once per grid point and the
         tangents only multiply it, which is the same derivative at a fraction
         of the cost (the clearances dominate the cost of a step otherwise).
+        The pieces ``near`` are data, not differentiated.
         """
 
         @jax.custom_jvp
-        def f(x):
-            return self._clearances(x)
+        def f(x, pieces):
+            return self._clearances(x, pieces)
 
         @f.defjvp
         def f_jvp(primals, tangents):
-            (x,), (dx,) = primals, tangents
-            return self._clearances(x), jax.jacfwd(self._clearances)(x) @ dx
+            (x, pieces), (dx, _) = primals, tangents
+            value = self._clearances(x, pieces)
+            return value, jax.jacfwd(lambda y: self._clearances(y, pieces))(x) @ dx
 
-        return f(q)
+        return f(q, near)
 
     def goal_error(self, problem, q_final):
         return problem.system.output(q_final) - problem.target
 
-    def stacked_error(self, problem, lam, weight=None, relax=0.0, reference=None, track=0.0):
+    def stacked_error(
+        self, problem, lam, weight=None, relax=0.0, reference=None, track=0.0, near=None
+    ):
         """The goal error stacked with ``√(w h)``-weighted violations on the grid.
 
         With a ``reference`` ``(points, n)`` on the grid, the rows
@@ -215,7 +230,7 @@ class Constraints:
         the weight ``track`` is not 0).
         """
         weight = self.weight if weight is None else weight
-        t, q, (v_in, v_st, v_col) = self.violations(problem, lam, relax)
+        t, q, (v_in, v_st, v_col) = self.violations(problem, lam, relax, near)
         h = problem.basis.T / (t.shape[0] - 1)
         w = jnp.sqrt(weight * h)
         win = jnp.sqrt(weight * h / self.input_refine)
@@ -231,10 +246,10 @@ class Constraints:
             rows.append(jnp.sqrt(track * h) * (q - reference).ravel())
         return jnp.concatenate(rows)
 
-    def extended_error(self, problem, lam, weight=None, relax=0.0):
+    def extended_error(self, problem, lam, weight=None, relax=0.0, near=None):
         """``K̃(λ) − (y_d, 0)`` with ``z_c(T) = w ∫ Σ max(0, g_c)² dt`` (Janiak & Tchoń)."""
         weight = self.weight if weight is None else weight
-        t, q, parts = self.violations(problem, lam, relax)
+        t, q, parts = self.violations(problem, lam, relax, near)
         z = []
         for part in parts:
             pen = jnp.sum(part**2, axis=1)

@@ -49,6 +49,7 @@ geometry on purpose and uses none of this.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import jax.numpy as jnp
 import numpy as np
@@ -346,6 +347,91 @@ class PackedObstacles:
             np.array(circles, dtype=float).reshape(-1, 3),
             np.array(planes, dtype=float).reshape(-1, 3),
         )
+
+
+MIN_BUCKET = 16
+"""The fewest pieces of a kind an instant of the broad phase holds (then 64, 256, …)."""
+
+
+class NearPieces(NamedTuple):
+    """The pieces each instant of a trajectory sees (the refinement's broad phase): per
+    instant ``N``, ``K`` polygons (``verts``, ``normals``, ``offsets`` as in
+    :class:`PackedObstacles`) and ``C`` discs ``(N, C, 3)``, padded with a copy of a piece
+    moved ``far`` metres away (clear of everything, so its rows are zero)."""
+
+    verts: np.ndarray
+    normals: np.ndarray
+    offsets: np.ndarray
+    circles: np.ndarray
+
+    def packed(self, planes) -> PackedObstacles:
+        """One instant's pieces as a packing, with the scene's half-planes."""
+        return PackedObstacles(self.verts, self.normals, self.offsets, self.circles, planes)
+
+
+def near_pieces(packed: PackedObstacles, lo, hi, reach: float, far: float = 1e6) -> NearPieces:
+    """For each instant, every piece whose box meets the body's box ``[lo, hi]`` ``(N, 2)``
+    widened by ``reach``: a piece left out is more than ``reach`` from the body.
+
+    ``K`` and ``C`` are the most pieces of each kind an instant sees, rounded up to 16, 64,
+    256, …, so that a compiled program serves every trajectory whose counts fall in the
+    same bucket.
+    """
+    lo, hi = np.asarray(lo, dtype=float) - reach, np.asarray(hi, dtype=float) + reach
+    n = len(lo)
+    boxes = np.concatenate([packed.verts.min(1), packed.verts.max(1)], axis=1)
+    k, j = _box_pairs(boxes, lo, hi)
+    K = _bucket(np.bincount(k, minlength=n).max(initial=0))
+    V = packed.verts.shape[1]
+    verts, normals, offsets = np.zeros((n, K, V, 2)), np.zeros((n, K, V, 2)), np.zeros((n, K, V))
+    if len(packed.verts):
+        shift = np.array([far, far])
+        verts[:] = packed.verts[0] + shift
+        normals[:] = packed.normals[0]
+        offsets[:] = packed.offsets[0] + packed.normals[0] @ shift
+        r = _ranks(k)
+        verts[k, r], normals[k, r], offsets[k, r] = (
+            packed.verts[j],
+            packed.normals[j],
+            packed.offsets[j],
+        )
+    c = packed.circles
+    cbox = np.concatenate([c[:, :2] - c[:, 2:], c[:, :2] + c[:, 2:]], axis=1)
+    kc, jc = _box_pairs(cbox, lo, hi)
+    C = _bucket(np.bincount(kc, minlength=n).max(initial=0))
+    circles = np.zeros((n, C, 3))
+    circles[:, :, :2] = far
+    if len(kc):
+        circles[kc, _ranks(kc)] = c[jc]
+    return NearPieces(verts, normals, offsets, circles)
+
+
+def _box_pairs(boxes, lo, hi):
+    """``(query, box)`` index pairs of the query boxes ``[lo, hi]`` that meet ``boxes``."""
+    import shapely
+
+    if not len(boxes) or not len(lo):
+        return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+    tree = shapely.STRtree(shapely.box(*boxes.T))
+    k, j = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+    order = np.argsort(k, kind="stable")
+    return k[order], j[order]
+
+
+def _ranks(k):
+    """The place of each entry among those of its query (``k`` sorted)."""
+    start = np.searchsorted(k, k, side="left")
+    return np.arange(len(k)) - start
+
+
+def _bucket(count: int) -> int:
+    """``count`` rounded up to 16, 64, 256, … (0 stays 0): few shapes, few compilations."""
+    if count == 0:
+        return 0
+    size = MIN_BUCKET
+    while size < count:
+        size *= 4
+    return size
 
 
 def packed_clearances(body, pose, packed: PackedObstacles):

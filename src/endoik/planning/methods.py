@@ -95,13 +95,15 @@ def iterate(
     reference=None,
     track=0.0,
     ftol=0.0,
+    near=None,
 ) -> Outcome:
     """Run one method from ``lam0``.
 
     ``relax`` is the relaxation of :meth:`Constraints.violations`.  With a
     ``reference`` (and its weight ``track``) the residual has the path's rows;
     ``ftol > 0`` ends the loop (``stalled``) at an accepted step that lowers ``‖e‖²`` by
-    less than that fraction (a minimum of a fit, not a solution).
+    less than that fraction (a minimum of a fit, not a solution).  ``near`` (a
+    :class:`~endoik.planning.geometry.NearPieces`) gives each grid instant its own pieces.
     ``lam0`` may carry a leading batch axis (several starts at once, ``vmap``ed
     steps in one loop); with ``first`` the loop stops as soon as one of them
     reaches, leaving the others ``running``.
@@ -122,13 +124,16 @@ def iterate(
         as64(track),
         as64(ftol),
         bool(first),
+        near,
     )
     return Outcome(*(np.asarray(x) for x in out))
 
 
 @functools.partial(jax.jit, static_argnums=(1, 3, 11))
-def _run(problem, constraints, lam0, method, tol, max_iter, weight, relax, ref, track, ftol, first):
-    residual = _residual(problem, constraints, method, weight, relax, ref, track)
+def _run(
+    problem, constraints, lam0, method, tol, max_iter, weight, relax, ref, track, ftol, first, near
+):
+    residual = _residual(problem, constraints, method, weight, relax, ref, track, near)
     M = jnp.asarray(problem.basis.gram())
     r = problem.system.n_outputs
 
@@ -160,11 +165,13 @@ def _batch_step(body, c):
     )
 
 
-def _residual(problem, constraints, method, weight, relax, reference, track):
+def _residual(problem, constraints, method, weight, relax, reference, track, near=None):
     """``λ ↦ e``: the extended error (``penalty``) or the stacked rows (``stacked``)."""
     if method == "penalty":
-        return lambda lam: constraints.extended_error(problem, lam, weight, relax)
-    return lambda lam: constraints.stacked_error(problem, lam, weight, relax, reference, track)
+        return lambda lam: constraints.extended_error(problem, lam, weight, relax, near)
+    return lambda lam: constraints.stacked_error(
+        problem, lam, weight, relax, reference, track, near
+    )
 
 
 def _measure(residual, r, lam):

@@ -101,12 +101,61 @@ def _stage(task: _Task, lam, problem=None, constraints=None, **options) -> tuple
     limit, method, done = task.settings.max_iter, task.settings.method, 0
     chunk = task.settings.refine.chunk
     while True:
+        near = _near_pieces(task, problem, constraints, lam)
         out = iterate(
-            problem, constraints, lam, method, task.tol, min(chunk, limit - done), **options
+            problem,
+            constraints,
+            lam,
+            method,
+            task.tol,
+            min(chunk, limit - done),
+            near=near,
+            **options,
         )
         lam, code, done = out.lam, int(out.code), done + int(out.iterations)
-        if code != MAX_ITERATIONS or done >= limit or task.late():
+        # reached with the pieces seen at the chunk's start: looked at once more with those
+        # near where the plan now runs (a start that is already done takes no iteration)
+        unconfirmed = code == REACHED and near is not None and int(out.iterations) > 0
+        if (code != MAX_ITERATIONS and not unconfirmed) or done >= limit or task.late():
             return lam, code, done
+
+
+def _near_pieces(task: _Task, problem, constraints, lam):
+    """Each grid instant's pieces (:func:`~endoik.planning.geometry.near_pieces`) along the
+    trajectory of ``λ``: those whose box is within ``settings.refine.reach`` of the box of
+    the footprint there; ``None`` (every piece at every instant) when the broad phase is
+    off or would not leave any out."""
+    from .constraints import packed_of
+    from .geometry import MIN_BUCKET, near_pieces
+
+    packed = packed_of(constraints.obstacles)
+    P, C = len(packed.verts), len(packed.circles)
+    if not task.settings.refine.broad_phase or max(P, C) <= MIN_BUCKET:
+        return None  # so few that every instant sees them all at no more cost
+    _, q, _ = _trajectory(problem.integrator, problem.system, problem.basis, problem.q0, lam)
+    lo, hi = footprint_boxes(task.scene.vehicle, np.asarray(q))
+    near = near_pieces(packed, lo, hi, task.settings.refine.reach)
+    if near.verts.shape[1] >= P and near.circles.shape[1] >= C:
+        return None
+    return near
+
+
+def footprint_boxes(vehicle, q):
+    """``(lo, hi)``, each ``(N, 2)``: the bounding box of every body of ``vehicle`` at the
+    states ``q (N, n)`` (a rectangle's corners, a disc's centre ± its radius)."""
+    from .geometry import Rectangle
+
+    poses = np.asarray(vehicle.poses(q.T))  # (bodies, 3, N)
+    lo, hi = np.full((len(q), 2), np.inf), np.full((len(q), 2), -np.inf)
+    for body, (x, y, th) in zip(vehicle.bodies, poses, strict=True):
+        local = body.corners_local() if isinstance(body, Rectangle) else np.asarray(body.centers)
+        pad = 0.0 if isinstance(body, Rectangle) else body.radius
+        c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+        px = x[:, None] + c * local[:, 0] - s * local[:, 1]
+        py = y[:, None] + s * local[:, 0] + c * local[:, 1]
+        pts = np.stack([px, py], -1)  # (N, corners, 2)
+        lo, hi = np.minimum(lo, pts.min(1) - pad), np.maximum(hi, pts.max(1) + pad)
+    return lo, hi
 
 
 def _to_goal(task: _Task) -> tuple:

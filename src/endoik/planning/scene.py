@@ -17,10 +17,15 @@ Keys (``[...]`` tables, ``[[...]]`` arrays of tables)::
     [[footprint.trailers]]      # the trailer's length, width, rear_overhang
     [bounds]                    # inputs, states, hitch angles, a, rear_speed,
                                 # rear_acceleration by name: [low, high]
-    [[obstacles]]               # type = circle | box | polygon | halfplane
+    drop_overlapping = false    # optional: drop the pieces that overlap the start or the
+                                # goal footprint (sensor noise), and report them
+    [[obstacles]]               # type = circle | box | polygon | halfplane | polyline |
+                                # points (a sensor's chains and returns)
 
 Polygons are simple, in either orientation, convex or not (split into convex
-pieces).  Coordinates are world coordinates (up to :data:`MAX_WORLD` in
+pieces).  A ``polyline`` (``points``, an open chain, and ``thickness``, default 0) is one box
+per segment; ``points`` (``points`` and ``radius``) is one disc per point.
+Coordinates are world coordinates (up to :data:`MAX_WORLD` in
 magnitude): the scene is planned in a local frame whose origin is the start's
 position, and reported back in world coordinates.
 
@@ -66,6 +71,7 @@ OPTIONAL = (
     "description",
     "pose",
     "planner",
+    "drop_overlapping",
 )
 MOVED = {
     "harmonics": "local.harmonics",
@@ -80,7 +86,19 @@ OBSTACLE_KEYS = {
     "box": ("center", "size", "angle"),
     "polygon": ("points",),
     "halfplane": ("normal", "offset"),
+    "polyline": ("points", "thickness"),
+    "points": ("points", "radius"),
 }
+OPTIONAL_OBSTACLE_KEYS = ("angle", "thickness")
+
+MIN_LINE_WIDTH = 1e-3
+"""Metres: a polyline of ``thickness = 0`` is a chain of boxes this wide (a segment has no
+area and every piece is a convex polygon); the extra half-millimetre each side is obstacle,
+on the safe side."""
+
+MAX_PIECES = 20_000
+"""Most convex pieces in a scene (a polyline's segments, a point cloud's points, a
+polygon's convex parts, counted together)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,6 +122,9 @@ class Scene:
     origin: tuple[float, float] = (0.0, 0.0)
     given: tuple[str, ...] = field(default_factory=tuple)
     """The top-level keys the scene's table gave (``margin`` among them: a margin to check)."""
+    dropped: tuple[str, ...] = field(default_factory=tuple)
+    """The pieces left out because they overlap the start or the goal footprint
+    (``drop_overlapping = true``), by name."""
 
     @classmethod
     def from_toml(cls, path) -> Scene:
@@ -158,7 +179,7 @@ class Scene:
             raise InputError("start", "an array of numbers", brief(start)) from None
         q = _vector(values, "start", s.n_states, s.state_names, MAX_EXTENT)
         new = replace(self, start=q)
-        _check_start_goal(new)
+        _refuse_overlaps(new, _overlaps(new))
         return new
 
 
@@ -241,8 +262,19 @@ def scene_from_dict(
         **_task_keys(data),
         planner=_planner_table(data),
     )
-    _check_start_goal(scene)
-    return scene
+    drop = data.get("drop_overlapping", False)
+    if not isinstance(drop, bool):
+        raise InputError("drop_overlapping", "true or false", repr(drop))
+    _check_bounds_at_start(scene)
+    overlaps = _overlaps(scene)
+    if not drop:
+        _refuse_overlaps(scene, overlaps)
+        return scene
+    from dataclasses import replace
+
+    gone = {id(o) for o, _, _ in overlaps}
+    kept = tuple(o for o in scene.obstacles if id(o) not in gone)
+    return replace(scene, obstacles=kept, dropped=tuple(o.name for o, _, _ in overlaps))
 
 
 _DEFAULTS = {f.name: f.default for f in fields(Scene)}
@@ -317,7 +349,12 @@ def _obstacles(data: dict, origin) -> tuple:
         raise InputError("obstacles", "an array of tables [[obstacles]]", type(raw).__name__)
     if len(raw) > MAX_OBSTACLES:
         raise InputError("obstacles", f"at most {MAX_OBSTACLES} obstacles", len(raw))
-    return tuple(p for i, o in enumerate(raw) for p in _obstacle(o, i, origin))
+    pieces = []
+    for i, o in enumerate(raw):
+        pieces += _obstacle(o, i, origin)
+        if len(pieces) > MAX_PIECES:
+            raise InputError("obstacles", f"at most {MAX_PIECES} convex pieces in all", "more")
+    return tuple(pieces)
 
 
 def _task_keys(data: dict) -> dict:
@@ -345,10 +382,8 @@ def _planner_table(data: dict) -> tuple:
     return tuple((k, tuple(v) if isinstance(v, list) else v) for k, v in flat.items())
 
 
-def _check_start_goal(scene: Scene):
-    from .geometry import obstacle_clearance
-    from .vehicles import body_polygons
-
+def _check_bounds_at_start(scene: Scene) -> None:
+    """Every bound on a state or a derived quantity holds at the start."""
     s = scene.vehicle.system
     for name, (lo, hi) in scene.bounds.items():
         if name in scene.vehicle.motion_names:
@@ -363,19 +398,78 @@ def _check_start_goal(scene: Scene):
             continue
         if not lo <= value <= hi:
             raise InputError("start", f"{name} within its bound [{lo:g}, {hi:g}]", f"{value:g}")
+
+
+def _overlaps(scene: Scene) -> list:
+    """``(piece, "start" | "goal", depth)`` for each piece that overlaps the start or the
+    goal footprint (the goal's only when the goal is a whole state), each piece once."""
+    import shapely
+
+    from .geometry import obstacle_clearance
+    from .vehicles import body_polygons
+
+    s = scene.vehicle.system
     points = [("start", scene.start)]
     if tuple(s.output_names) == tuple(s.state_names):
         points.append(("goal", scene.goal))
+    tree = _piece_boxes(scene.obstacles)
+    found, seen = [], set()
     for label, q in points:
         polys = body_polygons(scene.vehicle, np.asarray(q, dtype=float))
-        for obs in scene.obstacles:
+        near = tree.query(shapely.box(*_bounding_box(polys)))
+        for i in sorted(set(near.tolist()) | _halfplanes(scene.obstacles)):
+            obs = scene.obstacles[i]
             gap = min(obstacle_clearance(p, obs) for p in polys)
-            if gap < 0:
-                raise InputError(
-                    label,
-                    "a footprint clear of every obstacle",
-                    f"it overlaps obstacle {obs.name!r} by {-gap:.3g} m",
-                )
+            if gap < 0 and i not in seen:
+                seen.add(i)
+                found.append((obs, label, -gap))
+    return found
+
+
+def _refuse_overlaps(scene: Scene, overlaps) -> None:
+    if overlaps:
+        obs, label, depth = overlaps[0]
+        more = f" (and {len(overlaps) - 1} more pieces)" if len(overlaps) > 1 else ""
+        raise InputError(
+            label,
+            "a footprint clear of every obstacle (or drop_overlapping = true)",
+            f"it overlaps obstacle {obs.name!r} by {depth:.3g} m{more}",
+        )
+
+
+def _piece_boxes(obstacles):
+    """A shapely ``STRtree`` of the pieces' bounding boxes (a half-plane's is empty)."""
+    import shapely
+
+    boxes = []
+    for o in obstacles:
+        if isinstance(o, Circle):
+            (x, y), r = o.center, o.radius
+            boxes.append(shapely.box(x - r, y - r, x + r, y + r))
+        elif isinstance(o, HalfPlane):
+            boxes.append(shapely.Point())  # never near anything: checked on its own
+        else:
+            a = o.array
+            boxes.append(shapely.box(*a.min(0), *a.max(0)))
+    return shapely.STRtree(boxes)
+
+
+def _halfplanes(obstacles) -> set:
+    return {i for i, o in enumerate(obstacles) if isinstance(o, HalfPlane)}
+
+
+def _bounding_box(polys) -> tuple:
+    """``(xmin, ymin, xmax, ymax)`` of footprint pieces (shapely polygons, or
+    ``(centre, radius)``)."""
+    lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
+    for p in polys:
+        if isinstance(p, tuple):
+            c, r = np.asarray(p[0], dtype=float), float(p[1])
+            lo, hi = np.minimum(lo, c - r), np.maximum(hi, c + r)
+        else:
+            b = np.asarray(p.bounds, dtype=float)
+            lo, hi = np.minimum(lo, b[:2]), np.maximum(hi, b[2:])
+    return (*lo, *hi)
 
 
 MAX_OBSTACLES = 1000
@@ -396,7 +490,7 @@ def _obstacle(entry, i: int, origin) -> list:
         if key not in keys + ("type", "name"):
             raise InputError(f"{where}.{key}", f"a key of a {kind} ({', '.join(keys)})", repr(key))
     for key in keys:
-        if key not in entry and key != "angle":
+        if key not in entry and key not in OPTIONAL_OBSTACLE_KEYS:
             raise InputError(f"{where}.{key}", f"the key {key!r} of a {kind}")
     if kind == "circle":
         c = _vector(entry["center"], f"{where}.center", 2, None, MAX_WORLD) - origin
@@ -422,6 +516,8 @@ def _obstacle(entry, i: int, origin) -> list:
         local = (np.asarray(raw, dtype=float) - origin).tolist()
         poly = simple_polygon(local, f"{where}.points")
         return [Polygon(tuple(map(tuple, piece.tolist())), name) for piece in convex_pieces(poly)]
+    if kind in ("polyline", "points"):
+        return _sensor_pieces(entry, kind, where, name, origin)
     n = _vector(entry["normal"], f"{where}.normal", 2, None)
     scale = float(np.max(np.abs(n)))
     if scale == 0:
@@ -433,6 +529,43 @@ def _obstacle(entry, i: int, origin) -> list:
         raise InputError(f"{where}.offset", f"a line within {MAX_WORLD:g} m of the origin", offset)
     offset = offset / norm - float((n / norm) @ origin)
     return [HalfPlane(tuple((n / norm).tolist()), offset, name)]
+
+
+def _point_list(raw, where: str, least: int, origin) -> np.ndarray:
+    """``points`` as an ``(n, 2)`` array in the local frame, ``least ≤ n ≤ MAX_PIECES``."""
+    if not isinstance(raw, list) or not least <= len(raw) <= MAX_PIECES:
+        raise InputError(where, f"a list of {least} to {MAX_PIECES} points [x, y]", brief(raw))
+    for p in raw:
+        _vector(p, where, 2, ("x", "y"), MAX_WORLD)
+    return np.asarray(raw, dtype=float) - origin
+
+
+def _sensor_pieces(entry, kind: str, where: str, name: str, origin) -> list:
+    """A ``polyline`` as one box per segment (``thickness`` wide, :data:`MIN_LINE_WIDTH` at
+    least; a segment of zero length is left out), ``points`` as one disc per point."""
+    if kind == "points":
+        pts = _point_list(entry["points"], f"{where}.points", 1, origin)
+        r = _number(entry["radius"], f"{where}.radius")
+        if not 0 < r <= MAX_EXTENT:
+            raise InputError(f"{where}.radius", f"a radius within (0, {MAX_EXTENT:g}] m", r)
+        return [Circle(tuple(p.tolist()), r, f"{name} point {j + 1}") for j, p in enumerate(pts)]
+    pts = _point_list(entry["points"], f"{where}.points", 2, origin)
+    t = _number(entry.get("thickness", 0.0), f"{where}.thickness")
+    if not 0 <= t <= MAX_EXTENT:
+        raise InputError(f"{where}.thickness", f"a thickness within [0, {MAX_EXTENT:g}] m", t)
+    width = max(t, MIN_LINE_WIDTH)
+    out = []
+    for j, (a, b) in enumerate(zip(pts[:-1], pts[1:], strict=True)):
+        d = b - a
+        length = float(np.hypot(*d))
+        if length == 0.0:
+            continue
+        angle = float(np.arctan2(d[1], d[0]))
+        size = (length + (width if t > 0 else 0.0), width)  # a thick line's joints are covered
+        out.append(box(0.5 * (a + b), size, angle, f"{name} segment {j + 1}"))
+    if not out:
+        raise InputError(f"{where}.points", "a chain with a segment of non-zero length")
+    return out
 
 
 def _text(value, where: str, longest: int, allowed: str = "") -> str:

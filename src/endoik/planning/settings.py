@@ -124,6 +124,13 @@ class RefineSettings:
         clearance than asked, in units of the body's size).
     contacts : int
         The deepest obstacle contacts per instant that enter the residual.
+    broad_phase : bool
+        Each instant of the grid sees only the pieces near its footprint, found again every
+        ``chunk`` iterations (a step's cost then follows the path, not the scene).
+    reach : float
+        Metres around an instant's footprint box within which the broad phase gives it a
+        piece.  A plan that reaches is looked at again with the pieces near where it then
+        runs, so a piece it moved into unseen is found (and the check sees every piece).
     """
 
     tracking: tuple[float, ...] = (1.0, 0.03, 0.0)
@@ -133,6 +140,8 @@ class RefineSettings:
     margin_guard: float = 0.01
     repair: float = -0.02
     contacts: int = 4
+    broad_phase: bool = True
+    reach: float = 0.5
 
 
 @dataclass(frozen=True)

@@ -144,7 +144,8 @@ def make_spec(
     system: str = DEFAULTS["system"],
     resolution: int = DEFAULTS["resolution"],
     extent: float = DEFAULTS["extent"],
-    chunk: int = DEFAULTS["chunk"],
+    chunk: int | None = DEFAULTS["chunk"],
+    workers: int | None = None,
     axes: tuple[str, str] | None = None,
     center=None,
     target=None,
@@ -161,6 +162,8 @@ def make_spec(
     and the last of a chained form (``q1``, ``q4``: the paper's plane) and the
     first two of any other system (the position ``x``, ``y`` of a robot), and
     ``center`` is the target when the output is the state, else the origin.
+    ``chunk=None`` picks the task size from the resolution and the ``workers`` (the CPU
+    count if ``None``): :func:`auto_chunk`.
     States and target are in the system's own coordinates (the car's for
     ``car-chained``).
     """
@@ -174,12 +177,15 @@ def make_spec(
         extent=positive(extent, "extent"),
         center=tuple(float(v) for v in center),
     )
+    settings = make_settings(entry, **settings)
+    if chunk is None:
+        chunk = auto_chunk(entry.system, grid.resolution, settings, steps, workers)
     spec = AtlasSpec(
         system=system,
         state_names=names,
         target=tuple(float(v) for v in target),
         grid=grid,
-        settings=make_settings(entry, **settings),
+        settings=settings,
         steps=steps,
         tol=tol,
         max_iter=max_iter,
@@ -257,6 +263,35 @@ def solver_parts(spec_json: str, setting: int):
     )
     integrator = Exact() if spec.integrator == "exact" else RK4(spec.steps)
     return system, basis, integrator, solver, np.asarray(s.lam0)
+
+
+def auto_chunk(system, resolution: int, settings, steps: int, workers: int | None) -> int:
+    """Grid points per task when ``--chunk`` is not given.
+
+    Whole grid rows, as many as give each worker about ``TASKS_PER_WORKER`` tasks (one row
+    at least), at most ``MAX_CHUNK`` points and no more than the machine's memory holds
+    for the largest basis (halved until :func:`~endoik.common.resources.check_problem`
+    passes; part of a row when even one row is too much).  A large task is one large
+    ``vmap``ped batch: the per-task costs (a launch, a write, a round trip to the
+    scheduler) are paid fewer times.
+    """
+    import os
+
+    from ...common.resources import check_problem
+    from .defaults import MAX_CHUNK, TASKS_PER_WORKER
+
+    n = resolution
+    workers = workers or os.cpu_count() or 1
+    rows = max(1, min(n * n // (TASKS_PER_WORKER * workers) // n, MAX_CHUNK // n, n))
+    chunk = rows * n
+    p = max(basis_from_spec(s.basis).size for s in settings)
+    while chunk > 1:
+        try:
+            check_problem(system.n_states, system.n_inputs, p, steps, batch=chunk)
+            break
+        except InputError:
+            chunk = chunk // 2 // n * n if chunk // 2 >= n else chunk // 2
+    return int(chunk)
 
 
 def check_sizes(spec: AtlasSpec) -> None:
