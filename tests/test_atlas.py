@@ -329,7 +329,7 @@ def test_ctrl_c_keeps_the_finished_tiles_and_exits_130(tmp_path, cache_dir, slow
 
 
 def test_the_workers_of_the_embedded_cluster_leave_ctrl_c_to_the_client(cache_dir):
-    from endoik.apps.atlas.driver import _connect
+    from endoik.apps.cluster import connect as _connect
 
     with _connect(None, None, 1) as client:
         handlers = client.run(signal.getsignal, signal.SIGINT)

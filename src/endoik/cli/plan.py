@@ -29,6 +29,13 @@ _SET = typer.Option(  # repeatable (B008 wants it as a module constant)
 )
 
 
+_SCENES = typer.Argument(  # a list (B008 wants it as a module constant)
+    ...,
+    help="A scene file (.toml), a TPCAP case (.csv) or a built-in scene name; or, with "
+    "--out, several of them, folders of them or globs.",
+)
+
+
 def register(app) -> None:
     """Add ``plan`` and ``scenes`` to the app."""
     app.command("plan")(plan_command)
@@ -36,8 +43,21 @@ def register(app) -> None:
 
 
 def plan_command(
-    scene: str = typer.Argument(
-        ..., help="A scene file (.toml), a TPCAP case (.csv) or a built-in scene name."
+    scenes: list[str] = _SCENES,
+    out: str | None = typer.Option(
+        None,
+        "--out",
+        help="Plan every scene on a Dask cluster into this folder (NAME.json each, "
+        "summary.csv, summary.md, sheet.png); a rerun plans only what is missing.",
+    ),
+    scheduler: str | None = typer.Option(
+        None, "--scheduler", help="With --out: a running Dask scheduler (tcp://host:8786)."
+    ),
+    workers: int | None = typer.Option(
+        None, "--workers", help="With --out: worker processes (default: the CPU count)."
+    ),
+    progress: bool = typer.Option(
+        True, "--progress/--no-progress", help="With --out: a progress bar (stderr)."
     ),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
     plot: str | None = typer.Option(None, "--plot", help="Write a picture to FILE."),
@@ -58,19 +78,24 @@ def plan_command(
     from ..plotting.drawing import check_output_path
     from .common import print_json
 
+    given = _given_options(inverse, max_iter, time_limit)
+    overrides = _settings_given(set_ or [])
+    if out is not None or len(scenes) > 1:
+        cluster = dict(scheduler=scheduler, workers=workers, progress=progress)
+        _plan_many(scenes, out, plot, animate, given | overrides, json_out, cluster)
+        return
+    if scheduler is not None or workers is not None:
+        from ..common.errors import InputError
+
+        raise InputError("--scheduler" if scheduler else "--workers", "--out with it")
+    scene = scenes[0]
     plot_path = None if plot is None else check_output_path(plot, "--plot")
     gif_path = None if animate is None else check_output_path(animate, "--animate", (".gif",))
-    method = _method(inverse)
-    if max_iter is not None:
-        _check_max_iter(max_iter)
-    if time_limit is not None:
-        _check_time_limit(time_limit)
     loaded = load_scene(scene)
     # the scene's [planner] table, then the options given, then --set: the later wins
     settings = PlannerSettings().with_overrides(dict(loaded.planner), "planner")
-    given = dict(time_limit=time_limit, method=method, max_iter=max_iter)
-    settings = replace(settings, **{k: v for k, v in given.items() if v is not None})
-    settings = settings.with_overrides(_settings_given(set_ or []), "--set")
+    settings = replace(settings, **given)
+    settings = settings.with_overrides(overrides, "--set")
     result = _with_progress(lambda: plan(loaded, settings), loaded.name, json_out)
     report = result.to_dict()
     _draw(result, report, plot_path, gif_path)
@@ -81,6 +106,48 @@ def plan_command(
     if not result.success:
         typer.echo(f"endoik: {report['status']}: {report['message']}", err=True)
     raise typer.Exit(result.exit_code)
+
+
+def _given_options(inverse, max_iter, time_limit) -> dict:
+    """The settings the options ``--inverse``, ``--max-iter`` and ``--time-limit`` give."""
+    if max_iter is not None:
+        _check_max_iter(max_iter)
+    if time_limit is not None:
+        _check_time_limit(time_limit)
+    given = dict(time_limit=time_limit, method=_method(inverse), max_iter=max_iter)
+    return {k: v for k, v in given.items() if v is not None}
+
+
+def _plan_many(scenes, out, plot, animate, overrides, json_out, cluster):
+    """``endoik plan SCENES… --out RESULTS``: every scene on the cluster (exit 0 when every
+    one is ``converged``, 1 otherwise)."""
+    from ..apps.batch import run_batch
+    from ..common.errors import InputError
+    from .common import print_json
+
+    if out is None:
+        raise InputError("--out", "a results folder when several scenes are given")
+    for name, value in (("--plot", plot), ("--animate", animate)):
+        if value is not None:
+            raise InputError(name, "one scene (with --out, sheet.png shows them all)")
+    run = run_batch(scenes, out, overrides, **cluster)
+    report = dict(
+        out=str(run.out),
+        scenes=run.scenes,
+        planned=run.planned,
+        reused=run.reused,
+        statuses=run.statuses,
+        wall_seconds=run.wall_seconds,
+    )
+    if json_out:
+        print_json(report)
+    else:
+        counts = ", ".join(f"{n} {s}" for s, n in sorted(run.statuses.items()))
+        typer.echo(
+            f"{run.scenes} scenes ({run.planned} planned, {run.reused} found done): {counts}; "
+            f"{run.wall_seconds:.1f} s; results in {run.out}"
+        )
+    raise typer.Exit(0 if run.statuses.get("converged", 0) == run.scenes else 1)
 
 
 def _settings_given(items: list[str]) -> dict:

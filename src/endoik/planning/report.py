@@ -64,6 +64,8 @@ def plan_dict(plan, samples: bool = True) -> dict:
         "origin": list(scene.origin),
         "start": scene.to_world(scene.start).tolist(),
         "goal": scene.to_world(scene.goal).tolist(),
+        "pieces": len(scene.obstacles),
+        "dropped": list(scene.dropped),
     }
     if samples and c is not None:
         out["trajectory"] = {

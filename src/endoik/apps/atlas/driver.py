@@ -11,9 +11,6 @@ points needs little memory on the client.
 
 from __future__ import annotations
 
-import contextlib
-import logging
-import os
 import time
 import uuid
 from dataclasses import dataclass
@@ -21,6 +18,7 @@ from pathlib import Path
 
 from ...common.errors import InputError
 from ...common.validate import integer_at_least
+from ..cluster import connect, progress_bar
 from .build import check_sizes
 from .compute import solve_tile
 from .spec import AtlasSpec
@@ -105,7 +103,7 @@ def run_atlas(
     n_workers = 0
     first = last = start
     if todo:
-        with _connect(client, scheduler, workers) as c:
+        with connect(client, scheduler, workers) as c:
             n_workers = max(1, len(c.scheduler_info(n_workers=-1).get("workers", {})))
             first, last = _sweep(c, spec, store, todo, progress)
     points = sum(_tile_points(spec, t) for t in todo)
@@ -126,80 +124,6 @@ def run_atlas(
 def _tile_points(spec: AtlasSpec, task) -> int:
     rows, cols = spec.tile_slices(task[1], task[2])
     return (rows.stop - rows.start) * (cols.stop - cols.start)
-
-
-@contextlib.contextmanager
-def _connect(client, scheduler, workers):
-    if client is not None:
-        yield client
-        return
-    from distributed import Client, LocalCluster
-
-    from .plugin import CompilationCache
-
-    if scheduler is not None:
-        try:
-            c = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as exc:
-            raise InputError("scheduler", "the address of a running Dask scheduler", exc) from None
-        with c:
-            c.register_plugin(CompilationCache())
-            yield c
-        return
-    n = workers or os.cpu_count() or 1
-    with (
-        LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            scheduler_kwargs={"dashboard_address": ":0"},  # no dashboard; any free port
-            # a worker's heartbeat racing the cluster's close logs a traceback at ERROR;
-            # the sweep reports failures itself (a task's error, a lost worker's retry)
-            silence_logs=logging.CRITICAL,
-            preload=[__name__],  # runs dask_setup in each worker process
-        ) as cluster,
-        Client(cluster) as c,
-    ):
-        c.register_plugin(CompilationCache())
-        try:
-            yield c
-        except KeyboardInterrupt:
-            _end_workers(cluster)  # now, rather than once their tasks finish
-            raise
-
-
-def _end_workers(cluster) -> None:
-    """SIGKILL the worker processes of a LocalCluster (nothing of theirs is on disk)."""
-    import signal
-
-    for nanny in list(getattr(cluster, "workers", {}).values()):
-        process = getattr(getattr(nanny, "process", None), "process", None)
-        pid = getattr(process, "pid", None)
-        if pid:
-            with contextlib.suppress(OSError):
-                os.kill(pid, signal.SIGKILL)
-
-
-def dask_setup(worker) -> None:
-    """Start-up of a worker process of the embedded cluster: it ignores Ctrl-C, and its
-    solves run on one thread.
-
-    Ctrl-C sends SIGINT to the whole process group, the workers included.
-    Only the client handles it: it stops the sweep, keeps the finished tiles
-    and closes the cluster, which ends the workers.  (A worker that took the
-    signal itself would die with a traceback of its own.)  The cluster has a
-    worker process per core already, so a worker that split its batches over
-    every core too would only make the workers take turns
-    (``ENDOIK_NUM_THREADS`` set beforehand wins).
-    """
-    import signal
-    import threading
-
-    os.environ.setdefault("ENDOIK_NUM_THREADS", "1")
-
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _sweep(client, spec: AtlasSpec, store: AtlasStore, todo, progress: bool):
@@ -232,7 +156,7 @@ def _sweep(client, spec: AtlasSpec, store: AtlasStore, todo, progress: bool):
         future, task = submit()
         pending[future] = task
     total_points = sum(_tile_points(spec, t) for t in todo)
-    with _progress(progress, total_points) as advance:
+    with progress_bar(progress, total_points, "atlas", "points") as advance:
         stream = as_completed(list(pending))
         for future in stream:
             task = pending.pop(future)
@@ -246,32 +170,3 @@ def _sweep(client, spec: AtlasSpec, store: AtlasStore, todo, progress: bool):
                 pending[nxt] = t
                 stream.add(nxt)
     return first, time.perf_counter()
-
-
-@contextlib.contextmanager
-def _progress(enabled: bool, total: int):
-    if not enabled:
-        yield lambda n: None
-        return
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    columns = (
-        TextColumn("atlas"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("points"),
-        TimeElapsedColumn(),
-        TextColumn("left"),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=Console(stderr=True)) as bar:
-        job = bar.add_task("atlas", total=total)
-        yield lambda n: bar.advance(job, n)
