@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo site docs test fuzz lint format bench bench-peers bench-atlas bench-atlas-full bench-plan bench-tpcap bench-startup bench-local clean
+.PHONY: setup demo site docs test fuzz lint format bench bench-peers bench-atlas bench-atlas-full bench-plan bench-tpcap bench-startup bench-local bench-scale clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -63,6 +63,9 @@ bench-plan: $(STAMP)
 	$(PY) benchmarks/bench_plan.py
 
 ## The planner on TPCAP parking cases and the built-in scenes, with OMPL and CasADi + IPOPT.
+bench-scale: $(STAMP)
+	$(PY) benchmarks/bench_scale.py
+
 bench-tpcap: $(STAMP)
 	$(PY) benchmarks/bench_tpcap.py
 

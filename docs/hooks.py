@@ -34,6 +34,7 @@ REPORTS = {
     "exact-targets": ("benchmarks/results.json", "peers_report:render_exact_targets"),
     "local-planner": ("benchmarks/local_planner_results.json", "local_planner_report"),
     "atlas-4096": ("benchmarks/atlas_results.json", "atlas_report"),
+    "scale": ("benchmarks/scale_results.json", "scale_report"),
 }
 """Tables a page may ask for: the results file and the function of ``benchmarks/`` that
 renders it (``module``, for its ``render``, or ``module:function``)."""

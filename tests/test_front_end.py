@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import jax.numpy as jnp
@@ -305,3 +306,33 @@ def test_plan_python_api_and_its_errors():
     assert plan.status == ek.Status.CONVERGED and str(plan.status) == "converged"
     assert plan.T is not None and plan.path is not None and plan.seed is not None
     assert math.isclose(plan.check.q[-1][0], 6.0, abs_tol=1e-3)
+
+
+@pytest.mark.parametrize("case", ["Case1", "slalom", "bay-parking", "parallel-parking"])
+def test_the_search_keeps_the_better_of_its_two_roots(case):
+    """Rooted at each end in turn (given all the time it needs), the search keeps the path
+    with fewer changes of gear, then the shorter: the same path as the better of the two
+    searches run here one by one (on the slalom the root a search takes first has the
+    longer path)."""
+    import time
+
+    from endoik.planning.collision import search_collider
+    from endoik.planning.planner import PlannerSettings
+    from endoik.planning.region import search_box, search_pad, search_settings
+    from endoik.planning.scene import load_scene
+    from endoik.planning.search import hybrid_astar, search
+
+    path = Path(__file__).parent / "data" / "tpcap" / f"{case}.csv"
+    scene = Scene.from_tpcap(path) if path.exists() else load_scene(case)
+    S, curvature = search_settings(scene, PlannerSettings())
+    S = replace(S, other_root=1e6)  # the second search runs to its end too
+    box = search_box(scene, search_pad(scene, curvature))
+    col = search_collider(scene.vehicle, scene.obstacles, S.margin, scene.bounds, S.derived_share)
+    a, b = scene.start[:3], scene.goal[:3]
+    far = time.perf_counter() + 600
+    one = hybrid_astar(a, b, col, box, curvature, S, far).path
+    other = hybrid_astar(b, a, col, box, curvature, S, far).path
+    assert one is not None and other is not None
+    best = min((one, other), key=lambda p: (p.reversals, p.length))
+    got = search(a, b, col, box, curvature, S, far).path
+    assert (got.reversals, got.length) == pytest.approx((best.reversals, best.length))

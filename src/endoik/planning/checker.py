@@ -372,15 +372,23 @@ def obstacle_of(d: dict) -> Obstacle:
 def penetration(A, B) -> float:
     """The depth by which the convex polygons ``A`` and ``B`` (vertex arrays) overlap: the
     smallest overlap of their projections on the edge normals of both (separating axes)."""
-    axes = []
-    for P in (A, B):
-        edges = np.roll(P, -1, axis=0) - P
-        normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
-        axes.append(normals / np.linalg.norm(normals, axis=1, keepdims=True))
-    axes = np.concatenate(axes)
-    a, b = A @ axes.T, B @ axes.T
-    depth = np.minimum(a.max(0) - b.min(0), b.max(0) - a.min(0))
-    return float(max(depth.min(), 0.0))
+    return float(penetrations(np.asarray(A)[None], B)[0])
+
+
+def penetrations(A, B) -> np.ndarray:
+    """:func:`penetration` of each polygon of ``A (k, a, 2)`` into the one ``B (b, 2)``."""
+
+    def normals(P):
+        edges = np.roll(P, -1, axis=-2) - P
+        n = np.stack([-edges[..., 1], edges[..., 0]], axis=-1)
+        return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    axes = np.concatenate([normals(A), np.broadcast_to(normals(B), (len(A),) + B.shape)], 1)
+    a = np.einsum("kvd,kxd->kvx", A, axes)
+    b = np.einsum("vd,kxd->kvx", B, axes)
+    depth = np.minimum(a.max(1) - b.min(1), b.max(1) - a.min(1))
+    return np.maximum(depth.min(1), 0.0)
 
 
 # ---------------------------------------------------------------- integration
@@ -536,8 +544,9 @@ def _clearance_column(bodies, obs: Obstacle) -> np.ndarray:
         depth = shapely.distance(flat, poly.exterior).reshape(pts.shape[:2])
         return np.min(np.where(inside, -depth, d) - extra, axis=1)
     d = shapely.distance(extra, poly)
-    for i in np.flatnonzero(d == 0.0):
-        d[i] = -penetration(pts[i], obs.points)
+    inside = np.flatnonzero(d == 0.0)
+    if inside.size:
+        d[inside] = -penetrations(pts[inside], obs.points)
     return d
 
 

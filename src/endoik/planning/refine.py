@@ -30,6 +30,8 @@ class _Task(NamedTuple):
     near: tuple
     tol: float
     deadline: float
+    """When the iterations stop: the plan's deadline less ``refine.check_reserve`` of its
+    time limit (kept for the last retiming and check)."""
 
     def late(self) -> bool:
         return time.perf_counter() > self.deadline
@@ -87,31 +89,30 @@ def _task(scene, settings, seed: Seed, deadline: float) -> _Task:
     near = nearby_obstacles(scene, seed.reference, settings.refine.near)
     cons = replace(constraints_of(scene, settings, names=keep), obstacles=near)
     problem = make_problem(scene, seed.basis, seed.steps, seed.goal, settings)
-    return _Task(scene, settings, seed, problem, cons, scalable, near, 0.1 * scene.tol, deadline)
+    stop = deadline - settings.refine.check_reserve * settings.time_limit
+    return _Task(scene, settings, seed, problem, cons, scalable, near, 0.1 * scene.tol, stop)
 
 
 def _stage(task: _Task, lam, problem=None, constraints=None, **options) -> tuple:
     """One refinement stage, ``settings.refine.chunk`` iterations at a time while the time
-    lasts:
+    lasts (fewer when the time left holds fewer, at the pace of the chunk before):
     ``(λ, code, iterations)``."""
     from .methods import iterate
 
     problem = task.problem if problem is None else problem
     constraints = task.constraints if constraints is None else constraints
     limit, method, done = task.settings.max_iter, task.settings.method, 0
-    chunk = task.settings.refine.chunk
+    chunk, per_iteration = task.settings.refine.chunk, 0.0
     while True:
         near = _near_pieces(task, problem, constraints, lam)
-        out = iterate(
-            problem,
-            constraints,
-            lam,
-            method,
-            task.tol,
-            min(chunk, limit - done),
-            near=near,
-            **options,
-        )
+        n = min(chunk, limit - done)
+        if per_iteration > 0:  # no more than the time left holds (one at least)
+            left = task.deadline - time.perf_counter()
+            n = max(1, min(n, int(left / per_iteration)))
+        began = time.perf_counter()
+        out = iterate(problem, constraints, lam, method, task.tol, n, near=near, **options)
+        if int(out.iterations):
+            per_iteration = (time.perf_counter() - began) / int(out.iterations)
         lam, code, done = out.lam, int(out.code), done + int(out.iterations)
         # reached with the pieces seen at the chunk's start: looked at once more with those
         # near where the plan now runs (a start that is already done takes no iteration)

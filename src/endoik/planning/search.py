@@ -85,6 +85,12 @@ class SearchSettings:
     derived_share : float
         Fraction of their bounds the derived quantities (the hitch angles) of a searched
         state keep (room for the refinement).
+    other_root : float
+        Once the search rooted at one end finds a path, it is rooted at the other end too,
+        for at most this many times the first one's time; the path with fewer changes of
+        gear, then the shorter, is kept.  The two seldom agree: in a car park of 80 bays a
+        side, rooted at the bay the path had 2 changes of gear and the refinement did not
+        reach in 60 s; rooted at the entrance it had 1 and was refined in 6 s.
     """
 
     resolution: float = 0.5
@@ -103,6 +109,7 @@ class SearchSettings:
     propagation_step: float = 0.5
     hitch_bin: float = 2.0
     derived_share: float = 0.9
+    other_root: float = 3.0
 
     @classmethod
     def for_scene(
@@ -599,12 +606,18 @@ def search(
     )
     order = (True, False) if narrow_goal else (False, True)
     now = time.perf_counter()
-    for n, reverse in enumerate(order):
+    best, reverse = None, False
+    for n, backwards in enumerate(order):
         until = deadline if n else now + 0.5 * (deadline - now)
-        a, b = (goal, start) if reverse else (start, goal)
+        if best is not None:  # a second opinion, in a few times the first one's time
+            until = min(deadline, time.perf_counter() + settings.other_root * best.seconds)
+        a, b = (goal, start) if backwards else (start, goal)
         out = hybrid_astar(a, b, collider, box, curvature, settings, until)
-        if out.path is not None or out.end is SearchEnd.DISCONNECTED:
+        if out.end is SearchEnd.DISCONNECTED:
             break
+        if out.path is not None and (best is None or _better(out.path, best.path)):
+            best, reverse = out, backwards
+    out = best if best is not None else out
     p = out.path
     if p is not None and reverse:
         p = SearchPath(
@@ -619,7 +632,13 @@ def search(
     poses = p.poses.copy()  # headings unwrapped from the start's own
     poses[:, 2:] += 2 * math.pi * round((start[2] - poses[0, 2]) / (2 * math.pi))
     poses[0], poses[-1, :2] = start, goal[:2]
-    return SearchOutcome(replace(p, poses=poses), out.end, out.expansions, out.seconds)
+    seconds = time.perf_counter() - now  # both searches
+    return SearchOutcome(replace(p, poses=poses), out.end, out.expansions, seconds)
+
+
+def _better(p: SearchPath, q: SearchPath) -> bool:
+    """Fewer changes of gear, then shorter."""
+    return (p.reversals, p.length) < (q.reversals, q.length)
 
 
 def _finish(nodes, i, shot, pops, t0, goal) -> SearchOutcome:

@@ -127,6 +127,9 @@ class RefineSettings:
     broad_phase : bool
         Each instant of the grid sees only the pieces near its footprint, found again every
         ``chunk`` iterations (a step's cost then follows the path, not the scene).
+    check_reserve : float
+        Fraction of the time limit the refinement leaves, at its end, to the last retiming
+        and check (a plan then ends near its limit, not a check's time after it).
     reach : float
         Metres around an instant's footprint box within which the broad phase gives it a
         piece.  A plan that reaches is looked at again with the pieces near where it then
@@ -142,6 +145,7 @@ class RefineSettings:
     contacts: int = 4
     broad_phase: bool = True
     reach: float = 0.5
+    check_reserve: float = 0.05
 
 
 @dataclass(frozen=True)
