@@ -533,18 +533,16 @@ def test_the_default_chunk_is_whole_rows_for_a_few_tasks_a_worker(resolution, wo
     assert spec.tile_shape == (tile_rows, resolution)
 
 
-def test_a_resumed_store_keeps_its_own_chunk_when_none_is_given(tmp_path, capsys):
+def test_a_resumed_store_keeps_its_own_chunk_when_none_is_given(tmp_path, cache_dir):
     """The default chunk follows the workers, so a store resumed by another worker count
-    would change its tiles: the command reads the stored chunk instead."""
-    from endoik.cli import main
-
+    would change its tiles: the command reads the stored chunk instead.  (The command runs
+    in its own process: it sets up the compilation cache, which this one must not use.)"""
     store = tmp_path / "a.zarr"
     base = ["atlas", "--out", str(store), "--resolution", "9", "--no-pictures", "--json"]
     for workers in ("1", "2"):
-        try:
-            main([*base, "--no-progress", "--workers", workers])
-        except SystemExit as exc:
-            assert exc.code in (0, None)
-        summary = json.loads(capsys.readouterr().out)
+        proc = _cli([*base, "--no-progress", "--workers", workers], cache_dir)
+        out, err = proc.communicate(timeout=SAFETY_NET)
+        assert proc.returncode == 0, err
+        summary = json.loads(out)
     assert summary["chunks_computed"] == 0 and summary["chunks_reused"] == read_spec(store).n_tasks
     assert read_spec(store).tile_shape == (2, 9)  # 81 points / (4 tasks × 1 worker): 2 rows

@@ -129,7 +129,6 @@ class Collider:
     def points_free(self, pts, radius: float) -> np.ndarray:
         """Points ``(N, 2)`` whose disc of ``radius`` keeps clear of every obstacle (a lower
         bound of the distance to a polygon near its corners: conservative)."""
-        import shapely
 
         pts = np.asarray(pts, dtype=float).reshape(-1, 2)
         ok = np.ones(len(pts), dtype=bool)
@@ -138,7 +137,7 @@ class Collider:
             # test (see corner_sine): only the pieces whose box so widened holds it are tested
             reach = (radius / self.corner_sine)[:, None] * (1.0 + 1e-9) + 1e-12
             box = self.piece_box + np.concatenate([-reach, -reach, reach, reach], axis=1)
-            k, j = _box_tree(box).query(shapely.points(pts))
+            k, j = _pairs(_box_tree(box), pts, pts)
             sd = np.einsum("pk,pvk->pv", pts[k], self.normals[j]) - self.offsets[j]
             ok[k[sd.max(-1) < radius]] = False
         if len(self.planes):
@@ -151,19 +150,32 @@ class Collider:
 
 
 def _box_tree(boxes):
-    """A shapely ``STRtree`` of boxes ``(M, 4)`` (``xmin, ymin, xmax, ymax``), or ``None``."""
+    """The broad phase over boxes ``(M, 4)`` (``xmin, ymin, xmax, ymax``): a shapely
+    ``STRtree``; the boxes themselves when there are so few (``MIN_BUCKET``) that testing
+    every one costs less than a tree's query; ``None`` when there are none."""
     import shapely
+
+    from .geometry import MIN_BUCKET
 
     if not len(boxes):
         return None
+    if len(boxes) <= MIN_BUCKET:
+        return np.asarray(boxes, dtype=float)
     return shapely.STRtree(shapely.box(boxes[:, 0], boxes[:, 1], boxes[:, 2], boxes[:, 3]))
 
 
 def _pairs(tree, lo, hi):
     """``(query index, tree index)`` of the boxes ``[lo, hi]`` ``(N, 2)`` that meet the
-    tree's (the broad phase: cost that follows the pairs, not the scene)."""
+    tree's (the broad phase: cost that follows the pairs, not the scene); points when
+    ``lo is hi``."""
     import shapely
 
+    if isinstance(tree, np.ndarray):
+        meet = (tree[None, :, 0] <= hi[:, None, 0]) & (tree[None, :, 2] >= lo[:, None, 0])
+        meet &= (tree[None, :, 1] <= hi[:, None, 1]) & (tree[None, :, 3] >= lo[:, None, 1])
+        return np.nonzero(meet)
+    if lo is hi:
+        return tree.query(shapely.points(lo))
     k, j = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
     return k, j
 
