@@ -23,14 +23,23 @@ from endoik.planning.scene import builtin_text
 
 distributed = pytest.importorskip("distributed")
 
-QUIET = dict(dashboard_address=None, scheduler_kwargs={"dashboard_address": ":0"})
-
 
 @pytest.fixture(scope="module")
-def threads_client():
-    """One worker thread of this process: it shares this process's compiled programs."""
-    with distributed.Client(processes=False, n_workers=1, threads_per_worker=1, **QUIET) as c:
-        yield c
+def one_worker(tmp_path_factory):
+    """A cluster of one worker process (planning compiles there, not in this process),
+    with its own compilation cache."""
+    from endoik.apps.cluster import connect
+
+    old = os.environ.get("ENDOIK_CACHE_DIR")
+    os.environ["ENDOIK_CACHE_DIR"] = str(tmp_path_factory.mktemp("batch-cache"))
+    try:
+        with connect(None, None, 1) as client:
+            yield client
+    finally:
+        if old is None:
+            os.environ.pop("ENDOIK_CACHE_DIR", None)
+        else:
+            os.environ["ENDOIK_CACHE_DIR"] = old
 
 
 def scene_folder(path, names=("a", "b", "c")):
@@ -53,11 +62,11 @@ def stamps(out):
     return {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.glob("*.json")}
 
 
-def test_a_folder_is_planned_and_a_rerun_plans_only_what_is_missing(tmp_path, threads_client):
+def test_a_folder_is_planned_and_a_rerun_plans_only_what_is_missing(tmp_path, one_worker):
     scenes = scene_folder(tmp_path / "scenes")
     (scenes / "broken.toml").write_text('system = "car"\n')
     out = tmp_path / "results"
-    run = run_batch([scenes], out, client=threads_client, progress=False, pictures=False)
+    run = run_batch([scenes], out, client=one_worker, progress=False, pictures=False)
     assert (run.scenes, run.planned, run.reused) == (4, 4, 0)
     assert run.statuses == {"converged": 3, "bad_input": 1}
     broken = json.loads((out / "broken.json").read_text())
@@ -71,7 +80,7 @@ def test_a_folder_is_planned_and_a_rerun_plans_only_what_is_missing(tmp_path, th
     before = stamps(out)
     (out / "b.json").unlink()
     (out / "c.json").write_text('{"status": ')  # a torn file is not a result
-    again = run_batch([scenes], out, client=threads_client, progress=False, pictures=False)
+    again = run_batch([scenes], out, client=one_worker, progress=False, pictures=False)
     assert (again.planned, again.reused) == (2, 2)
     after = stamps(out)
     assert after["a.json"] == before["a.json"] and after["broken.json"] == before["broken.json"]
