@@ -73,6 +73,7 @@ scene_values = {
     "tol": numbers,
     "margin": numbers,
     "rest": st.one_of(st.booleans(), leaves),
+    "drop_overlapping": st.one_of(st.booleans(), leaves),
     "harmonics": st.one_of(st.lists(numbers, max_size=3), trees),
     "steps": numbers,
     "weight": numbers,
