@@ -27,8 +27,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
@@ -36,25 +34,17 @@ import scenes  # noqa: E402
 
 
 def steering_effort(plan) -> dict:
-    """``∫ w² dt``, ``∫ a² dt`` (``a`` the rear acceleration) and the sign changes of ``w``
-    beyond 1 % of its bound, on the checked trajectory, with the part of most of them."""
-    c = plan.check
-    if c is None:
+    """``∫ w² dt``, ``∫ a² dt`` and the most sign changes of ``w`` in a part
+    (:mod:`endoik.planning.effort`, values under 1 % of its bound taken as zero)."""
+    from endoik.planning.effort import plan_effort
+
+    e = plan_effort(plan)
+    if e is None:
         return {}
-    t, u = np.asarray(c.t), np.asarray(c.u)
-    names = plan.scene.vehicle.system.input_names
-    w = u[:, names.index("w")]
-    v = u[:, names.index("v")]
-    phi = np.asarray(c.q)[:, 3]
-    rear = v * np.cos(phi)
-    a = np.gradient(rear, t)
-    bound = max(abs(b) for b in plan.scene.bounds.get("w", (-1.0, 1.0)))
-    sig = np.sign(np.where(np.abs(w) > 0.01 * bound, w, 0.0))
-    sig = sig[sig != 0]
     return dict(
-        steering_effort=float(np.trapezoid(w * w, t)),
-        acceleration_effort=float(np.trapezoid(a * a, t)),
-        steering_sign_changes=int(np.sum(sig[1:] != sig[:-1])),
+        steering_effort=e.steering,
+        acceleration_effort=e.acceleration,
+        steering_sign_changes=e.most_sign_changes,
     )
 
 

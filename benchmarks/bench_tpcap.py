@@ -71,7 +71,13 @@ def endoik_row(scene) -> tuple[dict, object]:
         front_end=warm.search,
     )
     if c is not None:
+        from endoik.planning.effort import plan_effort
+
+        e = plan_effort(warm)
         row |= dict(
+            steering_effort=e.steering,
+            acceleration_effort=e.acceleration,
+            steering_sign_changes=e.most_sign_changes,
             path_length=c.path_length,
             reversals=c.reversals,
             error=c.goal_error,

@@ -43,6 +43,8 @@ def _row(name, r):
         str(e.get("iterations", "–")),
         _num(e.get("path_length"), "{:.1f}"),
         str(e.get("reversals", "–")),
+        _num(e.get("steering_effort")),
+        str(e.get("steering_sign_changes", "–")),
         _num(e.get("T"), "{:.1f}"),
         _num(o1.get("seconds")),
         _num(o10.get("path_length"), "{:.1f}"),
@@ -55,9 +57,10 @@ def _row(name, r):
 
 
 HEADER = (
-    "| case | endoik | s | compile s | front end s | iterations | path m | reversals | T s "
+    "| case | endoik | s | compile s | front end s | iterations | path m | reversals "
+    "| ∫w² dt | w sign changes (part) | T s "
     "| OMPL first s | OMPL 10 s path m | OMPL reversals | path / OMPL | CasADi + IPOPT | s |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 )
 
 

@@ -189,3 +189,29 @@ def test_each_instant_sees_every_piece_within_reach_and_the_residual_is_unchange
     every = cons.stacked_error(problem, jnp.asarray(lam))
     assert float(jnp.sum(every[problem.system.n_outputs :] ** 2)) > 0  # it does collide
     np.testing.assert_allclose(np.asarray(with_lists), np.asarray(every), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("count", [5, 300])  # the dense test and the tree
+def test_box_index_pairs_are_the_boxes_that_meet(count):
+    from endoik.planning.geometry import BoxIndex
+
+    rng = np.random.default_rng(count)
+    lo = rng.uniform(-10, 10, (count, 2))
+    boxes = np.concatenate([lo, lo + rng.uniform(0, 2, (count, 2))], axis=1)
+    boxes[::7] = np.nan  # a half-plane's box: never met
+    qlo = rng.uniform(-11, 11, (50, 2))
+    qhi = qlo + rng.uniform(0, 3, (50, 2))
+    index = BoxIndex(boxes)
+    ok = np.all(np.isfinite(boxes), axis=1)
+    for a, b in ((qlo, qhi), (qlo, qlo)):
+        k, j = index.pairs(a, a if b is a else b)
+        assert np.all(np.diff(k) >= 0)
+        got = set(zip(k.tolist(), j.tolist(), strict=True))
+        meet = (
+            ok[None, :]
+            & (boxes[None, :, 0] <= b[:, None, 0])
+            & (boxes[None, :, 2] >= a[:, None, 0])
+            & (boxes[None, :, 1] <= b[:, None, 1])
+            & (boxes[None, :, 3] >= a[:, None, 1])
+        )
+        assert got == set(zip(*map(np.ndarray.tolist, np.nonzero(meet)), strict=True))

@@ -100,7 +100,7 @@ def plan_command(
     report = result.to_dict()
     _draw(result, report, plot_path, gif_path)
     if json_out:
-        print_json(_finite(report))
+        print_json(report)
     else:
         _print(report)
     if not result.success:
@@ -254,18 +254,6 @@ def scenes_command(
     for r in rows:
         T = "free" if r["T"] is None else f"{r['T']:g}"
         typer.echo(f"{r['name']:<18} {r['system']:<{width}} T={T:<5} {r['description']}")
-
-
-def _finite(obj):
-    import math
-
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 def _print(report: dict) -> None:

@@ -26,7 +26,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import Discs, PackedObstacles, Polygon, Rectangle, rect_sdf, separating_gap
+from .geometry import (
+    BoxIndex,
+    Discs,
+    PackedObstacles,
+    Polygon,
+    Rectangle,
+    rect_sdf,
+    separating_gap,
+)
 
 
 class Collider:
@@ -56,12 +64,12 @@ class Collider:
         # least this fraction of the distance (1/√2 for a box)
         turn = np.einsum("mvk,mvk->mv", normals, np.roll(normals, 1, axis=1))
         self.corner_sine = np.sqrt(np.clip(0.5 * (1.0 + turn), 0.0, 1.0)).min(1, initial=1.0)
-        self.tree = _box_tree(self.piece_box)
+        self.tree = BoxIndex(self.piece_box)
         self.circle_box = np.concatenate(
             [self.circles[:, :2] - self.circles[:, 2:], self.circles[:, :2] + self.circles[:, 2:]],
             axis=1,
         )
-        self.circle_tree = _box_tree(self.circle_box)
+        self.circle_tree = BoxIndex(self.circle_box)
 
     def free(self, poses) -> np.ndarray:
         """``(N,)`` booleans: the body at each pose ``(N, 3)`` keeps the margin from everything."""
@@ -84,10 +92,10 @@ class Collider:
         )  # (N, 4, 2)
         ok = np.ones(len(poses), dtype=bool)
         lo, hi = corners.min(1), corners.max(1)  # the inflated rectangle's boxes
-        if self.tree is not None:
+        if len(self.tree):
             # the pairs whose boxes meet: disjoint boxes are disjoint shapes, whose gap the
             # separating axes (all edge normals of both) find positive anyway
-            k, j = _pairs(self.tree, lo, hi)
+            k, j = self.tree.pairs(lo, hi)
             verts, normals = self.verts[j], self.normals[j]
             axes = np.stack([u[k], n[k]], axis=1)  # (P, 2, 2)
             # along the rectangle's axes (u, n) its extent is its centre's projection ± half
@@ -104,8 +112,8 @@ class Collider:
         if len(self.planes):
             d = np.einsum("nck,pk->ncp", corners, self.planes[:, :2]) - self.planes[:, 2]
             ok &= np.all(d.min(1) >= 0.0, axis=1)
-        if self.circle_tree is not None:
-            k, j = _pairs(self.circle_tree, lo, hi)  # a disc off the box is clear of it
+        if len(self.circle_tree):
+            k, j = self.circle_tree.pairs(lo, hi)  # a disc off the box is clear of it
             rel = self.circles[j, :2] - center[k]
             local = np.stack([np.sum(rel * u[k], -1), np.sum(rel * n[k], -1)], -1)
             out = rect_sdf(local, np.array([hl - m, hw - m]), np)
@@ -132,52 +140,21 @@ class Collider:
 
         pts = np.asarray(pts, dtype=float).reshape(-1, 2)
         ok = np.ones(len(pts), dtype=bool)
-        if self.tree is not None:
+        if len(self.tree):
             # a point farther than radius / sin(α/2) from a piece's box passes its edge-line
             # test (see corner_sine): only the pieces whose box so widened holds it are tested
             reach = (radius / self.corner_sine)[:, None] * (1.0 + 1e-9) + 1e-12
             box = self.piece_box + np.concatenate([-reach, -reach, reach, reach], axis=1)
-            k, j = _pairs(_box_tree(box), pts, pts)
+            k, j = BoxIndex(box).pairs(pts, pts)
             sd = np.einsum("pk,pvk->pv", pts[k], self.normals[j]) - self.offsets[j]
             ok[k[sd.max(-1) < radius]] = False
         if len(self.planes):
             ok &= np.all(pts @ self.planes[:, :2].T - self.planes[:, 2] >= radius, axis=1)
-        if self.circle_tree is not None:
-            k, j = _pairs(self.circle_tree, pts - radius, pts + radius)
+        if len(self.circle_tree):
+            k, j = self.circle_tree.pairs(pts - radius, pts + radius)
             d = np.linalg.norm(pts[k] - self.circles[j, :2], axis=-1)
             ok[k[d < self.circles[j, 2] + radius]] = False
         return ok
-
-
-def _box_tree(boxes):
-    """The broad phase over boxes ``(M, 4)`` (``xmin, ymin, xmax, ymax``): a shapely
-    ``STRtree``; the boxes themselves when there are so few (``MIN_BUCKET``) that testing
-    every one costs less than a tree's query; ``None`` when there are none."""
-    import shapely
-
-    from .geometry import MIN_BUCKET
-
-    if not len(boxes):
-        return None
-    if len(boxes) <= MIN_BUCKET:
-        return np.asarray(boxes, dtype=float)
-    return shapely.STRtree(shapely.box(boxes[:, 0], boxes[:, 1], boxes[:, 2], boxes[:, 3]))
-
-
-def _pairs(tree, lo, hi):
-    """``(query index, tree index)`` of the boxes ``[lo, hi]`` ``(N, 2)`` that meet the
-    tree's (the broad phase: cost that follows the pairs, not the scene); points when
-    ``lo is hi``."""
-    import shapely
-
-    if isinstance(tree, np.ndarray):
-        meet = (tree[None, :, 0] <= hi[:, None, 0]) & (tree[None, :, 2] >= lo[:, None, 0])
-        meet &= (tree[None, :, 1] <= hi[:, None, 1]) & (tree[None, :, 3] >= lo[:, None, 1])
-        return np.nonzero(meet)
-    if lo is hi:
-        return tree.query(shapely.points(lo))
-    k, j = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
-    return k, j
 
 
 def _body_points(body) -> np.ndarray:

@@ -257,5 +257,23 @@ class Constraints:
             z.append(weight * dt * (jnp.sum(pen) - 0.5 * (pen[0] + pen[-1])))
         return jnp.concatenate([self.goal_error(problem, q[-1]), jnp.stack(z)])
 
+    def effort_rows(self, problem, lam, smooth):
+        """``√(s h) u_i(t_j)`` for the steering inputs, ``√(a / h) Δv_j`` and ``√(d h) v_j``
+        for the drive speed on the inputs' grid, ``smooth = (s, a, d)``: their squared norm
+        is ``s ∫ Σ u_i² dt + a ∫ (dv/dt)² dt + d ∫ v² dt``, the effort of :mod:`~.effort`
+        and the drive's energy (which keeps the path from growing)."""
+        steering, acceleration, drive = smooth[0], smooth[1], smooth[2]
+        steps = getattr(problem.integrator, "steps", 100)
+        fine = np.linspace(0.0, problem.basis.T, self.input_refine * steps + 1)
+        u = problem.basis.matrix(fine) @ lam
+        h = problem.basis.T / (len(fine) - 1)
+        return jnp.concatenate(
+            [
+                jnp.sqrt(steering * h) * u[:, 1:].ravel(),
+                jnp.sqrt(acceleration / h) * jnp.diff(u[:, 0]),
+                jnp.sqrt(drive * h) * u[:, 0],
+            ]
+        )
+
     def goal_size(self, problem) -> int:
         return problem.system.n_outputs

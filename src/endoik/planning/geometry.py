@@ -380,7 +380,7 @@ def near_pieces(packed: PackedObstacles, lo, hi, reach: float, far: float = 1e6)
     lo, hi = np.asarray(lo, dtype=float) - reach, np.asarray(hi, dtype=float) + reach
     n = len(lo)
     boxes = np.concatenate([packed.verts.min(1), packed.verts.max(1)], axis=1)
-    k, j = _box_pairs(boxes, lo, hi)
+    k, j = BoxIndex(boxes).pairs(lo, hi)
     K = _bucket(np.bincount(k, minlength=n).max(initial=0))
     V = packed.verts.shape[1]
     verts, normals, offsets = np.zeros((n, K, V, 2)), np.zeros((n, K, V, 2)), np.zeros((n, K, V))
@@ -397,7 +397,7 @@ def near_pieces(packed: PackedObstacles, lo, hi, reach: float, far: float = 1e6)
         )
     c = packed.circles
     cbox = np.concatenate([c[:, :2] - c[:, 2:], c[:, :2] + c[:, 2:]], axis=1)
-    kc, jc = _box_pairs(cbox, lo, hi)
+    kc, jc = BoxIndex(cbox).pairs(lo, hi)
     C = _bucket(np.bincount(kc, minlength=n).max(initial=0))
     circles = np.zeros((n, C, 3))
     circles[:, :, :2] = far
@@ -406,16 +406,65 @@ def near_pieces(packed: PackedObstacles, lo, hi, reach: float, far: float = 1e6)
     return NearPieces(verts, normals, offsets, circles)
 
 
-def _box_pairs(boxes, lo, hi):
-    """``(query, box)`` index pairs of the query boxes ``[lo, hi]`` that meet ``boxes``."""
-    import shapely
+class BoxIndex:
+    """The broad phase over axis-aligned boxes ``(M, 4)`` (``xmin, ymin, xmax, ymax``): the
+    pairs of query boxes and boxes that meet.  A shapely ``STRtree`` holds them, or, when
+    there are so few (:data:`MIN_BUCKET`) that testing every one costs less than a query,
+    the boxes themselves.  A box with a non-finite entry (a half-plane's) meets nothing.
+    Disjoint boxes hold disjoint shapes, so the pairs left out need no test.  The front
+    end, the refinement and a scene's overlap test share it.
+    """
 
-    if not len(boxes) or not len(lo):
-        return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
-    tree = shapely.STRtree(shapely.box(*boxes.T))
-    k, j = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
-    order = np.argsort(k, kind="stable")
-    return k[order], j[order]
+    def __init__(self, boxes):
+        import shapely
+
+        boxes = np.asarray(boxes, dtype=float).reshape(-1, 4)
+        self.index = np.flatnonzero(np.all(np.isfinite(boxes), axis=1))
+        self.boxes = boxes[self.index]
+        self.tree = None
+        if len(self.boxes) > MIN_BUCKET:
+            self.tree = shapely.STRtree(shapely.box(*self.boxes.T))
+
+    def __len__(self) -> int:
+        return len(self.boxes)
+
+    @classmethod
+    def of_obstacles(cls, obstacles) -> BoxIndex:
+        """The bounding boxes of a scene's pieces, in their order (a half-plane's meets
+        nothing: it is tested on its own)."""
+        rows = []
+        for o in obstacles:
+            if isinstance(o, Circle):
+                (x, y), r = o.center, o.radius
+                rows.append((x - r, y - r, x + r, y + r))
+            elif isinstance(o, HalfPlane):
+                rows.append((np.nan,) * 4)
+            else:
+                a = np.asarray(o.array, dtype=float)
+                rows.append((*a.min(0), *a.max(0)))
+        return cls(np.array(rows, dtype=float).reshape(-1, 4))
+
+    def pairs(self, lo, hi) -> tuple[np.ndarray, np.ndarray]:
+        """``(query, box)`` index pairs, sorted by query, of the query boxes ``[lo, hi]``
+        ``(N, 2)`` that meet the boxes (points when ``lo is hi``); ``box`` indexes the boxes
+        as given."""
+        import shapely
+
+        lo, hi_ = np.asarray(lo, dtype=float).reshape(-1, 2), np.asarray(hi, dtype=float)
+        hi_ = lo if hi is lo else hi_.reshape(-1, 2)
+        if not len(self.boxes) or not len(lo):
+            return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+        if self.tree is None:
+            b = self.boxes
+            meet = (b[None, :, 0] <= hi_[:, None, 0]) & (b[None, :, 2] >= lo[:, None, 0])
+            meet &= (b[None, :, 1] <= hi_[:, None, 1]) & (b[None, :, 3] >= lo[:, None, 1])
+            k, j = np.nonzero(meet)
+        elif hi is lo:
+            k, j = self.tree.query(shapely.points(lo))
+        else:
+            k, j = self.tree.query(shapely.box(lo[:, 0], lo[:, 1], hi_[:, 0], hi_[:, 1]))
+        order = np.argsort(k, kind="stable")
+        return k[order], self.index[j[order]]
 
 
 def _ranks(k):

@@ -96,6 +96,7 @@ def iterate(
     track=0.0,
     ftol=0.0,
     near=None,
+    smooth=None,
 ) -> Outcome:
     """Run one method from ``lam0``.
 
@@ -104,6 +105,8 @@ def iterate(
     ``ftol > 0`` ends the loop (``stalled``) at an accepted step that lowers ``‖e‖²`` by
     less than that fraction (a minimum of a fit, not a solution).  ``near`` (a
     :class:`~endoik.planning.geometry.NearPieces`) gives each grid instant its own pieces.
+    ``smooth = (s, a, d)`` adds the rows of :meth:`Constraints.effort_rows` (the steering
+    and acceleration effort as a least-squares term; with ``ftol`` a fit, as a reference's).
     ``lam0`` may carry a leading batch axis (several starts at once, ``vmap``ed
     steps in one loop); with ``first`` the loop stops as soon as one of them
     reaches, leaving the others ``running``.
@@ -125,15 +128,29 @@ def iterate(
         as64(ftol),
         bool(first),
         near,
+        None if smooth is None else as64(smooth),
     )
     return Outcome(*(np.asarray(x) for x in out))
 
 
 @functools.partial(jax.jit, static_argnums=(1, 3, 11))
 def _run(
-    problem, constraints, lam0, method, tol, max_iter, weight, relax, ref, track, ftol, first, near
+    problem,
+    constraints,
+    lam0,
+    method,
+    tol,
+    max_iter,
+    weight,
+    relax,
+    ref,
+    track,
+    ftol,
+    first,
+    near,
+    smooth,
 ):
-    residual = _residual(problem, constraints, method, weight, relax, ref, track, near)
+    residual = _residual(problem, constraints, method, weight, relax, ref, track, near, smooth)
     M = jnp.asarray(problem.basis.gram())
     r = problem.system.n_outputs
 
@@ -165,13 +182,20 @@ def _batch_step(body, c):
     )
 
 
-def _residual(problem, constraints, method, weight, relax, reference, track, near=None):
-    """``λ ↦ e``: the extended error (``penalty``) or the stacked rows (``stacked``)."""
+def _residual(
+    problem, constraints, method, weight, relax, reference, track, near=None, smooth=None
+):
+    """``λ ↦ e``: the extended error (``penalty``) or the stacked rows (``stacked``), with
+    the effort's rows after them when ``smooth`` is given."""
     if method == "penalty":
-        return lambda lam: constraints.extended_error(problem, lam, weight, relax, near)
-    return lambda lam: constraints.stacked_error(
-        problem, lam, weight, relax, reference, track, near
-    )
+        base = lambda lam: constraints.extended_error(problem, lam, weight, relax, near)  # noqa: E731
+    else:
+        base = lambda lam: constraints.stacked_error(  # noqa: E731
+            problem, lam, weight, relax, reference, track, near
+        )
+    if smooth is None:
+        return base
+    return lambda lam: jnp.concatenate([base(lam), constraints.effort_rows(problem, lam, smooth)])
 
 
 def _measure(residual, r, lam):

@@ -55,12 +55,18 @@ def refine(scene, settings, seed: Seed, deadline: float) -> tuple[Plan, int]:
     """
     task = _task(scene, settings, seed, deadline)
     lam, code, total = _to_goal(task)
+    rough = lam
+    if code == REACHED:
+        lam, k = _smoothed(task, lam)
+        total += k
     if code != REACHED:
         status = Status(code)
         result = check(scene, seed.basis, lam, seed.steps)
         plan = Plan(status, status.message, scene, settings.method, lam, seed.basis, total, result)
         return plan, total
     timed = _retime_and_check(task, lam)
+    if timed.check.status != Status.CONVERGED and lam is not rough:  # the smoothing's loss
+        lam, timed = rough, _retime_and_check(task, rough)
     if timed.check.status == Status.INFEASIBLE and scene.T is not None and not task.late():
         other, k = _at_horizon(task, lam)
         total += k
@@ -93,15 +99,16 @@ def _task(scene, settings, seed: Seed, deadline: float) -> _Task:
     return _Task(scene, settings, seed, problem, cons, scalable, near, 0.1 * scene.tol, stop)
 
 
-def _stage(task: _Task, lam, problem=None, constraints=None, **options) -> tuple:
+def _stage(task: _Task, lam, problem=None, constraints=None, limit=None, **options) -> tuple:
     """One refinement stage, ``settings.refine.chunk`` iterations at a time while the time
-    lasts (fewer when the time left holds fewer, at the pace of the chunk before):
-    ``(λ, code, iterations)``."""
+    lasts (fewer when the time left holds fewer, at the pace of the chunk before), at most
+    ``limit`` (``settings.max_iter``) in all: ``(λ, code, iterations)``."""
     from .methods import iterate
 
     problem = task.problem if problem is None else problem
     constraints = task.constraints if constraints is None else constraints
-    limit, method, done = task.settings.max_iter, task.settings.method, 0
+    limit = task.settings.max_iter if limit is None else limit
+    method, done = task.settings.method, 0
     chunk, per_iteration = task.settings.refine.chunk, 0.0
     while True:
         near = _near_pieces(task, problem, constraints, lam)
@@ -175,6 +182,41 @@ def _to_goal(task: _Task) -> tuple:
         if code == REACHED or task.late():
             break
     return lam, code, total
+
+
+def _smoothed(task: _Task, lam) -> tuple[np.ndarray, int]:
+    """``λ`` with less effort, or ``λ`` itself: once the goal and the constraints are met,
+    the effort of :mod:`~.effort` (``settings.refine.smooth``) is lowered as a
+    least-squares term beside them (at most ``settings.refine.smooth_iterations``), then
+    the goal is reached again exactly.  The new ``λ`` is kept only if it reaches, its
+    steering effort once retimed (:func:`_timed_effort`) is lower and its path no longer
+    by more than ``settings.refine.smooth_length``."""
+    R = task.settings.refine
+    if not any(R.smooth) or task.late():
+        return lam, 0
+    limit = R.smooth_iterations
+    smooth, k1 = _stage(task, lam, smooth=R.smooth, ftol=R.fit_tol, limit=limit)[::2]
+    smooth, code, k2 = _stage(task, smooth)
+    if code != REACHED:
+        return lam, k1 + k2
+    (s0, l0), (s1, l1) = _timed_effort(task, lam), _timed_effort(task, smooth)
+    keep = s1 < s0 and l1 <= (1.0 + R.smooth_length) * l0
+    return (smooth if keep else lam), k1 + k2
+
+
+def _timed_effort(task: _Task, lam) -> tuple[float, float]:
+    """``(∫ Σ u_i² dt, path)`` of ``λ`` run as fast as its bounds allow: the steering
+    effort of the plan it would be and the length of its first body's path on the grid."""
+    problem = task.problem
+    t, q, _ = _trajectory(problem.integrator, problem.system, problem.basis, problem.q0, lam)
+    step = np.diff(np.asarray(q)[:, :2], axis=0)
+    basis, lam_t = _retimed(task, lam, np.asarray(t), np.asarray(q))
+    s = np.linspace(0.0, basis.T, 4 * task.seed.steps + 1)
+    u = np.asarray(basis.matrix(s)) @ np.asarray(lam_t)
+    return (
+        float(np.trapezoid(np.sum(u[:, 1:] ** 2, axis=1), s)),
+        float(np.sum(np.hypot(step[:, 0], step[:, 1]))),
+    )
 
 
 def _repaired(task: _Task, lam, timed: _Timed) -> tuple[_Timed, int]:
@@ -251,19 +293,24 @@ def _trajectory(integrator, system, basis, q0, lam):
     return integrator.trajectory(system, basis, q0, lam)
 
 
-def _retime_and_check(task: _Task, lam) -> _Timed:
-    """The plan run as fast as its bounds allow (or slowed to ``T``), and checked."""
+def _retimed(task: _Task, lam, t, q) -> tuple:
+    """``(basis, λ)`` of the plan run as fast as its bounds allow (or slowed to ``T``), from
+    its trajectory ``t, q`` on the seed's basis."""
     from .timing import retime, shortest_factors
-
-    scene, seed, problem = task.scene, task.seed, task.problem
-    t, q, _ = _trajectory(problem.integrator, problem.system, seed.basis, problem.q0, lam)
-    t, q = np.asarray(t), np.asarray(q)
 
     def q_of_t(s):
         return np.stack([np.interp(s, t, q[:, i]) for i in range(q.shape[1])], axis=1)
 
+    scene, seed = task.scene, task.seed
     alpha = shortest_factors(
         scene.vehicle, seed.basis, q_of_t, lam, task.scalable, task.settings.timing
     )
-    basis, lam_t = retime(seed.basis, lam, alpha, scene.T)
-    return _Timed(basis, lam_t, check(scene, basis, lam_t, seed.steps))
+    return retime(seed.basis, lam, alpha, scene.T)
+
+
+def _retime_and_check(task: _Task, lam) -> _Timed:
+    """The plan run as fast as its bounds allow (or slowed to ``T``), and checked."""
+    seed, problem = task.seed, task.problem
+    t, q, _ = _trajectory(problem.integrator, problem.system, seed.basis, problem.q0, lam)
+    basis, lam_t = _retimed(task, lam, np.asarray(t), np.asarray(q))
+    return _Timed(basis, lam_t, check(task.scene, basis, lam_t, seed.steps))

@@ -33,8 +33,11 @@ def basis_dict(basis) -> dict | None:
 
 def plan_dict(plan, samples: bool = True) -> dict:
     """The keys of ``endoik plan --json`` (see docs/guides/planning.md)."""
+    from .effort import plan_effort
+
     scene, c = plan.scene, plan.check
     s = scene.vehicle.system
+    effort = plan_effort(plan)
     out = {
         "scene": scene.name,
         "system": scene.vehicle.name,
@@ -51,6 +54,7 @@ def plan_dict(plan, samples: bool = True) -> dict:
         "min_clearance": None if c is None else c.min_clearance,
         "path_length": None if c is None else c.path_length,
         "reversals": None if c is None else c.reversals,
+        "effort": None if effort is None else effort.to_dict(),
         "bounds": {k: list(v) for k, v in scene.bounds.items()},
         "T": plan.T,
         "T_requested": scene.T,

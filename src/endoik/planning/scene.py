@@ -403,20 +403,20 @@ def _check_bounds_at_start(scene: Scene) -> None:
 def _overlaps(scene: Scene) -> list:
     """``(piece, "start" | "goal", depth)`` for each piece that overlaps the start or the
     goal footprint (the goal's only when the goal is a whole state), each piece once."""
-    import shapely
 
-    from .geometry import obstacle_clearance
+    from .geometry import BoxIndex, obstacle_clearance
     from .vehicles import body_polygons
 
     s = scene.vehicle.system
     points = [("start", scene.start)]
     if tuple(s.output_names) == tuple(s.state_names):
         points.append(("goal", scene.goal))
-    tree = _piece_boxes(scene.obstacles)
+    index = BoxIndex.of_obstacles(scene.obstacles)
     found, seen = [], set()
     for label, q in points:
         polys = body_polygons(scene.vehicle, np.asarray(q, dtype=float))
-        near = tree.query(shapely.box(*_bounding_box(polys)))
+        lo, hi = np.reshape(_bounding_box(polys), (2, 2))
+        near = index.pairs(lo[None], hi[None])[1]
         for i in sorted(set(near.tolist()) | _halfplanes(scene.obstacles)):
             obs = scene.obstacles[i]
             gap = min(obstacle_clearance(p, obs) for p in polys)
@@ -435,23 +435,6 @@ def _refuse_overlaps(scene: Scene, overlaps) -> None:
             "a footprint clear of every obstacle (or drop_overlapping = true)",
             f"it overlaps obstacle {obs.name!r} by {depth:.3g} m{more}",
         )
-
-
-def _piece_boxes(obstacles):
-    """A shapely ``STRtree`` of the pieces' bounding boxes (a half-plane's is empty)."""
-    import shapely
-
-    boxes = []
-    for o in obstacles:
-        if isinstance(o, Circle):
-            (x, y), r = o.center, o.radius
-            boxes.append(shapely.box(x - r, y - r, x + r, y + r))
-        elif isinstance(o, HalfPlane):
-            boxes.append(shapely.Point())  # never near anything: checked on its own
-        else:
-            a = o.array
-            boxes.append(shapely.box(*a.min(0), *a.max(0)))
-    return shapely.STRtree(boxes)
 
 
 def _halfplanes(obstacles) -> set:

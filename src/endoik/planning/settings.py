@@ -134,6 +134,15 @@ class RefineSettings:
         Metres around an instant's footprint box within which the broad phase gives it a
         piece.  A plan that reaches is looked at again with the pieces near where it then
         runs, so a piece it moved into unseen is found (and the check sees every piece).
+    smooth : tuple of float
+        ``(s, a, d)``: the weights of the steering effort ``∫ Σ u_i² dt``, the acceleration
+        effort ``∫ (dv/dt)² dt`` and the drive's energy ``∫ v² dt`` (which keeps the path
+        from growing), lowered once a plan reaches (:mod:`~.effort`); zeros keep the first
+        plan that reaches.
+    smooth_length : float
+        The fraction by which the smoothing may lengthen the path; a longer one is not kept.
+    smooth_iterations : int
+        The most iterations of the smoothing's fit.
     """
 
     tracking: tuple[float, ...] = (1.0, 0.03, 0.0)
@@ -146,6 +155,16 @@ class RefineSettings:
     broad_phase: bool = True
     reach: float = 0.5
     check_reserve: float = 0.05
+    smooth: tuple[float, float, float] = (1e-3, 1e-4, 5e-4)
+    smooth_length: float = 0.01
+    smooth_iterations: int = 25
+
+    def __post_init__(self):
+        s = self.smooth
+        if not isinstance(s, tuple) or len(s) != 3 or not all(_finite(v) and v >= 0 for v in s):
+            raise InputError(
+                "refine.smooth", "three weights ≥ 0 (steering, acceleration, drive)", brief(s)
+            )
 
 
 @dataclass(frozen=True)
@@ -288,6 +307,7 @@ LIMITS = {
     "seed.steps": (10, 20_000),
     "refine.chunk": (1, 100_000),
     "refine.contacts": (1, 64),
+    "refine.smooth_iterations": (1, 100_000),
     "timing.samples_per_segment": (10, 100_000),
     "search.max_nodes": (1, 10_000_000),
     "search.heading_bins": (4, 3_600),
