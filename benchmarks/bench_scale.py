@@ -27,6 +27,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
@@ -34,17 +36,22 @@ import scenes  # noqa: E402
 
 
 def steering_effort(plan) -> dict:
-    """``∫ w² dt``, ``∫ a² dt`` and the most sign changes of ``w`` in a part
-    (:mod:`endoik.planning.effort`, values under 1 % of its bound taken as zero)."""
-    from endoik.planning.effort import plan_effort
+    """``∫ w² dt``, ``∫ a² dt``, the sign changes of ``w`` over the whole plan and the most
+    in a part (:mod:`endoik.planning.effort`, values under 1 % of its bound taken as zero)."""
+    from endoik.planning.effort import ZERO_TOL, plan_effort, sign_changes
 
     e = plan_effort(plan)
     if e is None:
         return {}
+    c, scene = plan.check, plan.scene
+    names = scene.vehicle.system.input_names
+    w = np.asarray(c.u)[:, names.index("w")]
+    bound = max(abs(b) for b in scene.bounds.get("w", (-1.0, 1.0)))
     return dict(
         steering_effort=e.steering,
         acceleration_effort=e.acceleration,
-        steering_sign_changes=e.most_sign_changes,
+        steering_sign_changes=sign_changes(w, ZERO_TOL * bound),
+        steering_sign_changes_part=e.most_sign_changes,
     )
 
 

@@ -158,8 +158,11 @@ def ompl_row(scene, time_limit: float, first: bool) -> dict | None:
 
 
 def casadi_row(scene, plan) -> dict | None:
-    """CasADi + IPOPT from the same front-end path, on the horizon of endoik's plan."""
-    if plan.path is None or plan.T is None:
+    """CasADi + IPOPT from the same front-end path, on the horizon of endoik's plan (the
+    transcription models endoik's own vehicles, not a user's system: ``None`` for one)."""
+    from endoik.planning.vehicles import SystemVehicle
+
+    if plan.path is None or plan.T is None or isinstance(scene.vehicle, SystemVehicle):
         return None
     from dataclasses import replace
 
@@ -175,22 +178,33 @@ def casadi_row(scene, plan) -> dict | None:
     return casadi_plan(replace(scene, T=plan.T, goal=seed.goal), N=N, max_iter=300, guess=guess)
 
 
-def whole_process(case: Path) -> dict:
-    """``endoik plan CASE --json`` as a process: a cold and then a warm compilation cache."""
+def whole_process(case: Path, other: Path | None = None) -> dict:
+    """``endoik plan CASE --json`` as a process: a cold and then a warm compilation cache,
+    and then ``other`` (another scene) with the cache that ``CASE`` warmed."""
     exe = Path(sys.executable).parent / "endoik"
     out = {}
+    runs = [("cold_cache", case), ("warm_cache", case)]
+    if other is not None:
+        runs.append(("second_scene_warm_cache", other))
+        out["second_scene"] = other.stem
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, ENDOIK_CACHE_DIR=cache)
-        for label in ("cold_cache", "warm_cache"):
+        for label, path in runs:
             t0 = time.perf_counter()
             p = subprocess.run(
-                [str(exe), "plan", str(case), "--json"],
+                [str(exe), "plan", str(path), "--json"],
                 env=env,
                 capture_output=True,
                 text=True,
                 check=False,
             )
             out[label] = dict(seconds=time.perf_counter() - t0, exit=p.returncode)
+            if p.returncode in (0, 1) and p.stdout.strip():
+                report = json.loads(p.stdout)
+                out[label] |= dict(
+                    wall_seconds=report.get("wall_seconds"),
+                    compile_seconds=report.get("compile_seconds"),
+                )
     return out
 
 
@@ -278,7 +292,8 @@ def main(argv=None):
         builtin=summary({k: v for k, v in rows.items() if not k.startswith("Case")}),
     )
     if cases:
-        results["whole_process"] = dict(case=cases[0].stem, **whole_process(cases[0]))
+        other = cases[1] if len(cases) > 1 else None
+        results["whole_process"] = dict(case=cases[0].stem, **whole_process(cases[0], other))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "tpcap_results.json").write_text(json.dumps(results, indent=2, default=float))

@@ -18,10 +18,10 @@ import time
 
 import numpy as np
 
-from endoik.model.bases import Basis
+from endoik.model.bases import OrthogonalBasis
 
 
-class PiecewiseConstant(Basis):
+class PiecewiseConstant(OrthogonalBasis):
     """Zero-order hold on ``N`` equal intervals for each input."""
 
     def __init__(self, n_inputs: int, N: int, T: float):

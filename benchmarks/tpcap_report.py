@@ -107,6 +107,15 @@ def render(results: dict) -> str:
             f"{w['warm_cache']['seconds']:.1f} s with a warm one (target "
             f"{TARGETS['whole_process']:g} s)."
         )
+        second = w.get("second_scene_warm_cache")
+        if second:
+            compiled = second.get("compile_seconds")
+            lines.append(
+                f"- **Then `endoik plan {w['second_scene']}.csv`**, another scene, with the "
+                f"cache the first warmed: {second['seconds']:.1f} s as a whole process, "
+                f"{_num(compiled)} s of it compiling (the compiled programs depend on the "
+                "scene's basis: its parts' durations and harmonics)."
+            )
     lines.append("")
     lines.append("![the plans](benchmarks/tpcap.png)")
     return "\n".join(x for x in lines if x is not None) + "\n"

@@ -103,8 +103,9 @@ def test_effort_rows_square_to_the_effort():
 
 def test_smoothing_lowers_the_steering_effort_without_lengthening_the_path():
     scene = load_scene("parallel-parking")
-    rough = ek.plan(scene, settings=PlannerSettings().with_overrides({"refine.smooth": [0, 0, 0]}))
-    smooth = ek.plan(scene)
+    rough = ek.plan(scene)  # the smoothing is off by default
+    on = {"refine.smooth": [1e-3, 1e-4, 5e-4]}
+    smooth = ek.plan(scene, settings=PlannerSettings().with_overrides(on))
     assert rough.success and smooth.success
     e0, e1 = plan_effort(rough), plan_effort(smooth)
     assert e1.steering < e0.steering

@@ -56,3 +56,17 @@ def test_each_peer_solves_point_a(common, index):
     assert np.linalg.norm(common.endpoint(initial_state("A"), result.lam)) < common.tol
     # ... and the answer holds up under an independent, high-accuracy integrator.
     assert reintegrated_error(initial_state("A"), result.lam) < 1e-6
+
+
+def test_the_planning_peers_zero_order_hold_is_a_basis():
+    """CasADi's controls in the planning benchmark (``plan_peers.PiecewiseConstant``): its
+    Gram matrix is ``∫ Pᵀ P dt``, by the midpoint rule on a grid that splits every
+    interval (exact for a zero-order hold)."""
+    from plan_peers import PiecewiseConstant
+
+    b = PiecewiseConstant(2, 5, 2.0)
+    t = (np.arange(1000) + 0.5) * (2.0 / 1000)
+    P = np.asarray(b.matrix(t))  # (N, inputs, p)
+    gram = np.einsum("nip,niq->pq", P, P) * (2.0 / 1000)
+    assert np.allclose(b.gram(), gram)
+    assert np.allclose(b.breakpoints, [0.4, 0.8, 1.2, 1.6])

@@ -32,6 +32,9 @@ class _Task(NamedTuple):
     deadline: float
     """When the iterations stop: the plan's deadline less ``refine.check_reserve`` of its
     time limit (kept for the last retiming and check)."""
+    pace: list
+    """``[seconds]`` of the last iteration run (0 before the first), carried from stage
+    to stage so that no stage's first chunk outruns the time left."""
 
     def late(self) -> bool:
         return time.perf_counter() > self.deadline
@@ -96,12 +99,13 @@ def _task(scene, settings, seed: Seed, deadline: float) -> _Task:
     cons = replace(constraints_of(scene, settings, names=keep), obstacles=near)
     problem = make_problem(scene, seed.basis, seed.steps, seed.goal, settings)
     stop = deadline - settings.refine.check_reserve * settings.time_limit
-    return _Task(scene, settings, seed, problem, cons, scalable, near, 0.1 * scene.tol, stop)
+    return _Task(scene, settings, seed, problem, cons, scalable, near, 0.1 * scene.tol, stop, [0.0])
 
 
 def _stage(task: _Task, lam, problem=None, constraints=None, limit=None, **options) -> tuple:
     """One refinement stage, ``settings.refine.chunk`` iterations at a time while the time
-    lasts (fewer when the time left holds fewer, at the pace of the chunk before), at most
+    lasts (fewer when the time left holds fewer, at the pace of the chunk before; the
+    refinement's very first chunk is one iteration, to learn that pace), at most
     ``limit`` (``settings.max_iter``) in all: ``(λ, code, iterations)``."""
     from .methods import iterate
 
@@ -109,17 +113,19 @@ def _stage(task: _Task, lam, problem=None, constraints=None, limit=None, **optio
     constraints = task.constraints if constraints is None else constraints
     limit = task.settings.max_iter if limit is None else limit
     method, done = task.settings.method, 0
-    chunk, per_iteration = task.settings.refine.chunk, 0.0
+    chunk = task.settings.refine.chunk
     while True:
         near = _near_pieces(task, problem, constraints, lam)
         n = min(chunk, limit - done)
-        if per_iteration > 0:  # no more than the time left holds (one at least)
+        if task.pace[0] > 0:  # no more than the time left holds (one at least)
             left = task.deadline - time.perf_counter()
-            n = max(1, min(n, int(left / per_iteration)))
+            n = max(1, min(n, int(left / task.pace[0])))
+        else:
+            n = 1
         began = time.perf_counter()
         out = iterate(problem, constraints, lam, method, task.tol, n, near=near, **options)
         if int(out.iterations):
-            per_iteration = (time.perf_counter() - began) / int(out.iterations)
+            task.pace[0] = (time.perf_counter() - began) / int(out.iterations)
         lam, code, done = out.lam, int(out.code), done + int(out.iterations)
         # reached with the pieces seen at the chunk's start: looked at once more with those
         # near where the plan now runs (a start that is already done takes no iteration)
@@ -188,15 +194,17 @@ def _smoothed(task: _Task, lam) -> tuple[np.ndarray, int]:
     """``λ`` with less effort, or ``λ`` itself: once the goal and the constraints are met,
     the effort of :mod:`~.effort` (``settings.refine.smooth``) is lowered as a
     least-squares term beside them (at most ``settings.refine.smooth_iterations``), then
-    the goal is reached again exactly.  The new ``λ`` is kept only if it reaches, its
-    steering effort once retimed (:func:`_timed_effort`) is lower and its path no longer
-    by more than ``settings.refine.smooth_length``."""
+    the goal is reached again exactly, both with the repair's tighter constraints
+    (``settings.refine.repair``: a smoothed plan leans on its constraints, and would
+    otherwise cut corners between the grid's instants).  The new ``λ`` is kept only if it
+    reaches, its steering effort once retimed (:func:`_timed_effort`) is lower and its
+    path no longer by more than ``settings.refine.smooth_length``."""
     R = task.settings.refine
     if not any(R.smooth) or task.late():
         return lam, 0
-    limit = R.smooth_iterations
-    smooth, k1 = _stage(task, lam, smooth=R.smooth, ftol=R.fit_tol, limit=limit)[::2]
-    smooth, code, k2 = _stage(task, smooth)
+    limit, relax = R.smooth_iterations, R.repair  # kept as far inside as a repair keeps
+    smooth, k1 = _stage(task, lam, smooth=R.smooth, ftol=R.fit_tol, limit=limit, relax=relax)[::2]
+    smooth, code, k2 = _stage(task, smooth, relax=relax)
     if code != REACHED:
         return lam, k1 + k2
     (s0, l0), (s1, l1) = _timed_effort(task, lam), _timed_effort(task, smooth)

@@ -110,6 +110,9 @@ class SearchSettings:
     hitch_bin: float = 2.0
     derived_share: float = 0.9
     other_root: float = 3.0
+    parking_moves: int = 0
+    parking_reach: float = 4.0
+    parking_beam: int = 32
 
     @classmethod
     def for_scene(
@@ -120,7 +123,7 @@ class SearchSettings:
         gear changes charged one body length."""
         res = max(0.02, extent / 400.0, min(0.5, body_width / 4.0))
         step = max(1.5 * res * math.sqrt(2.0), min(turning_radius / 6.0, 2.0 * res * 2))
-        base = dict(resolution=res, step=step, switch_cost=length)
+        base = dict(resolution=res, step=step, switch_cost=length, parking_reach=length)
         return cls(**(base | over))
 
 
@@ -595,6 +598,54 @@ def search(
     settings: SearchSettings,
     deadline: float,
 ) -> SearchOutcome:
+    """A path from ``start`` to ``goal``: at an end that no first arc leaves
+    (:func:`room` is 0), the parking moves out of it (:func:`~.parking.leave`), joined as
+    a macro-move to the path :func:`rooted_search` plans between the other end and where
+    they end, in at most half the time; else, or when that fails, :func:`rooted_search`
+    alone."""
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    if settings.parking_moves:
+        now = time.perf_counter()
+        out = _with_parking_moves(
+            start, goal, collider, box, curvature, settings, now + 0.5 * (deadline - now)
+        )
+        if out is not None:
+            return out
+    return rooted_search(start, goal, collider, box, curvature, settings, deadline)
+
+
+def _with_parking_moves(start, goal, collider, box, curvature, settings, deadline):
+    """:func:`search`'s path through the parking moves, or ``None``."""
+    from .parking import joined, leave, reversed_path
+
+    t0 = time.perf_counter()
+    ends = []
+    for end in (start, goal):
+        tight = room(end, collider, box, curvature, settings) == 0
+        ends.append(
+            leave(end, collider, box, curvature, settings, settings.parking_reach, deadline)
+            if tight
+            else None
+        )
+    head, tail = ends
+    if head is None and tail is None:
+        return None
+    a = start if head is None else head.poses[-1]
+    b = goal if tail is None else tail.poses[-1]
+    out = rooted_search(a, b, collider, box, curvature, settings, deadline)
+    if out.path is None:
+        return None
+    path = out.path if head is None else joined(head, out.path)
+    path = path if tail is None else joined(path, reversed_path(tail))
+    poses = path.poses.copy()
+    poses[0], poses[-1, :2] = start, goal[:2]
+    seconds = time.perf_counter() - t0
+    return SearchOutcome(
+        replace(path, poses=poses, seconds=seconds), out.end, out.expansions, seconds
+    )
+
+
+def rooted_search(start, goal, collider, box, curvature, settings, deadline) -> SearchOutcome:
     """:func:`hybrid_astar` rooted at the narrower end (:func:`room`), with half the time,
     then from the other end; the path turned to run from ``start`` to ``goal``: the search
     is finest at its root (an exact pose), so a tight slot is best left from, not entered.
@@ -620,13 +671,9 @@ def search(
     out = best if best is not None else out
     p = out.path
     if p is not None and reverse:
-        p = SearchPath(
-            p.poses[::-1].copy(),
-            -p.directions[::-1],
-            p.curvatures[::-1].copy(),
-            p.expansions,
-            p.seconds,
-        )
+        from .parking import reversed_path
+
+        p = reversed_path(p)
     if p is None:
         return out
     poses = p.poses.copy()  # headings unwrapped from the start's own

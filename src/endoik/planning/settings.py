@@ -137,8 +137,10 @@ class RefineSettings:
     smooth : tuple of float
         ``(s, a, d)``: the weights of the steering effort ``∫ Σ u_i² dt``, the acceleration
         effort ``∫ (dv/dt)² dt`` and the drive's energy ``∫ v² dt`` (which keeps the path
-        from growing), lowered once a plan reaches (:mod:`~.effort`); zeros keep the first
-        plan that reaches.
+        from growing), lowered once a plan reaches (:mod:`~.effort`); zeros (the default)
+        keep the first plan that reaches.  ``(1e-3, 1e-4, 5e-4)`` is what ``make
+        bench-driving`` measures: a few per cent less steering effort at the median, for
+        about half as much planning time again (its table in the planning docs).
     smooth_length : float
         The fraction by which the smoothing may lengthen the path; a longer one is not kept.
     smooth_iterations : int
@@ -155,7 +157,7 @@ class RefineSettings:
     broad_phase: bool = True
     reach: float = 0.5
     check_reserve: float = 0.05
-    smooth: tuple[float, float, float] = (1e-3, 1e-4, 5e-4)
+    smooth: tuple[float, float, float] = (0.0, 0.0, 0.0)
     smooth_length: float = 0.01
     smooth_iterations: int = 25
 
