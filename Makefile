@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo site docs test fuzz lint format bench bench-peers bench-atlas bench-atlas-full bench-plan bench-tpcap bench-startup bench-local bench-scale clean
+.PHONY: setup demo site docs test fuzz lint format bench bench-peers bench-atlas bench-atlas-full bench-plan bench-tpcap bench-startup bench-local bench-scale bench-driving clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -68,6 +68,10 @@ bench-plan: $(STAMP)
 ## The planner on TPCAP parking cases and the built-in scenes, with OMPL and CasADi + IPOPT.
 bench-scale: $(STAMP)
 	$(PY) benchmarks/bench_scale.py
+
+## The smoothing and the parking moves, each off and on (benchmarks/driving_results.json).
+bench-driving: $(STAMP)
+	$(PY) benchmarks/bench_driving.py
 
 bench-tpcap: $(STAMP)
 	$(PY) benchmarks/bench_tpcap.py

@@ -35,6 +35,8 @@ REPORTS = {
     "local-planner": ("benchmarks/local_planner_results.json", "local_planner_report"),
     "atlas-4096": ("benchmarks/atlas_results.json", "atlas_report"),
     "scale": ("benchmarks/scale_results.json", "scale_report"),
+    "driving": ("benchmarks/driving_results.json", "driving_report"),
+    "parking": ("benchmarks/driving_results.json", "driving_report:render_parking"),
 }
 """Tables a page may ask for: the results file and the function of ``benchmarks/`` that
 renders it (``module``, for its ``render``, or ``module:function``)."""
