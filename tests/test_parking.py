@@ -22,7 +22,7 @@ import endoik as ek
 from endoik.planning import load_scene
 from endoik.planning.collision import search_collider
 from endoik.planning.geometry import Circle, HalfPlane, box
-from endoik.planning.parking import leave, reversed_path
+from endoik.planning.parking import leave
 from endoik.planning.region import arc_curvature, search_box, search_pad
 from endoik.planning.search import SearchSettings
 from endoik.planning.settings import PlannerSettings
@@ -99,7 +99,7 @@ def test_parking_moves_leave_the_slot(ratio):
     )
     assert footprint(car, path.poses[-1]).intersection(slot_box).area < 0.5 * car.length * car.width
     # read backwards: the manoeuvre that parks
-    back = reversed_path(path)
+    back = path.reversed()
     assert np.allclose(back.poses[-1], scene.goal[:3])
     assert np.array_equal(back.directions, -path.directions[::-1])
 

@@ -15,7 +15,7 @@ arcs (full lock either way and straight, in either gear), each until it nearly t
 beside the slot stops the textbook's alternation of locks after a few moves (the rear
 corner swings towards it), where a straight move along the slot first, or another
 lock, still gets out.  The search then plans to the pose where the sequence ends, and the
-sequence joins its path as one macro-move (:func:`~endoik.planning.search.search`); the
+sequence joins its path as one macro-move (:func:`search_with_parking_moves`); the
 refinement smooths the joined path like any other.
 """
 
@@ -123,15 +123,37 @@ def joined(first, second):
     )
 
 
-def reversed_path(path):
-    """``path`` driven backwards in time: the same poses in the other order, the gears
-    flipped, the curvatures kept."""
-    from .search import SearchPath
+def search_with_parking_moves(start, goal, collider, box, curvature, settings, deadline):
+    """A path from ``start`` to ``goal``: with ``settings.parking_moves``, at an end that no
+    first arc leaves (:func:`~.search.room` is 0), the parking moves out of it
+    (:func:`leave`), joined as a macro-move to the path :func:`~.search.search` plans
+    between the other end and where they end, in at most half the time; else, or when
+    that fails, :func:`~.search.search` alone."""
+    from dataclasses import replace
 
-    return SearchPath(
-        path.poses[::-1].copy(),
-        -path.directions[::-1],
-        path.curvatures[::-1].copy(),
-        path.expansions,
-        path.seconds,
-    )
+    from .search import room, search
+
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    if settings.parking_moves:
+        t0 = time.perf_counter()
+        until = t0 + 0.5 * (deadline - t0)
+        ends = [
+            leave(end, collider, box, curvature, settings, settings.parking_reach, until)
+            if room(end, collider, box, curvature, settings) == 0
+            else None
+            for end in (start, goal)
+        ]
+        head, tail = ends
+        if head is not None or tail is not None:
+            a = start if head is None else head.poses[-1]
+            b = goal if tail is None else tail.poses[-1]
+            out = search(a, b, collider, box, curvature, settings, until)
+            if out.path is not None:
+                path = out.path if head is None else joined(head, out.path)
+                path = path if tail is None else joined(path, tail.reversed())
+                poses = path.poses.copy()
+                poses[0], poses[-1, :2] = start, goal[:2]
+                seconds = time.perf_counter() - t0
+                path = replace(path, poses=poses, seconds=seconds)
+                return replace(out, path=path, seconds=seconds)
+    return search(start, goal, collider, box, curvature, settings, deadline)

@@ -42,11 +42,12 @@ from dataclasses import dataclass, replace
 
 from ..solving.status import Status
 from .collision import search_collider
+from .parking import search_with_parking_moves
 from .plans import CONVERGED_MESSAGE, Plan, PlannerSettings, PlanningError
 from .proof import prove_no_path
 from .refine import refine
 from .region import arc_curvature, search_box, search_pad, search_settings
-from .search import SearchEnd, SearchOutcome, SearchSettings, search
+from .search import SearchEnd, SearchOutcome, SearchSettings
 from .seeding import seed_from_path
 from .settings import Candidate
 
@@ -194,7 +195,9 @@ class _Candidate:
         )
         kappa = arc_curvature(scene, self.lock)
         idx = list(vehicle.pose_states)  # (x, y, θ) and the trailers' headings
-        found = search(scene.start[idx], scene.goal[idx], collider, box, kappa, S, until)
+        found = search_with_parking_moves(
+            scene.start[idx], scene.goal[idx], collider, box, kappa, S, until
+        )
         return found, _search_info(found, S)
 
 

@@ -91,6 +91,16 @@ class SearchSettings:
         gear, then the shorter, is kept.  The two seldom agree: in a car park of 80 bays a
         side, rooted at the bay the path had 2 changes of gear and the refinement did not
         reach in 60 s; rooted at the entrance it had 1 and was refined in 6 s.
+    parking_moves : int
+        At an end that no first arc leaves (a slot barely longer than the car), the most
+        parking moves (:mod:`~endoik.planning.parking`) tried to get out before the search
+        plans the rest; 0 (the default): none, the search alone.
+    parking_reach : float
+        Metres a parking move must run free for the car to count as out of the slot (the
+        body's length).
+    parking_beam : int
+        Sequences of parking moves kept after each move (those that turned and moved the
+        body farthest).
     """
 
     resolution: float = 0.5
@@ -159,6 +169,17 @@ class SearchPath:
     def reversals(self) -> int:
         d = self.directions
         return int(np.sum(d[1:] != d[:-1]))
+
+    def reversed(self) -> SearchPath:
+        """The path driven backwards in time: the same poses in the other order, the gears
+        flipped, the curvatures kept."""
+        return SearchPath(
+            self.poses[::-1].copy(),
+            -self.directions[::-1],
+            self.curvatures[::-1].copy(),
+            self.expansions,
+            self.seconds,
+        )
 
     def segments(self) -> list[slice]:
         """Sample ranges of constant direction: ``poses[s]`` of each forward or reverse part."""
@@ -598,54 +619,6 @@ def search(
     settings: SearchSettings,
     deadline: float,
 ) -> SearchOutcome:
-    """A path from ``start`` to ``goal``: at an end that no first arc leaves
-    (:func:`room` is 0), the parking moves out of it (:func:`~.parking.leave`), joined as
-    a macro-move to the path :func:`rooted_search` plans between the other end and where
-    they end, in at most half the time; else, or when that fails, :func:`rooted_search`
-    alone."""
-    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    if settings.parking_moves:
-        now = time.perf_counter()
-        out = _with_parking_moves(
-            start, goal, collider, box, curvature, settings, now + 0.5 * (deadline - now)
-        )
-        if out is not None:
-            return out
-    return rooted_search(start, goal, collider, box, curvature, settings, deadline)
-
-
-def _with_parking_moves(start, goal, collider, box, curvature, settings, deadline):
-    """:func:`search`'s path through the parking moves, or ``None``."""
-    from .parking import joined, leave, reversed_path
-
-    t0 = time.perf_counter()
-    ends = []
-    for end in (start, goal):
-        tight = room(end, collider, box, curvature, settings) == 0
-        ends.append(
-            leave(end, collider, box, curvature, settings, settings.parking_reach, deadline)
-            if tight
-            else None
-        )
-    head, tail = ends
-    if head is None and tail is None:
-        return None
-    a = start if head is None else head.poses[-1]
-    b = goal if tail is None else tail.poses[-1]
-    out = rooted_search(a, b, collider, box, curvature, settings, deadline)
-    if out.path is None:
-        return None
-    path = out.path if head is None else joined(head, out.path)
-    path = path if tail is None else joined(path, reversed_path(tail))
-    poses = path.poses.copy()
-    poses[0], poses[-1, :2] = start, goal[:2]
-    seconds = time.perf_counter() - t0
-    return SearchOutcome(
-        replace(path, poses=poses, seconds=seconds), out.end, out.expansions, seconds
-    )
-
-
-def rooted_search(start, goal, collider, box, curvature, settings, deadline) -> SearchOutcome:
     """:func:`hybrid_astar` rooted at the narrower end (:func:`room`), with half the time,
     then from the other end; the path turned to run from ``start`` to ``goal``: the search
     is finest at its root (an exact pose), so a tight slot is best left from, not entered.
@@ -671,9 +644,7 @@ def rooted_search(start, goal, collider, box, curvature, settings, deadline) -> 
     out = best if best is not None else out
     p = out.path
     if p is not None and reverse:
-        from .parking import reversed_path
-
-        p = reversed_path(p)
+        p = p.reversed()
     if p is None:
         return out
     poses = p.poses.copy()  # headings unwrapped from the start's own
