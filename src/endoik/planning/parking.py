@@ -36,9 +36,9 @@ def leave(pose, collider, box, curvature: float, settings, reach: float, deadlin
     Each move is an arc of the search's (``settings.steering`` times ``curvature``), in
     either gear, driven until it nearly touches; the car is out when a move runs ``reach``
     metres free, and that move ends the sequence.  The sequences are searched breadth
-    first, fewest moves first, the poses binned on a grid four times the search's (one
-    pose a cell) and at most ``settings.parking_beam`` kept after each move: those whose
-    body has turned and moved farthest from where it was at ``pose``.
+    first, fewest moves first, the poses binned on a grid sixteen times finer than the
+    search's (one pose a cell) and at most ``settings.parking_beam`` kept after each
+    move: those whose body has turned and moved farthest from where it was at ``pose``.
     """
     from .search import SearchPath, _longest_free_steps
 
@@ -66,7 +66,7 @@ def leave(pose, collider, box, curvature: float, settings, reach: float, deadlin
             if out:  # a move runs free: out of the spot (the first such, forward first)
                 c = out[0]
                 path = moves + ((found[c][1], dirs[c], kappas[c]),)
-                return SearchPath(*_joined(pose, path), expansions=0, seconds=0.0)
+                return SearchPath(*_moves_path(pose, path), expansions=0, seconds=0.0)
             for c, (_length, arc) in found.items():
                 k = _key(arc[-1], cell)
                 if k not in seen:
@@ -99,7 +99,7 @@ def _centre(body, pose) -> np.ndarray:
     return pose[:2] + ahead * np.array([math.cos(pose[2]), math.sin(pose[2])])
 
 
-def _joined(pose, moves):
+def _moves_path(pose, moves):
     """``(poses, directions, curvatures)`` of moves from ``pose``."""
     poses = [pose[None]] + [arc for arc, _, _ in moves]
     dirs = [np.full(len(arc), int(d)) for arc, d, _ in moves]

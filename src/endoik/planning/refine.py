@@ -219,12 +219,11 @@ def _timed_effort(task: _Task, lam) -> tuple[float, float]:
     t, q, _ = _trajectory(problem.integrator, problem.system, problem.basis, problem.q0, lam)
     step = np.diff(np.asarray(q)[:, :2], axis=0)
     basis, lam_t = _retimed(task, lam, np.asarray(t), np.asarray(q))
+    from .effort import effort
+
     s = np.linspace(0.0, basis.T, 4 * task.seed.steps + 1)
     u = np.asarray(basis.matrix(s)) @ np.asarray(lam_t)
-    return (
-        float(np.trapezoid(np.sum(u[:, 1:] ** 2, axis=1), s)),
-        float(np.sum(np.hypot(step[:, 0], step[:, 1]))),
-    )
+    return effort(s, u).steering, float(np.sum(np.hypot(step[:, 0], step[:, 1])))
 
 
 def _repaired(task: _Task, lam, timed: _Timed) -> tuple[_Timed, int]:
