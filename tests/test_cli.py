@@ -141,7 +141,10 @@ def test_systems_lists_dimensions(capsys):
     assert set(rows) == set(registry.available())
     for name, row in rows.items():
         system = registry.get_system(name)
-        assert (row["inputs"], row["outputs"]) == (system.n_inputs, system.n_outputs)
+        assert (row["inputs"] + row["joints"], row["outputs"]) == (
+            system.n_inputs,
+            system.n_outputs,
+        )
         assert row["states"] == system.n_states
     assert (rows["car"]["states"], rows["car"]["inputs"], rows["car"]["outputs"]) == (4, 2, 4)
     assert rows["car-trailers-3"]["states"] == 7

@@ -69,6 +69,12 @@ def run_solve(
     settings = _checked_settings(T, gamma, eps, tol, max_iter, steps)
     integration = integrator_named(integrator, settings.steps, entry.system, "--integrator")
     inverse_name = _inverse_name(entry, inverse)
+    if "manipulator" in entry.system.extras:
+        from .manipulator_solve import run_manipulator_solve
+
+        return run_manipulator_solve(
+            entry, q0, target, settings, basis, lam0, inverse_name, integration
+        )
     harmonics, fourier = _fourier_basis(entry.system, basis, settings)
     q0_user, target_user = _start_and_target(entry, q0, target)
     q0_solver, target_solver = _in_solver_coordinates(entry, q0_user, target_user)
@@ -322,6 +328,11 @@ def add_motion(run: SolveRun, csv_out=None) -> None:
             run.entry.transform,
         )
     )
+    mm = p.system.extras.get("manipulator")
+    if mm is not None:
+        from .manipulator_solve import displayed_joints
+
+        displayed_joints(mm, run.report)
     if csv_out is not None:
         write_csv(csv_out, run.report, run.report["state_names"], input_names)
         run.report["csv"] = str(csv_out)

@@ -29,7 +29,12 @@ def solve_command(
     system: str = typer.Option(
         "chained", "--system", help="A built-in system (see `endoik systems`) or a file."
     ),
-    q0: str = typer.Option(..., "--q0", help="Initial state, comma-separated."),
+    q0: str | None = typer.Option(
+        None,
+        "--q0",
+        help="Initial state, comma-separated (a mobile manipulator's platform: default at the "
+        "origin).",
+    ),
     target: str | None = typer.Option(
         None, "--target", help="Desired task-space point (default: the origin)."
     ),
@@ -100,7 +105,8 @@ def solve_command(
         print_json(run.report)
     else:
         print_report(run.report)
-    raise typer.Exit(0 if run.report["status"] == "converged" else 1)
+    checked = run.report.get("check", {}).get("holds", True)
+    raise typer.Exit(0 if run.report["status"] == "converged" and checked else 1)
 
 
 def _draw(run, plot_path, gif_path, quiet: bool) -> None:
@@ -131,6 +137,30 @@ def _drawn_motion(run):
 
     entry, sol = run.entry, run.solution
     target_user, target_solver = run.targets
+    mm = entry.system.extras.get("manipulator")
+    if mm is not None:
+        import dataclasses
+
+        from ..apps.manipulator_solve import arm_motion
+
+        motion = Motion.from_solution(sol, entry.system, title=None)
+        traj = run.report.get("trajectory")
+        if traj:
+            states = np.asarray(traj["q"], dtype=float)
+            motion = dataclasses.replace(
+                motion,
+                time=np.asarray(traj["t"]),
+                states=states,
+                inputs=np.asarray(traj["u"], dtype=float),
+            )
+        m = mm.platform.n_inputs  # the platform's controls (the joints move at constant rates)
+        return dataclasses.replace(
+            motion,
+            inputs=motion.inputs[:, :m],
+            input_names=motion.input_names[:m],
+            arm=arm_motion(mm, motion.states, motion.time),
+            arm_target=target_user[:2],
+        )
     if entry.transform is None:
         return Motion.from_solution(sol, entry.system, target=target_solver, title=None)
     motion = entry.transform.car_motion(sol.time, sol.states, sol.inputs)
@@ -207,6 +237,19 @@ def print_report(report: dict) -> None:
     ]
     if "car_error" in report:
         rows.insert(8, ("car error", f"{report['car_error']:.4e} (q(T) mapped back to the car)"))
+    if "manipulator" in report:
+        mm, check = report["manipulator"], report["check"]
+        rows[8:8] = [
+            ("joints x", vec(mm["joints"])),
+            ("tool at T", vec(mm["end_effector"])),
+            ("platform q(T)", vec(mm["platform_final"])),
+            ("manipulability", f"{mm['manipulability']:.4g} (condition {mm['condition']:.4g})"),
+            (
+                "check",
+                f"{'holds' if check['holds'] else 'fails'}: error {check['error']:.3e}, "
+                f"limits {'hold' if check['limits_hold'] else 'broken'} ({check['method']})",
+            ),
+        ]
     for key in ("plot", "animation"):
         if key in report:
             rows.append((key, report[key]))

@@ -31,15 +31,18 @@ def _system_rows() -> list[dict]:
     for name in registry.available():
         entry = registry.get_entry(name)
         sys_ = entry.system
+        mm = sys_.extras.get("manipulator")
+        platform = sys_ if mm is None else mm.platform  # a manipulator: its platform's inputs
         rows.append(
             dict(
                 name=name,
                 states=len(entry.state_names),
-                inputs=sys_.n_inputs,
+                inputs=platform.n_inputs,
                 outputs=len(entry.output_names),
+                joints=0 if mm is None else mm.n_joints,
                 state_names=list(entry.state_names),
-                input_names=list(sys_.input_names),
-                harmonics=list(registry.default_harmonics(sys_)),
+                input_names=list(platform.input_names),
+                harmonics=list(registry.default_harmonics(platform)),
                 inverse=entry.default_inverse,
                 summary=registry.SUMMARIES.get(name, entry.description),
                 description=entry.description,
@@ -58,10 +61,10 @@ def _print_systems_table(rows: list[dict]) -> None:
         title="Built-in systems (chained-N and car-trailers-N take any N)",
         box=box.SIMPLE_HEAD,
         padding=(0, 1),
-        caption="n states, m inputs, r outputs (task-space dimension)",
+        caption="n states, m inputs, p arm joints, r outputs (task-space dimension)",
     )
     table.add_column("name", no_wrap=True)
-    for col in ("n", "m", "r"):
+    for col in ("n", "m", "p", "r"):
         table.add_column(col, justify="right")
     for col in ("basis", "inverse", "system"):
         table.add_column(col)
@@ -70,6 +73,7 @@ def _print_systems_table(rows: list[dict]) -> None:
             r["name"],
             str(r["states"]),
             str(r["inputs"]),
+            str(r["joints"]),
             str(r["outputs"]),
             ",".join(map(str, r["harmonics"])),
             r["inverse"],

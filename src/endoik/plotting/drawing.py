@@ -44,6 +44,10 @@ class Motion:
     target : (n,) or None
         The desired final state, when the task is the whole state.
     title : str
+    arm : (N, j, 2) or None
+        A carried arm as a polyline in the plane at every instant (mount, joints, tool).
+    arm_target : (2,) or None
+        The tool's target in the plane.
     """
 
     time: np.ndarray
@@ -55,6 +59,8 @@ class Motion:
     error_history: np.ndarray = field(default_factory=lambda: np.zeros(0))
     target: np.ndarray | None = None
     title: str = ""
+    arm: np.ndarray | None = None
+    arm_target: np.ndarray | None = None
 
     @classmethod
     def from_solution(cls, solution, system, target=None, title: str | None = None) -> Motion:
@@ -183,6 +189,14 @@ def _vehicle_size(xy: np.ndarray) -> float:
     return max(0.06 * extent, 1e-3)
 
 
+def _draw_arm(ax, motion: Motion, k: int, alpha: float) -> list:
+    """The carried arm at sample ``k``: links as a polyline, joints as dots."""
+    if motion.arm is None:
+        return []
+    pts = motion.arm[k]
+    return ax.plot(pts[:, 0], pts[:, 1], "o-", color="tab:purple", lw=2.0, ms=3, alpha=alpha)
+
+
 def _plot_path(ax, motion: Motion, poses, xy, labels, instants: int = 5):
     ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:blue", lw=1.5, label="path")
     ax.plot(*xy[0], "o", color="tab:green", label="start")
@@ -201,6 +215,18 @@ def _plot_path(ax, motion: Motion, poses, xy, labels, instants: int = 5):
     for j, k in enumerate(idx):
         alpha = 0.25 + 0.6 * j / max(instants - 1, 1)
         _draw_vehicle(ax, motion, poses[k], size, alpha, "tab:orange")
+        _draw_arm(ax, motion, k, alpha)
+    if motion.arm is not None:
+        ax.plot(
+            motion.arm[:, -1, 0],
+            motion.arm[:, -1, 1],
+            "--",
+            color="tab:purple",
+            lw=1.0,
+            label="tool",
+        )
+    if motion.arm_target is not None:
+        ax.plot(*motion.arm_target[:2], "x", color="k", ms=10, label="tool target")
     ax.set_xlabel(labels[0])
     ax.set_ylabel(labels[1])
     if labels != ("t", motion.state_names[0]):
@@ -261,6 +287,10 @@ def animate_motion(motion: Motion, path, frames: int = 60, fps: int = 15, progre
     (trace,) = ax.plot([], [], "-", color="tab:blue", lw=1.8)
     size = _vehicle_size(xy)
     pad = 1.5 * max(size, float(motion.vehicle.get("wheelbase", 0.0)))
+    if motion.arm is not None:  # the arm's reach inside the frame
+        pad = max(pad, float(np.max(np.linalg.norm(motion.arm[:, :, :2] - xy[:, None], axis=-1))))
+        if motion.arm_target is not None:
+            ax.plot(*motion.arm_target[:2], "x", color="k", ms=10)
     ax.set_xlim(xy[:, 0].min() - pad, xy[:, 0].max() + pad)
     ax.set_ylim(xy[:, 1].min() - pad, xy[:, 1].max() + pad)
     ax.set_aspect("equal", adjustable="box")
@@ -278,6 +308,7 @@ def animate_motion(motion: Motion, path, frames: int = 60, fps: int = 15, progre
         k = idx[j]
         trace.set_data(xy[: k + 1, 0], xy[: k + 1, 1])
         drawn.extend(_draw_vehicle(ax, motion, poses[k], size, 0.9, "tab:orange"))
+        drawn.extend(_draw_arm(ax, motion, k, 0.9))
         title.set_text(f"{motion.title}   t = {motion.time[k]:.2f}")
         return [trace, title, *drawn]
 

@@ -93,6 +93,9 @@ SUMMARIES = {
     "car-trailer": "car + 1 trailer",
     "car-trailers-2": "car + 2 trailers",
     "car-trailers-3": "car + 3 trailers",
+    "unicycle-3link": "unicycle + planar 3-link arm",
+    "car-2link": "car + planar 2-link arm",
+    "unicycle-6dof": "unicycle + spatial 6-joint arm (URDF)",
 }
 """One-line summaries for ``endoik systems``."""
 
@@ -150,6 +153,15 @@ def _trailers_n(n):
     return SystemEntry(system.name, system)
 
 
+def _manipulator(name):
+    from ..manipulators.builtin import manipulator
+
+    return SystemEntry(name, manipulator(name).system)
+
+
+for _name in ("unicycle-3link", "car-2link", "unicycle-6dof"):
+    _FIXED[_name] = functools.partial(_manipulator, _name)
+
 _FAMILIES["chained"] = (_chained_n, 3)
 _FAMILIES["car-trailers"] = (_trailers_n, 1)
 
@@ -173,6 +185,9 @@ _LISTED = (
     "car-trailer",
     "car-trailers-2",
     "car-trailers-3",
+    "unicycle-3link",
+    "car-2link",
+    "unicycle-6dof",
 )
 
 
