@@ -3,8 +3,8 @@
 The configuration is ``(u, x)``: the platform's controls in its Fourier basis
 (``--basis`` gives its harmonics) and the arm's joints.  ``--q0`` is the platform's
 state (default: at rest at the origin); ``--lam0`` the platform's coefficients and
-then the joints (default: the platform's own and the arm's rest posture; the joints in their coordinates
-``z``, :class:`~endoik.manipulators.system.MobileManipulator`).  The
+then the joints (default: the platform's own and the arm's rest posture; the joints in
+their coordinates ``z``, :class:`~endoik.manipulators.system.MobileManipulator`).  The
 solution is checked independently (:mod:`endoik.manipulators.check`): the report's
 ``check`` says whether the tool, recomputed by pinocchio from the platform's state
 re-integrated by DOP853, is within ``tol`` of the target and the joint limits hold.
