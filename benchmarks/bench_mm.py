@@ -45,9 +45,9 @@ def setup(seed: int, count: int):
     import jax
     import jax.numpy as jnp
 
-    from endoik.manipulators.builtin import manipulator
     from endoik.model import kinematics
     from endoik.model.integrators import RK4
+    from endoik.robots.manipulators import manipulator
 
     mm = manipulator("unicycle-3link")
     basis = mm.basis()

@@ -1,8 +1,8 @@
 """The package's layers: every import goes down (or stays in its layer), and none is circular.
 
 Layers, from the bottom: ``common`` (utilities), ``model``, ``inverses``, ``solving``,
-``robots``, ``planning``, ``paper``, ``plotting``, ``apps``, ``cli``; the top-level
-``endoik`` namespace sits above them all.  Every import is read from the
+``manipulators``, ``robots``, ``planning``, ``paper``, ``plotting``, ``apps``, ``cli``; the
+top-level ``endoik`` namespace sits above them all.  Every import is read from the
 source, function-local ones included, so a hidden upward import fails here.
 """
 
@@ -20,6 +20,7 @@ LAYERS = (
     ("endoik.model", 1),
     ("endoik.inverses", 2),
     ("endoik.solving", 3),
+    ("endoik.manipulators", 3.5),
     ("endoik.robots", 4),
     ("endoik.planning", 5),
     ("endoik.paper", 6),

@@ -18,15 +18,16 @@ import endoik as ek
 from endoik.common.errors import InputError
 from endoik.inverses.right import ClosedFormExtendedInverse, Pseudoinverse
 from endoik.manipulators.arm import Arm
+from endoik.manipulators.arm import shipped_urdf as urdf_path
 from endoik.manipulators.augmenting import ManipulatorScaling, free_joints_at
 from endoik.manipulators.basis import ManipulatorBasis
-from endoik.manipulators.builtin import NAMES, manipulator, urdf_path
 from endoik.manipulators.check import check_solution
 from endoik.manipulators.measures import measures
 from endoik.manipulators.system import MobileManipulator, rotation_vector
 from endoik.model import kinematics
 from endoik.model.bases import FourierBasis
 from endoik.robots import registry
+from endoik.robots.manipulators import NAMES, manipulator
 
 angles = st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6)
 

@@ -27,11 +27,11 @@ def run_manipulator_solve(entry, q0, target, settings, harmonics_text, lam0, inv
     from ..model.bases import FourierBasis
     from ..robots import registry
     from ..solving.solver import JacobianIK, solve
-    from .solve_task import SolveRun, _harmonics, _solve_report
+    from .solve_report import SolveRun, harmonics_option, solve_report
 
     mm = entry.system.extras["manipulator"]
     platform = mm.platform
-    harmonics = _harmonics(harmonics_text, platform.n_inputs) or registry.default_harmonics(
+    harmonics = harmonics_option(harmonics_text, platform.n_inputs) or registry.default_harmonics(
         platform
     )
     basis = mm.basis(FourierBasis(harmonics, settings.T))
@@ -58,7 +58,7 @@ def run_manipulator_solve(entry, q0, target, settings, harmonics_text, lam0, inv
     sol = solve(problem, solver, lam_start)
     wall = time.perf_counter() - start
 
-    report = _solve_report(
+    report = solve_report(
         entry,
         sol,
         wall,

@@ -10,33 +10,9 @@ the integrator and the basis; the paper's settings are the paper's commands'.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 from ..common.errors import InputError
-
-
-@dataclass(frozen=True)
-class SolveRun:
-    """Everything one ``endoik solve`` produced: the report, the solution and its problem."""
-
-    report: dict
-    solution: object
-    problem: object
-    entry: object
-    targets: tuple
-    """``(target as the user wrote it, target in the solver's coordinates)``."""
-
-
-@dataclass(frozen=True)
-class _Settings:
-    """The checked numerical settings of one solve (horizon, step, tolerance, ...)."""
-
-    T: float
-    gamma: float
-    eps: float
-    tol: float
-    max_iter: int
-    steps: int
+from .solve_report import Settings, SolveRun, harmonics_option, solve_report
 
 
 def run_solve(
@@ -89,7 +65,7 @@ def run_solve(
     sol = solve(problem, solver, lam_start)
     wall = time.perf_counter() - start
 
-    report = _solve_report(
+    report = solve_report(
         entry,
         sol,
         wall,
@@ -100,37 +76,6 @@ def run_solve(
     )
     _car_report(entry, sol, report, target_user)
     return SolveRun(report, sol, problem, entry, (target_user, target_solver))
-
-
-def _solve_report(entry, sol, wall, settings: _Settings, *, start, basis, inverse) -> dict:
-    """The report of one solve: the solution's own entries, then the inputs and settings.
-
-    ``start`` is ``(q0, target, λ0)`` as the user gave them, ``basis`` ``(fourier, harmonics)``.
-    """
-    import numpy as np
-
-    q0, target, lam0 = start
-    fourier, harmonics = basis
-    return {
-        "system": entry.name,
-        "source": entry.source,
-        **sol.to_dict(),
-        "wall_seconds": wall,
-        "q0": q0.tolist(),
-        "target": target.tolist(),
-        "lam0": np.asarray(lam0).tolist(),
-        "labels": list(fourier.labels),
-        "T": settings.T,
-        "harmonics": list(harmonics),
-        "inverse": inverse,
-        "gamma": settings.gamma,
-        "eps": settings.eps,
-        "tol": settings.tol,
-        "max_iter": settings.max_iter,
-        "steps": settings.steps,
-        "state_names": list(entry.state_names),
-        "input_names": list(entry.system.input_names),
-    }
 
 
 def library_defaults() -> dict:
@@ -158,7 +103,7 @@ def library_defaults() -> dict:
     )
 
 
-def _checked_settings(T, gamma, eps, tol, max_iter, steps) -> _Settings:
+def _checked_settings(T, gamma, eps, tol, max_iter, steps) -> Settings:
     """Check the numerical options, in the order the command line reports them."""
     from ..common.validate import (
         integer_at_least,
@@ -181,7 +126,7 @@ def _checked_settings(T, gamma, eps, tol, max_iter, steps) -> _Settings:
     eps = regularisation(eps, "--eps")
     steps = integer_at_least(steps, "--steps", 1)
     max_iter = iteration_limit(max_iter, "--max-iter")
-    return _Settings(T=T, gamma=gamma, eps=eps, tol=tol, max_iter=max_iter, steps=steps)
+    return Settings(T=T, gamma=gamma, eps=eps, tol=tol, max_iter=max_iter, steps=steps)
 
 
 def _inverse_name(entry, inverse: str | None) -> str:
@@ -194,13 +139,13 @@ def _inverse_name(entry, inverse: str | None) -> str:
     return inverse_name
 
 
-def _fourier_basis(system, basis: str | None, settings: _Settings):
+def _fourier_basis(system, basis: str | None, settings: Settings):
     """The harmonics per input and the Fourier basis on ``[0, T]``, checked against the task."""
     from ..common.resources import check_problem
     from ..model.bases import FourierBasis
     from ..robots import registry
 
-    harmonics = _harmonics(basis, system.n_inputs) or registry.default_harmonics(system)
+    harmonics = harmonics_option(basis, system.n_inputs) or registry.default_harmonics(system)
     check_problem(  # before the basis is built
         system.n_states,
         system.n_inputs,
@@ -291,23 +236,6 @@ def _car_report(entry, sol, report: dict, target_user) -> None:
     report["q_final"] = motion.states[-1].tolist()
     report["car_input_names"] = list(entry.transform.car.input_names)
     report["car_error"] = float(np.linalg.norm(motion.states[-1] - target_user))
-
-
-def _harmonics(text, m):
-    if text is None:
-        return None
-    parts = [p.strip() for p in str(text).split(",")]
-    try:
-        values = tuple(int(p) for p in parts)
-    except ValueError:
-        raise InputError(
-            "--basis", "comma-separated integers >= 0 (harmonics per input)", repr(text)
-        ) from None
-    if len(values) != m or any(v < 0 for v in values):
-        raise InputError(
-            "--basis", f"{m} integers >= 0 (harmonics per input, one per input)", repr(text)
-        )
-    return values
 
 
 def add_motion(run: SolveRun, csv_out=None) -> None:

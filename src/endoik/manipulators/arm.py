@@ -329,6 +329,13 @@ def _limits(limits, p) -> tuple[list[float], list[float]]:
     return arr[:, 0].tolist(), arr[:, 1].tolist()
 
 
+def shipped_urdf(name: str = "arm6.urdf"):
+    """The path of a URDF file shipped with endoik (``endoik/manipulators/data``)."""
+    from importlib import resources
+
+    return resources.files("endoik.manipulators").joinpath("data", name)
+
+
 def _pinocchio():
     try:
         import pinocchio

@@ -284,7 +284,7 @@ class MobileManipulator:
     def initial_configuration(self, basis: ManipulatorBasis, joints=None) -> np.ndarray:
         """``λ0``: the platform's default coefficients, then the joint coordinates of
         ``joints`` (joint positions; default: the rest posture)."""
-        from ..robots.registry import initial_configuration
+        from ..model.configuration import initial_configuration
 
         x = self.posture if joints is None else np.asarray(joints, dtype=float)
         if x.shape != (self.n_joints,):

@@ -31,6 +31,7 @@ from ..common.errors import InputError, SystemDefinitionError
 from ..common.resources import MAX_STATES
 from ..inverses.augmenting import DEFAULT_EPS
 from ..inverses.right import INVERSE_NAMES
+from ..model.configuration import initial_configuration  # noqa: F401 (its home is model)
 from ..model.systems import ControlSystem, chained_form
 from .trailers import MAX_TRAILERS
 
@@ -154,7 +155,7 @@ def _trailers_n(n):
 
 
 def _manipulator(name):
-    from ..manipulators.builtin import manipulator
+    from .manipulators import manipulator
 
     return SystemEntry(name, manipulator(name).system)
 
@@ -234,15 +235,20 @@ def get_system(name: str) -> ControlSystem:
 
 
 def resolve(spec: str, argument: str = "system") -> SystemEntry:
-    """A built-in name, or the path of a ``.toml`` or ``.py`` system file.
+    """A built-in name, or the path of a ``.toml`` or ``.py`` system file (a ``.toml`` file
+    with an ``[arm]`` table is a mobile manipulator, :mod:`endoik.robots.manipulator_files`).
 
     Raises :class:`~endoik.common.errors.InputError` naming ``argument`` when the
     name is unknown or the file is missing or malformed.
     """
     from . import sysfile
+    from .manipulator_files import load_if_manipulator
 
     text = str(spec).strip()
     path = Path(text).expanduser()
+    mm = load_if_manipulator(path, resolve)
+    if mm is not None:
+        return SystemEntry(mm.name, mm.system, source=str(path))
     if path.suffix.lower() in sysfile.SUFFIXES or (path.exists() and not _is_name(text)):
         system = sysfile.load(path, argument=argument)
         return SystemEntry(system.name, system, source=str(path))
@@ -283,33 +289,6 @@ def default_inverse(system: ControlSystem) -> str:
 def default_harmonics(system: ControlSystem) -> tuple[int, ...]:
     """The system's default Fourier harmonics, else one harmonic per input."""
     return tuple(system.default_harmonics or (1,) * system.n_inputs)
-
-
-def initial_configuration(system: ControlSystem, basis) -> np.ndarray:
-    """A starting configuration ``λ0`` for ``system`` in ``basis``.
-
-    The system's own ``default_lam0`` when its basis matches; for a larger or
-    smaller basis, its coefficients input by input (leading functions kept,
-    new ones zero).  A system with no default gets a generic regular guess:
-    the first input a constant 1 with a ripple, the others small and mixed.
-    """
-    sizes = basis.sizes
-    default = system.default_lam0
-    if default is not None and system.default_harmonics is not None:
-        old = tuple(1 + 2 * h for h in system.default_harmonics)
-        if len(old) == len(sizes) and sum(old) == len(default):
-            lam = []
-            for i, (s_old, s_new) in enumerate(zip(old, sizes, strict=True)):
-                block = list(default[sum(old[:i]) : sum(old[:i]) + s_old])[:s_new]
-                lam.extend(block + [0.0] * (s_new - len(block)))
-            return np.array(lam)
-    lam = []
-    for i, s in enumerate(sizes):
-        k = np.arange(s)
-        block = 0.1 * (-1.0) ** k / (k + 1.0) * (1.0 if i == 0 else 0.5)
-        block[0] = 1.0 if i == 0 else 0.1
-        lam.extend(block.tolist())
-    return np.array(lam)
 
 
 def make_inverse(

@@ -110,10 +110,6 @@ def load_toml(path):
         raise InputError(where, "a readable UTF-8 text file", str(exc)) from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(where, "a valid TOML file", str(exc)) from None
-    from ..manipulators import files
-
-    if files.is_manipulator_file(data):
-        return files.manipulator_from_dict(data, where, path.parent, path.stem).system
     return system_from_dict(data, where=where, default_name=path.stem)
 
 

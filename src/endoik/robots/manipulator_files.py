@@ -29,8 +29,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..common.errors import InputError
-from .arm import Arm
-from .system import MobileManipulator
+from ..manipulators.arm import Arm
+from ..manipulators.system import MobileManipulator
 
 _KEYS = {
     "name",
@@ -46,15 +46,28 @@ _KEYS = {
 _ARM_KEYS = {"type", "lengths", "joints", "limits", "rows", "file", "tip"}
 
 
-def is_manipulator_file(data: dict) -> bool:
-    """Whether parsed TOML describes a mobile manipulator (it has an ``[arm]`` table)."""
-    return isinstance(data.get("arm"), dict)
+def load_if_manipulator(path, resolve):
+    """The :class:`MobileManipulator` of a ``.toml`` file with an ``[arm]`` table, else
+    ``None`` (the file is a system file, :mod:`endoik.robots.sysfile`).
+
+    ``resolve(spec, argument)`` gives the platform's entry (a built-in or a system file).
+    """
+    import tomllib
+
+    path = Path(path)
+    if path.suffix.lower() != ".toml" or not path.is_file():
+        return None
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return None  # the system file's loader says what is wrong
+    if not isinstance(data.get("arm"), dict):
+        return None
+    return manipulator_from_dict(data, path.name, path.parent, path.stem, resolve)
 
 
-def manipulator_from_dict(data: dict, where: str, folder: Path, default_name: str):
+def manipulator_from_dict(data: dict, where: str, folder: Path, default_name: str, resolve):
     """The :class:`MobileManipulator` of a parsed file; its system is what the solver uses."""
-    from ..robots import registry
-
     unknown = set(data) - _KEYS
     if unknown:
         raise InputError(where, f"keys among {', '.join(sorted(_KEYS))}", sorted(unknown))
@@ -62,7 +75,7 @@ def manipulator_from_dict(data: dict, where: str, folder: Path, default_name: st
         raise InputError(f"{where}: platform", "a built-in system or a system file")
     spec = str(data["platform"])
     path = folder / spec
-    platform = registry.resolve(str(path) if path.suffix else spec, f"{where}: platform").system
+    platform = resolve(str(path) if path.suffix else spec, f"{where}: platform").system
     arm = _arm(data["arm"], where, folder)
     metric = data.get("metric", {})
     if not isinstance(metric, dict) or set(metric) - {"input_weights", "joint_weights"}:

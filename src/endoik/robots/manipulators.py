@@ -12,25 +12,19 @@ Each is built once per process (one compiled program per problem shape).
 from __future__ import annotations
 
 import functools
-from importlib import resources
 
-from .arm import Arm
-from .system import MobileManipulator
+from ..manipulators.arm import Arm, shipped_urdf
+from ..manipulators.system import MobileManipulator
 
 NAMES = ("unicycle-3link", "car-2link", "unicycle-6dof")
-
-
-def urdf_path(name: str = "arm6.urdf"):
-    """The path of a URDF file shipped with endoik."""
-    return resources.files("endoik.manipulators").joinpath("data", name)
 
 
 @functools.cache
 def manipulator(name: str) -> MobileManipulator:
     """The built-in mobile manipulator called ``name`` (one of :data:`NAMES`)."""
     from ..common.errors import InputError
-    from ..robots.car import car
-    from ..robots.unicycle import unicycle
+    from .car import car
+    from .unicycle import unicycle
 
     if name == "unicycle-3link":
         arm = Arm.planar_chain((0.5, 0.4, 0.3), limits=[(-2.8, 2.8)] * 3, name="planar 3-link arm")
@@ -43,7 +37,7 @@ def manipulator(name: str) -> MobileManipulator:
             car(), arm, mount=(0.8, 0.0, 0.0, 0.0), name=name, rest_posture=(0.5, 1.0)
         )
     if name == "unicycle-6dof":
-        arm = Arm.from_urdf(str(urdf_path()), tip_frame="tool0", name="6-joint arm (URDF)")
+        arm = Arm.from_urdf(str(shipped_urdf()), tip_frame="tool0", name="6-joint arm (URDF)")
         return MobileManipulator(
             unicycle(),
             arm,
