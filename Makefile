@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo site docs test fuzz lint format bench bench-peers bench-atlas bench-atlas-full bench-plan bench-tpcap bench-startup bench-local bench-scale bench-driving clean
+.PHONY: setup demo site docs test fuzz lint format bench bench-peers bench-atlas bench-atlas-full bench-plan bench-tpcap bench-startup bench-local bench-scale bench-driving bench-mm clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -72,6 +72,10 @@ bench-scale: $(STAMP)
 ## The smoothing and the parking moves, each off and on (benchmarks/driving_results.json).
 bench-driving: $(STAMP)
 	$(PY) benchmarks/bench_driving.py
+
+## Mobile manipulators: endoik against CasADi + IPOPT and a holonomic DLS (mm_results.json).
+bench-mm: $(STAMP)
+	$(PY) benchmarks/bench_mm.py
 
 bench-tpcap: $(STAMP)
 	$(PY) benchmarks/bench_tpcap.py

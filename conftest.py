@@ -13,7 +13,7 @@
   ``bash`` line, and the lines after it are its output (stdout, then stderr),
   compared line by line.
 * ```` ```toml ```` blocks are read as what they show: a scene (it has
-  ``start``), else a system file.
+  ``start``), a mobile manipulator (it has ``[arm]``), else a system file.
 """
 
 from __future__ import annotations
@@ -117,6 +117,11 @@ def _read_toml(example):
         from endoik.planning import Scene
 
         Scene.from_dict(data, "example")
+    elif "arm" in data:  # a mobile manipulator: its platform a built-in
+        from endoik.robots import registry
+        from endoik.robots.manipulator_files import manipulator_from_dict
+
+        manipulator_from_dict(data, "example", Path("."), "example", registry.resolve)
     else:
         from endoik.robots.sysfile import system_from_dict
 

@@ -55,6 +55,7 @@ nav:
       - The command line and your own robot: guides/cli.md
       - Batches and the convergence atlas: guides/atlas.md
       - The exact map, and OMPL: guides/exact.md
+      - Mobile manipulators: guides/manipulators.md
   - Concepts:
       - The endogenous configuration space: concepts.md
       - The planner in depth: planning.md
@@ -71,6 +72,7 @@ nav:
       - Systems, bases, integrators: reference/model.md
       - Right inverses and augmenting maps: reference/inverses.md
       - Planning: reference/planning.md
+      - Mobile manipulators: reference/manipulators.md
       - Errors: reference/errors.md
   - Development: development.md
 exclude_docs: |

@@ -222,6 +222,85 @@ def holonomic_dls(mm, targets, lam0, damping=1e-3):
     return jax.jit(one), jax.jit(jax.vmap(one))
 
 
+COMPARISON = {
+    "unicycle-3link": [1.5, 1.0],
+    "car-2link": [1.0, 1.5],
+    "unicycle-6dof": [1.0, 0.8, 0.7],
+}
+"""One target per built-in for the comparison of the algorithms (as the paper compares them)."""
+
+
+def compare_algorithms(gammas=(0.2, 1.0)) -> list[dict]:
+    """Each built-in with each inverse at the paper's step γ = 0.2 and at γ = 1: iterations,
+    the independent check, the joints' and the platform's share of the motion, and the
+    error history."""
+    import endoik as ek
+    from endoik.apps.manipulator_solve import manipulator_inverse
+    from endoik.manipulators.check import check_solution
+    from endoik.model import kinematics
+    from endoik.robots.manipulators import manipulator
+
+    rows = []
+    for name, target in COMPARISON.items():
+        mm = manipulator(name)
+        basis = mm.basis()
+        q0 = np.zeros(mm.platform.n_states)
+        problem = mm.problem(q0, target, basis)
+        lam0 = mm.initial_configuration(basis)
+        for gamma, inverse in ((g, i) for g in gammas for i in ("pseudo", "extended", "damped")):
+            solver = ek.JacobianIK(
+                manipulator_inverse(inverse, problem, lam0, 1e-6), gamma=gamma, tol=TOL
+            )
+            t = time.perf_counter()
+            sol = ek.solve(problem, solver, lam0)
+            seconds = time.perf_counter() - t
+            lam = np.asarray(sol.lam)
+            check = check_solution(mm, basis, q0, lam, target, TOL)
+            _, q, u = kinematics.trajectory(problem, sol.lam)
+            xy = np.asarray(q)[:, :2]
+            x = mm.joint_positions(lam[basis.joint_slice])
+            rows.append(
+                {
+                    "system": name,
+                    "inverse": inverse,
+                    "gamma": gamma,
+                    "status": sol.status.label,
+                    "iterations": int(sol.iterations),
+                    "error": float(sol.error),
+                    "check_error": check.error,
+                    "check": check.holds,
+                    "joint_motion": float(np.linalg.norm(x - mm.posture)),
+                    "platform_path": float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1))),
+                    "seconds": seconds,
+                    "error_history": [float(e) for e in np.asarray(sol.error_history)],
+                }
+            )
+    return rows
+
+
+def figure(rows, path) -> None:
+    """The error histories of the comparison, and the 3-link arm's plan drawn."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(12, 3.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(COMPARISON))
+    for ax, name in zip(axes, COMPARISON, strict=True):
+        for r in rows:
+            if r["system"] == name and r["gamma"] == rows[0]["gamma"]:
+                e = np.asarray(r["error_history"], dtype=float)
+                ax.semilogy(
+                    np.arange(e.size), e, ".-", ms=3, label=f"{r['inverse']} ({r['iterations']})"
+                )
+        ax.set_title(name)
+        ax.set_xlabel("iteration")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel(f"‖e‖ (γ = {rows[0]['gamma']:g})")
+    fig.savefig(path, dpi=100)
+
+
 def timed_each(fn, targets):
     times, outs = [], []
     for y in targets:
@@ -288,6 +367,8 @@ def main(argv=None) -> None:
     from endoik.common.affinity import pin_to_one_core
 
     core = pin_to_one_core()
+    from endoik.common.errors import InputError  # noqa: F401 (pinning refused: said below)
+
     single = success_targets[: args.single]
     rows["endoik"]["single"] = endoik_single(one, lam0, single)
     dls_one(single[0])[0].block_until_ready()
@@ -314,6 +395,8 @@ def main(argv=None) -> None:
             "single": {"median_ms": 1e3 * statistics.median(times), "solves": len(times)},
             "build_seconds": ipopt.build_seconds,
         }
+    comparison = compare_algorithms()
+    figure(comparison, HERE / "mm.png")
     e, c = rows["endoik"], rows.get("casadi_ipopt", {})
     results = {
         "machine": {
@@ -332,6 +415,7 @@ def main(argv=None) -> None:
             "batch": args.batch,
         },
         "peers": rows,
+        "comparison": comparison,
         "ratios": {
             "ipopt_over_endoik_single": (
                 c["single"]["median_ms"] / e["single"]["median_ms"] if "single" in c else None

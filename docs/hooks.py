@@ -37,6 +37,8 @@ REPORTS = {
     "scale": ("benchmarks/scale_results.json", "scale_report"),
     "driving": ("benchmarks/driving_results.json", "driving_report"),
     "parking": ("benchmarks/driving_results.json", "driving_report:render_parking"),
+    "mm": ("benchmarks/mm_results.json", "mm_report"),
+    "mm-comparison": ("benchmarks/mm_results.json", "mm_report:render_comparison"),
 }
 """Tables a page may ask for: the results file and the function of ``benchmarks/`` that
 renders it (``module``, for its ``render``, or ``module:function``)."""

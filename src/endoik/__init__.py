@@ -28,12 +28,16 @@ if TYPE_CHECKING:
         Pseudoinverse,
         RightInverse,
     )
+    from .manipulators.arm import Arm
+    from .manipulators.basis import ManipulatorBasis
+    from .manipulators.system import MobileManipulator
     from .model.bases import Basis, FourierBasis, LegendreBasis, OrthogonalBasis, RestBasis
     from .model.exact import Exact
     from .model.integrators import RK4, Adaptive, Integrator
     from .model.kinematics import endpoint, endpoint_and_jacobian, jacobian, trajectory
     from .model.systems import ControlSystem, chained_form, power_form
     from .planning import Plan, PlannerSettings, PlanningError, Scene, plan
+    from .robots.manipulators import manipulator
     from .solving.implicit import NoDerivativeError
     from .solving.problem import Problem
     from .solving.solution import Solution
@@ -47,6 +51,10 @@ _HOMES = {
     "PlanningError": ".planning",
     "Scene": ".planning",
     "plan": ".planning",
+    "Arm": ".manipulators.arm",
+    "ManipulatorBasis": ".manipulators.basis",
+    "MobileManipulator": ".manipulators.system",
+    "manipulator": ".robots.manipulators",
     "AugmentingMap": ".inverses.augmenting",
     "CoefficientScaling": ".inverses.augmenting",
     "FunctionMap": ".inverses.augmenting",
@@ -91,6 +99,7 @@ __all__ = [
     "RK4",
     "Adaptive",
     "AdaptiveStep",
+    "Arm",
     "AugmentingMap",
     "Basis",
     "ClosedFormExtendedInverse",
@@ -109,6 +118,8 @@ __all__ = [
     "InverseResult",
     "JacobianIK",
     "LegendreBasis",
+    "ManipulatorBasis",
+    "MobileManipulator",
     "OrthogonalBasis",
     "RestBasis",
     "NoDerivativeError",
@@ -129,6 +140,7 @@ __all__ = [
     "endpoint",
     "endpoint_and_jacobian",
     "jacobian",
+    "manipulator",
     "plan",
     "power_form",
     "solve",
