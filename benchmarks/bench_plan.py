@@ -85,21 +85,9 @@ def run_plan(scene, method):
 
 def slot_scene(base, ratio):
     """Parallel parking with a slot of ``ratio`` car lengths (the goal in its middle)."""
-    from endoik.planning.geometry import box
+    from endoik.planning.slots import parallel_slot
 
-    car = base.vehicle.bodies[0]
-    L = car.length
-    slot = ratio * L
-    o = np.asarray(base.origin)  # the scene is planned in its start's frame
-    behind, ahead, *rest = base.obstacles
-    front_car = box(np.array([slot + 0.5 * L, 1.1]) - o, (L, car.width), 0.0, ahead.name)
-    goal = base.to_world(base.goal)
-    goal[0] = 0.5 * slot - (0.5 * L - car.rear_overhang)
-    start = base.to_world(base.start)
-    start[0] = slot + 0.8
-    goal[:2] -= o
-    start[:2] -= o
-    return replace(base, obstacles=(behind, front_car, *rest), goal=goal, start=start)
+    return parallel_slot(ratio, base)
 
 
 SLOT_RESOLUTIONS = {"scene": {}}

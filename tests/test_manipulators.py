@@ -418,3 +418,21 @@ def test_arm_integrator_equals_the_whole_system_integrated(three_link):
         kinematics.trajectory(problem, lam), kinematics.trajectory(whole, lam), strict=True
     ):
         np.testing.assert_allclose(x, y, atol=1e-13)
+
+
+def test_rest_to_rest_platform():
+    """A rest-to-rest basis of the platform (a full metric block): the platform starts and
+    stops at rest, and the solution holds in fact."""
+    from endoik.model.bases import RestBasis
+
+    mm = manipulator("unicycle-3link")
+    basis = mm.basis(RestBasis(FourierBasis((2, 2))))
+    assert not basis.metric_is_diagonal
+    q0 = np.zeros(3)
+    problem = mm.problem(q0, [1.2, 0.9], basis)
+    lam0 = np.concatenate([0.3 * np.ones(basis.platform_size), mm.joint_coordinates(mm.posture)])
+    sol = ek.solve(problem, ek.JacobianIK(Pseudoinverse(), gamma=0.5), lam0)
+    assert sol.status == ek.Status.CONVERGED
+    u = np.asarray(basis.controls(sol.lam, np.array([0.0, basis.T])))[:, :2]
+    np.testing.assert_allclose(u, 0.0, atol=1e-12)
+    assert check_solution(mm, basis, q0, sol.lam, [1.2, 0.9], 1e-6).holds

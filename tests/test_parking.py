@@ -19,31 +19,13 @@ import pytest
 import shapely
 
 import endoik as ek
-from endoik.planning import load_scene
 from endoik.planning.collision import search_collider
-from endoik.planning.geometry import Circle, HalfPlane, box
+from endoik.planning.geometry import Circle, HalfPlane
 from endoik.planning.parking import leave
 from endoik.planning.region import arc_curvature, search_box, search_pad
 from endoik.planning.search import SearchSettings
 from endoik.planning.settings import PlannerSettings
-
-
-def slot_scene(ratio: float):
-    """The built-in parallel parking with a slot ``ratio`` car lengths long, the goal in
-    its middle (the scene is planned in its start's frame)."""
-    base = load_scene("parallel-parking")
-    car = base.vehicle.bodies[0]
-    L = car.length
-    slot = ratio * L
-    o = np.asarray(base.origin)
-    behind, _ahead, *rest = base.obstacles
-    front = box(np.array([slot + 0.5 * L, 1.1]) - o, (L, car.width), 0.0, "parked car ahead")
-    goal, start = base.to_world(base.goal), base.to_world(base.start)
-    goal[0] = 0.5 * slot - (0.5 * L - car.rear_overhang)
-    start[0] = slot + 0.8
-    goal[:2] -= o
-    start[:2] -= o
-    return replace(base, obstacles=(behind, front, *rest), goal=goal, start=start, T=None)
+from endoik.planning.slots import parallel_slot as slot_scene
 
 
 def footprint(car, pose) -> shapely.Polygon:

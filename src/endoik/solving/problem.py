@@ -96,7 +96,7 @@ class Problem:
             system.n_states,
             system.n_inputs,
             basis.size,
-            integrator.steps if isinstance(integrator, RK4) else None,
+            getattr(integrator, "steps", None),  # RK4 and the integrators that wrap one
             int(np.prod(batch, dtype=np.int64)),
         )
         integrator.check(system)
