@@ -436,3 +436,46 @@ def test_rest_to_rest_platform():
     u = np.asarray(basis.controls(sol.lam, np.array([0.0, basis.T])))[:, :2]
     np.testing.assert_allclose(u, 0.0, atol=1e-12)
     assert check_solution(mm, basis, q0, sol.lam, [1.2, 0.9], 1e-6).holds
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("task", ["position", "pose"])
+@settings(max_examples=5)
+@given(st.lists(st.floats(-0.5, 0.5), min_size=16, max_size=16))
+def test_every_variant_kinematics_and_jacobian(name, task, offsets):
+    """For every built-in and task: the tool point equals pinocchio's on the re-integrated
+    platform, and the Jacobian equals central differences of the kinematics."""
+    from endoik.manipulators.check import platform_endpoint, task_point, tool_pose
+
+    mm, basis, q0, endpoints, jacobian = _variant(name, task)
+    lam = mm.initial_configuration(basis) + np.asarray(offsets[: basis.size])
+    h = 1e-6
+    steps = np.concatenate(
+        [np.zeros((1, basis.size)), h * np.eye(basis.size), -h * np.eye(basis.size)]
+    )
+    ys = np.asarray(endpoints(jnp.asarray(lam + steps)))
+    qT = platform_endpoint(mm, basis.platform, q0, lam[: basis.platform_size])
+    x = mm.joint_positions(lam[basis.joint_slice])
+    np.testing.assert_allclose(ys[0], task_point(mm, qT, x, tool_pose(mm, qT, x)), atol=1e-7)
+    p = basis.size
+    fd = (ys[1 : 1 + p] - ys[1 + p :]).T / (2 * h)
+    np.testing.assert_allclose(np.asarray(jacobian(jnp.asarray(lam))), fd, atol=1e-7)
+
+
+_VARIANTS = {}
+
+
+def _variant(name, task):
+    """The built-in with the task ``task``, its basis, start and compiled maps (once each)."""
+    if (name, task) not in _VARIANTS:
+        base = manipulator(name)
+        mm = MobileManipulator(
+            base.platform, base.arm, base.mount, task=task, rest_posture=base.rest_posture
+        )
+        basis = mm.basis()
+        q0 = np.zeros(base.platform.n_states)
+        problem = mm.problem(q0, np.zeros(len(mm.task_names)), basis)
+        endpoints = jax.jit(jax.vmap(lambda v: kinematics.endpoint(problem, v)))
+        jacobian = jax.jit(lambda v: kinematics.jacobian(problem, v))
+        _VARIANTS[name, task] = (mm, basis, q0, endpoints, jacobian)
+    return _VARIANTS[name, task]

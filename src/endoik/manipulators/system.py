@@ -25,6 +25,7 @@ import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -216,7 +217,9 @@ class MobileManipulator:
 
     def _planar_heading(self, q_platform, x):
         """The tool's heading in the plane, unwrapped: ``θ + yaw + Σ x_revolute + fixed``."""
-        fixed = float(np.arctan2(*np.asarray(self.arm.tool(np.zeros(self.n_joints)))[[1, 0], 0]))
+        with jax.ensure_compile_time_eval():  # a constant, also while k is traced
+            tool = np.asarray(self.arm.tool(np.zeros(self.n_joints)))
+        fixed = float(np.arctan2(tool[1, 0], tool[0, 0]))
         turning = np.array([j.kind == "revolute" for j in self.arm.joints], dtype=float)
         signs = np.array([j.axis[2] for j in self.arm.joints]) * turning
         return q_platform[self.pose_indices[2]] + self.mount[3] + fixed + jnp.dot(signs, x)
