@@ -16,6 +16,7 @@ Two Hypothesis profiles:
 from __future__ import annotations
 
 import os
+import sys
 
 os.environ.setdefault("ENDOIK_CACHE_DIR", "off")
 
@@ -68,6 +69,22 @@ def pytest_collection_modifyitems(items):
         test._hypothesis_internal_use_settings = settings(
             own, max_examples=own.max_examples * factor
         )
+
+
+@pytest.fixture(autouse=True)
+def _no_compilation_cache_left_on():
+    """The command line turns JAX's on-disk cache on in its process when
+    ``ENDOIK_CACHE_DIR`` names a folder (some modules set it for their workers); a test
+    that runs the command line in this process must not leave it on for every later
+    compilation of the session (a long session that wrote each of its thousands of
+    programs there crashed once in JAX's cache writer)."""
+    yield
+    jax = sys.modules.get("jax")
+    if jax is not None and jax.config.jax_compilation_cache_dir is not None:
+        from jax._src import compilation_cache
+
+        jax.config.update("jax_compilation_cache_dir", None)
+        compilation_cache.reset_cache()
 
 
 def pytest_report_header(config):
