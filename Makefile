@@ -28,11 +28,14 @@ site: $(STAMP)
 docs: site
 	ENDOIK_LONG_EXAMPLES=1 $(PY) -m pytest -q -p no:cacheprovider README.md docs
 
-## The whole test suite (ruff first): the tests, then the examples of the README and the
-## docs in a process of their own (a long process that has compiled thousands of XLA
-## programs, some on Dask's threads, once crashed in XLA's compiler on the docs' examples).
+## The whole test suite (ruff first): the tests, the mobile manipulators' tests (they load
+## pinocchio's native libraries, which endoik itself runs in a child process), then the
+## examples of the README and the docs in a process of their own (a long process that has
+## compiled thousands of XLA programs, some on Dask's threads, once crashed in XLA's
+## compiler on the docs' examples).
 test: $(STAMP) lint
-	$(PY) -m pytest tests
+	$(PY) -m pytest tests --ignore=tests/test_manipulators.py
+	$(PY) -m pytest tests/test_manipulators.py
 	$(PY) -m pytest README.md docs
 
 ## The property tests with random seeds and 20 times their examples (for hunting bugs).

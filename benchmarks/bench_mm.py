@@ -92,12 +92,13 @@ def endoik_batch(mm, basis, lam0, targets) -> dict:
 
 
 def checked_success(mm, basis, lams, targets, converged) -> np.ndarray:
-    from endoik.manipulators.check import check_solution
+    from endoik.manipulators.check import check_solutions
 
     ok = np.zeros(len(targets), dtype=bool)
-    for i, (lam, y) in enumerate(zip(lams, targets, strict=True)):
-        if converged[i]:
-            ok[i] = check_solution(mm, basis, np.zeros(3), lam, y, TOL).holds
+    idx = np.flatnonzero(converged)
+    if idx.size:
+        checks = check_solutions(mm, basis, np.zeros(3), lams[idx], targets[idx], TOL)
+        ok[idx] = [c.holds for c in checks]
     return ok
 
 

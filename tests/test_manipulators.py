@@ -445,7 +445,7 @@ def test_rest_to_rest_platform():
 def test_every_variant_kinematics_and_jacobian(name, task, offsets):
     """For every built-in and task: the tool point equals pinocchio's on the re-integrated
     platform, and the Jacobian equals central differences of the kinematics."""
-    from endoik.manipulators.check import platform_endpoint, task_point, tool_pose
+    from endoik.manipulators.check import arm_tools, platform_endpoint, task_point, world_pose
 
     mm, basis, q0, endpoints, jacobian = _variant(name, task)
     lam = mm.initial_configuration(basis) + np.asarray(offsets[: basis.size])
@@ -456,7 +456,8 @@ def test_every_variant_kinematics_and_jacobian(name, task, offsets):
     ys = np.asarray(endpoints(jnp.asarray(lam + steps)))
     qT = platform_endpoint(mm, basis.platform, q0, lam[: basis.platform_size])
     x = mm.joint_positions(lam[basis.joint_slice])
-    np.testing.assert_allclose(ys[0], task_point(mm, qT, x, tool_pose(mm, qT, x)), atol=1e-7)
+    tool = world_pose(mm, qT) @ arm_tools(mm.arm, [x])[0]
+    np.testing.assert_allclose(ys[0], task_point(mm, qT, x, tool), atol=1e-7)
     p = basis.size
     fd = (ys[1 : 1 + p] - ys[1 + p :]).T / (2 * h)
     np.testing.assert_allclose(np.asarray(jacobian(jnp.asarray(lam))), fd, atol=1e-7)

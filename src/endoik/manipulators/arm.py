@@ -177,69 +177,47 @@ class Arm:
 
     @classmethod
     def from_urdf(cls, path, tip_frame: str | None = None, name: str | None = None) -> Arm:
-        """The serial chain of a URDF file, read by pinocchio (PyPI ``pin``).
+        """The serial chain of a URDF file, read by pinocchio (PyPI ``pin``) in a process
+        of its own (:mod:`~endoik.manipulators.pinocchio_process`).
 
         Every joint must be revolute, continuous or prismatic on one chain.  The tool is
         the frame ``tip_frame`` (default: the last frame of the file), placed on the
         last joint.  Joint limits are the file's.
         """
-        pin = _pinocchio()
+        from .pinocchio_process import call
+
         path = Path(path)
         if not path.is_file():
             raise InputError("urdf", "an existing URDF file", str(path))
-        try:
-            model = pin.buildModelFromUrdf(str(path))
-        except Exception as exc:  # pinocchio's parser refused the file
-            raise InputError("urdf", "a URDF file pinocchio can read", f"{path}: {exc}") from None
-        joints = []
-        data = model.createData()
-        pin.forwardKinematics(model, data, pin.neutral(model))
-        for i in range(1, model.njoints):
-            if model.parents[i] != i - 1:
-                raise InputError(
-                    "urdf",
-                    "a serial chain (each joint's parent the one before)",
-                    f"joint {model.names[i]!r}",
-                )
-            if model.joints[i].nq != 1 or model.joints[i].nv != 1:
-                raise InputError(
-                    "urdf",
-                    "revolute or prismatic joints (one coordinate each)",
-                    f"joint {model.names[i]!r}",
-                )
-            S = np.asarray(data.joints[i].S).reshape(6)
-            linear, angular = S[:3], S[3:]
-            kind = "revolute" if np.linalg.norm(angular) > 0.5 else "prismatic"
-            axis = angular if kind == "revolute" else linear
-            q = model.idx_qs[i]
-            joints.append(
-                Joint(
-                    kind,
-                    _flat(model.jointPlacements[i].homogeneous),
-                    tuple(float(v) for v in axis / np.linalg.norm(axis)),
-                    float(model.lowerPositionLimit[q]),
-                    float(model.upperPositionLimit[q]),
-                    str(model.names[i]),
-                )
+        got = call({"do": "urdf", "path": str(path), "tip": tip_frame})
+        if "error" in got:
+            raise InputError("urdf", got["error"], str(path))
+        joints = tuple(
+            Joint(
+                j["kind"], tuple(j["origin"]), tuple(j["axis"]), j["lower"], j["upper"], j["name"]
             )
-        if not joints:
-            raise InputError("urdf", "at least one movable joint", str(path))
-        frames = [f for f in model.frames if f.parentJoint == model.njoints - 1]
-        if tip_frame is not None:
-            frames = [f for f in model.frames if f.name == tip_frame]
-            if not frames or frames[0].parentJoint != model.njoints - 1:
-                raise InputError("tip_frame", "a frame on the chain's last joint", tip_frame)
-        if not frames:
-            raise InputError("urdf", "a frame on the chain's last joint for the tool", str(path))
-        tip = frames[-1].placement.homogeneous
-        return cls(
-            tuple(joints),
-            _flat(tip),
-            planar=False,
-            name=name or str(model.name),
-            source=str(path),
-            tool_frame=str(frames[-1].name),
+            for j in got["joints"]
         )
+        return cls(
+            joints,
+            tuple(got["tip"]),
+            planar=False,
+            name=name or got["name"],
+            source=str(path),
+            tool_frame=got["tool_frame"],
+        )
+
+    def describe(self) -> dict:
+        """The arm as plain data: its URDF file, or its joints and tool placement."""
+        return {
+            "source": self.source,
+            "tool_frame": self.tool_frame,
+            "joints": [
+                {"kind": j.kind, "origin": list(j.origin), "axis": list(j.axis), "name": j.name}
+                for j in self.joints
+            ],
+            "tip": list(self.tip),
+        }
 
     # -- kinematics ------------------------------------------------------------------
 
@@ -334,13 +312,3 @@ def shipped_urdf(name: str = "arm6.urdf"):
     from importlib import resources
 
     return resources.files("endoik.manipulators").joinpath("data", name)
-
-
-def _pinocchio():
-    try:
-        import pinocchio
-    except ImportError as exc:  # a declared dependency, missing from this environment
-        raise InputError(
-            "urdf", "pinocchio (PyPI `pin`) installed to read URDF files", str(exc)
-        ) from None
-    return pinocchio

@@ -5,8 +5,10 @@ arm's joint placements), none of its numerics:
 
 * the platform's state at ``T`` is integrated again by SciPy's DOP853 (an adaptive
   8th-order method, tolerances 1e-11), from the controls evaluated in NumPy;
-* the tool's pose is computed by pinocchio's forward kinematics, from the URDF file
-  itself for an arm read from one, else from a pinocchio model built joint by joint;
+* the tool's pose is computed by pinocchio's forward kinematics, in a process of its own
+  (:mod:`~endoik.manipulators.pinocchio_process`), from the URDF file itself for an arm
+  read from one, else from a pinocchio model built joint by joint; the rotation vector
+  of a pose task by SciPy;
 * the joint limits are compared with the joint positions (``x`` of the configuration's
   joint coordinates, :meth:`~endoik.manipulators.system.MobileManipulator.joint_positions`).
 
@@ -66,14 +68,27 @@ class Check:
 
 def check_solution(mm: MobileManipulator, basis, q_platform0, lam, target, tol: float) -> Check:
     """Re-integrate, recompute the tool by pinocchio and compare with ``target``."""
-    lam = np.asarray(lam, dtype=float)
-    u_coef, x = lam[: basis.platform_size], mm.joint_positions(lam[basis.platform_size :])
-    qT = platform_endpoint(mm, basis.platform, np.asarray(q_platform0, dtype=float), u_coef)
-    tool = tool_pose(mm, qT, x)
-    y = task_point(mm, qT, x, tool)
-    error = float(np.linalg.norm(y - np.asarray(target, dtype=float)))
-    limits = bool(np.all(x >= mm.arm.lower - 1e-12) and np.all(x <= mm.arm.upper + 1e-12))
-    return Check(y, error, tool[:3, 3].copy(), qT, limits, bool(error < tol and limits), tol)
+    return check_solutions(mm, basis, q_platform0, [lam], [target], tol)[0]
+
+
+def check_solutions(mm: MobileManipulator, basis, q_platform0, lams, targets, tol: float):
+    """:func:`check_solution` for many configurations (one pinocchio process for all)."""
+    lams = np.asarray(lams, dtype=float).reshape(-1, basis.size)
+    targets = np.asarray(targets, dtype=float).reshape(len(lams), -1)
+    q0 = np.asarray(q_platform0, dtype=float)
+    xs = np.asarray(mm.joint_positions(lams[:, basis.platform_size :]))
+    ends = [platform_endpoint(mm, basis.platform, q0, lam[: basis.platform_size]) for lam in lams]
+    tools = arm_tools(mm.arm, xs)
+    out = []
+    for qT, x, arm_tool, y_d in zip(ends, xs, tools, targets, strict=True):
+        tool = world_pose(mm, qT) @ arm_tool
+        y = task_point(mm, qT, x, tool)
+        error = float(np.linalg.norm(y - y_d))
+        limits = bool(np.all(x >= mm.arm.lower - 1e-12) and np.all(x <= mm.arm.upper + 1e-12))
+        out.append(
+            Check(y, error, tool[:3, 3].copy(), qT, limits, bool(error < tol and limits), tol)
+        )
+    return out
 
 
 def platform_endpoint(mm, platform_basis, q0, coefficients) -> np.ndarray:
@@ -95,61 +110,39 @@ def platform_endpoint(mm, platform_basis, q0, coefficients) -> np.ndarray:
     return q
 
 
-def tool_pose(mm, q_platform, x) -> np.ndarray:
-    """The tool's world pose by pinocchio, with the platform's pose and the mount."""
-    import pinocchio as pin
+def arm_tools(arm, xs) -> np.ndarray:
+    """The tool's pose in the arm's base frame for each joint vector, by pinocchio."""
+    from .pinocchio_process import call
 
-    model, frame = pinocchio_model(mm.arm)
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, np.asarray(x, dtype=float))
+    got = call({"do": "tools", "arm": arm.describe(), "xs": np.asarray(xs).tolist()})
+    return np.asarray(got["tools"], dtype=float)
+
+
+def world_pose(mm, q_platform) -> np.ndarray:
+    """The arm's base in the world (NumPy): the platform's planar pose, then the mount."""
     i, j, k = mm.pose_indices
-    base = pin.SE3(
-        pin.utils.rpyToMatrix(0.0, 0.0, q_platform[k]),
-        np.array([q_platform[i], q_platform[j], 0.0]),
-    )
-    mx, my, mz, yaw = mm.mount
-    mount = pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), np.array([mx, my, mz]))
-    return (base * mount * data.oMf[frame]).homogeneous
+
+    def planar(x, y, z, yaw):
+        c, s = np.cos(yaw), np.sin(yaw)
+        return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]])
+
+    return planar(q_platform[i], q_platform[j], 0.0, q_platform[k]) @ planar(*mm.mount)
 
 
 def task_point(mm, q_platform, x, tool) -> np.ndarray:
     """The task-space point of :meth:`MobileManipulator.end_effector`, from ``tool``."""
-    import pinocchio as pin
+    from scipy.spatial.transform import Rotation
 
     if mm.arm.planar:
         out = [tool[0, 3], tool[1, 3]]
         if mm.task == "pose":  # the heading unwrapped near the solver's own value
             heading = np.arctan2(tool[1, 0], tool[0, 0])
-            guess = float(np.asarray(mm._planar_heading(q_platform, np.asarray(x))))  # x: positions
+            guess = float(np.asarray(mm._planar_heading(q_platform, np.asarray(x))))
             out.append(heading + 2 * np.pi * np.round((guess - heading) / (2 * np.pi)))
     else:
         out = [tool[0, 3], tool[1, 3], tool[2, 3]]
         if mm.task == "pose":
-            out.extend(pin.log3(tool[:3, :3]))
+            out.extend(Rotation.from_matrix(tool[:3, :3]).as_rotvec())
     names = mm.platform.state_names
     out.extend(q_platform[names.index(s)] for s in mm.platform_outputs)
     return np.asarray(out, dtype=float)
-
-
-def pinocchio_model(arm):
-    """A pinocchio model of ``arm`` and the tool frame's id: the URDF file itself when the
-    arm came from one, else built joint by joint from its placements and axes."""
-    import pinocchio as pin
-
-    if arm.source is not None:
-        model = pin.buildModelFromUrdf(arm.source)
-        return model, model.getFrameId(arm.tool_frame)
-    model = pin.Model()
-    parent = 0
-    for joint in arm.joints:
-        axis = np.asarray(joint.axis, dtype=float)
-        jm = (
-            pin.JointModelRevoluteUnaligned(axis)
-            if joint.kind == "revolute"
-            else pin.JointModelPrismaticUnaligned(axis)
-        )
-        placement = pin.SE3(np.asarray(joint.origin, dtype=float).reshape(4, 4))
-        parent = model.addJoint(parent, jm, placement, joint.name or f"j{parent + 1}")
-    tip = pin.SE3(np.asarray(arm.tip, dtype=float).reshape(4, 4))
-    frame = model.addFrame(pin.Frame("tool", parent, 0, tip, pin.FrameType.OP_FRAME))
-    return model, frame
