@@ -12,8 +12,6 @@ re-integrated by DOP853, is within ``tol`` of the target and the joint limits ho
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from ..common.errors import InputError
@@ -26,8 +24,7 @@ def run_manipulator_solve(entry, q0, target, settings, harmonics_text, lam0, inv
     from ..manipulators.measures import as_dict, measures
     from ..model.bases import FourierBasis
     from ..robots import registry
-    from ..solving.solver import JacobianIK, solve
-    from .solve_report import SolveRun, harmonics_option, solve_report
+    from .solve_report import SolveRun, harmonics_option, solve_report, timed_solve
 
     mm = entry.system.extras["manipulator"]
     platform = mm.platform
@@ -53,10 +50,7 @@ def run_manipulator_solve(entry, q0, target, settings, harmonics_text, lam0, inv
     )
     problem = mm.problem(q_platform, y_d, basis, integration)
     inv = manipulator_inverse(inverse, problem, lam_start, settings.eps)
-    solver = JacobianIK(inv, gamma=settings.gamma, tol=settings.tol, max_iter=settings.max_iter)
-    start = time.perf_counter()
-    sol = solve(problem, solver, lam_start)
-    wall = time.perf_counter() - start
+    sol, wall = timed_solve(problem, inv, settings, lam_start)
 
     report = solve_report(
         entry,
@@ -84,8 +78,7 @@ def run_manipulator_solve(entry, q0, target, settings, harmonics_text, lam0, inv
         **as_dict(measures(problem, lam)),
     }
     report["check"] = check.to_dict()
-    run = SolveRun(report, sol, problem, entry, (y_d, y_d))
-    return run
+    return SolveRun(report, sol, problem, entry, (y_d, y_d))
 
 
 def manipulator_inverse(name: str, problem, lam0, eps: float):
@@ -122,7 +115,7 @@ def displayed_joints(mm, report: dict) -> None:
     traj["q"] = q.tolist()
 
 
-def arm_motion(mm, states, time_):
+def arm_motion(mm, states):
     """The arm as a polyline in the plane at each sample, ``(N, p + 2, 2)``, from the
     displayed joints (:func:`displayed_joints`)."""
     import jax

@@ -31,6 +31,19 @@ class Settings:
     steps: int
 
 
+def timed_solve(problem, inverse, settings: Settings, lam0):
+    """Solve with the continuation method (10) at the run's settings; ``(solution, wall
+    seconds)``, compilation included."""
+    import time
+
+    from ..solving.solver import JacobianIK, solve
+
+    solver = JacobianIK(inverse, gamma=settings.gamma, tol=settings.tol, max_iter=settings.max_iter)
+    start = time.perf_counter()
+    sol = solve(problem, solver, lam0)
+    return sol, time.perf_counter() - start
+
+
 def solve_report(entry, sol, wall, settings: Settings, *, start, basis, inverse) -> dict:
     """The report of one solve: the solution's own entries, then the inputs and settings.
 

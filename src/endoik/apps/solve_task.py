@@ -9,10 +9,8 @@ the integrator and the basis; the paper's settings are the paper's commands'.
 
 from __future__ import annotations
 
-import time
-
 from ..common.errors import InputError
-from .solve_report import Settings, SolveRun, harmonics_option, solve_report
+from .solve_report import Settings, SolveRun, harmonics_option, solve_report, timed_solve
 
 
 def run_solve(
@@ -38,7 +36,6 @@ def run_solve(
     from ..model.named import integrator_named
     from ..robots import registry
     from ..solving.problem import Problem
-    from ..solving.solver import JacobianIK, solve
 
     enable_x64()
     entry = registry.resolve(system, "--system")
@@ -60,10 +57,7 @@ def run_solve(
     problem = Problem.create(
         entry.system, q0_solver, target_solver, basis=fourier, integrator=integration
     )
-    solver = JacobianIK(inv, gamma=settings.gamma, tol=settings.tol, max_iter=settings.max_iter)
-    start = time.perf_counter()
-    sol = solve(problem, solver, lam_start)
-    wall = time.perf_counter() - start
+    sol, wall = timed_solve(problem, inv, settings, lam_start)
 
     report = solve_report(
         entry,

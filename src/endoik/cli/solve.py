@@ -158,7 +158,7 @@ def _drawn_motion(run):
             motion,
             inputs=motion.inputs[:, :m],
             input_names=motion.input_names[:m],
-            arm=arm_motion(mm, motion.states, motion.time),
+            arm=arm_motion(mm, motion.states),
             arm_target=target_user[:2],
         )
     if entry.transform is None:

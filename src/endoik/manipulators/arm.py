@@ -98,17 +98,6 @@ class Arm:
     def upper(self) -> np.ndarray:
         return np.array([j.upper for j in self.joints])
 
-    @property
-    def reach(self) -> float:
-        """An upper bound on the tool's distance from the base: the sum of the placements'
-        lengths (plus the prismatic joints' upper limits, where finite)."""
-        total = sum(np.linalg.norm(_matrix(j.origin)[:3, 3]) for j in self.joints)
-        total += np.linalg.norm(_matrix(self.tip)[:3, 3])
-        for j in self.joints:
-            if j.kind == "prismatic":
-                total += max(abs(j.lower), abs(j.upper)) if np.isfinite(j.upper) else 0.0
-        return float(total)
-
     # -- constructors ---------------------------------------------------------------
 
     @classmethod
@@ -239,10 +228,6 @@ class Arm:
     def tool(self, x):
         """The tool's pose in the base frame, ``(4, 4)``."""
         return self.frames(x)[-1]
-
-    def link_points(self, x):
-        """The origins of the joint frames and the tool, ``(p + 1, 3)``: the arm as a polyline."""
-        return self.frames(x)[:, :3, 3]
 
 
 def _motion(joint: Joint, value):

@@ -77,7 +77,10 @@ def check_solutions(mm: MobileManipulator, basis, q_platform0, lams, targets, to
     targets = np.asarray(targets, dtype=float).reshape(len(lams), -1)
     q0 = np.asarray(q_platform0, dtype=float)
     xs = np.asarray(mm.joint_positions(lams[:, basis.platform_size :]))
-    ends = [platform_endpoint(mm, basis.platform, q0, lam[: basis.platform_size]) for lam in lams]
+    G = _compiled_fields(mm)
+    ends = [
+        platform_endpoint(mm, basis.platform, q0, lam[: basis.platform_size], G) for lam in lams
+    ]
     tools = arm_tools(mm.arm, xs)
     out = []
     for qT, x, arm_tool, y_d in zip(ends, xs, tools, targets, strict=True):
@@ -91,12 +94,18 @@ def check_solutions(mm: MobileManipulator, basis, q_platform0, lams, targets, to
     return out
 
 
-def platform_endpoint(mm, platform_basis, q0, coefficients) -> np.ndarray:
-    """The platform's state at ``T`` by DOP853."""
+def _compiled_fields(mm):
     import jax
+
+    return jax.jit(mm.platform.vector_fields)
+
+
+def platform_endpoint(mm, platform_basis, q0, coefficients, G=None) -> np.ndarray:
+    """The platform's state at ``T`` by DOP853 (``G``: the platform's fields, compiled once
+    for many calls)."""
     from scipy.integrate import solve_ivp
 
-    G = jax.jit(mm.platform.vector_fields)
+    G = _compiled_fields(mm) if G is None else G
 
     def rhs(t, q):
         u = platform_basis.matrix(np.asarray(t, dtype=float)) @ coefficients

@@ -120,10 +120,6 @@ class MobileManipulator:
     def n_joints(self) -> int:
         return self.arm.n_joints
 
-    @property
-    def n_platform_states(self) -> int:
-        return self.platform.n_states
-
     @functools.cached_property
     def pose_indices(self) -> tuple[int, int, int]:
         """Where the platform's ``x, y, θ`` are among its states."""
@@ -305,12 +301,6 @@ class MobileManipulator:
         return Problem.create(
             self.system, self.initial_state(q_platform), target, basis, integrator
         )
-
-    def split_states(self, states):
-        """``(platform states, joint states)`` of a trajectory's states."""
-        states = np.asarray(states)
-        n = self.platform.n_states
-        return states[..., :n], states[..., n:]
 
     def __repr__(self):
         return (
