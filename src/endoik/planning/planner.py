@@ -75,7 +75,8 @@ class _CompileClock:
 
 
 def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) -> Plan:
-    """Plan ``scene`` (a :class:`~endoik.planning.scene.Scene`); a :class:`Plan`.
+    """Plan ``scene`` (a :class:`~endoik.planning.scene.Scene`, or a
+    :class:`~endoik.planning.reach.ReachScene` for a vehicle with an arm); a :class:`Plan`.
 
     ``settings`` (a :class:`~endoik.planning.settings.PlannerSettings`) default to those of
     the scene's ``[planner]`` table; given, they are used as they are.
@@ -83,9 +84,10 @@ def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) ->
     ``throw=True`` raises :class:`PlanningError` when the plan is not ``converged``.
     """
     from ..common.errors import InputError
+    from .reach import ReachScene, plan_reach
     from .scene import Scene
 
-    if not isinstance(scene, Scene):
+    if not isinstance(scene, Scene | ReachScene):
         raise InputError(
             "scene", "a Scene (Scene.from_toml, from_dict or from_tpcap)", type(scene).__name__
         )
@@ -95,18 +97,10 @@ def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) ->
         raise InputError("settings", "a PlannerSettings", type(settings).__name__)
     compile0 = _CompileClock.install()
     t0 = time.perf_counter()
-    proof = prove_no_path(scene.start, scene.goal, scene.vehicle.bodies[0], scene.obstacles)
-    if proof is not None:  # a claim about the world, whichever planner would have run
-        result = _proven(scene, settings, proof)
-    elif settings.method == "local" or not scene.vehicle.searchable:
-        result = _plan_local(scene, settings)
-    elif scene.vehicle.local_first and scene.T is not None:
-        result = _plan_local(scene, settings)
-        if not result.success:
-            searched = _plan_global(scene, settings, t0 + settings.time_limit)
-            result = searched if searched.success else result
+    if isinstance(scene, ReachScene):  # the platform to a placement, then the arm
+        result = plan_reach(scene, settings, plan)
     else:
-        result = _plan_global(scene, settings, t0 + settings.time_limit)
+        result = _plan_scene(scene, settings, t0)
     result = replace(
         result,
         wall_seconds=time.perf_counter() - t0,
@@ -115,6 +109,22 @@ def plan(scene, settings: PlannerSettings | None = None, throw: bool = False) ->
     if throw and not result.success:
         raise PlanningError(result)
     return result
+
+
+def _plan_scene(scene, settings, t0: float) -> Plan:
+    """The proof, then the planner the scene's vehicle and the settings call for."""
+    proof = prove_no_path(scene.start, scene.goal, scene.vehicle.bodies[0], scene.obstacles)
+    if proof is not None:  # a claim about the world, whichever planner would have run
+        return _proven(scene, settings, proof)
+    if settings.method == "local" or not scene.vehicle.searchable:
+        return _plan_local(scene, settings)
+    if scene.vehicle.local_first and scene.T is not None:
+        result = _plan_local(scene, settings)
+        if not result.success:
+            searched = _plan_global(scene, settings, t0 + settings.time_limit)
+            result = searched if searched.success else result
+        return result
+    return _plan_global(scene, settings, t0 + settings.time_limit)
 
 
 def _plan_local(scene, settings) -> Plan:

@@ -37,6 +37,9 @@ class Plan:
         The front end's path.
     seed : ndarray or None
         ``λ0`` fitted to the path.
+    reach : Reach or None
+        For a vehicle with an arm (:mod:`~endoik.planning.reach`): the placement planned
+        to, the joints at ``T`` and the tool's check.
     """
 
     status: Status
@@ -52,6 +55,7 @@ class Plan:
     search: dict = field(default_factory=dict)
     wall_seconds: float = 0.0
     compile_seconds: float = 0.0
+    reach: object = None
 
     @property
     def success(self) -> bool:

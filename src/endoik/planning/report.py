@@ -71,6 +71,9 @@ def plan_dict(plan, samples: bool = True) -> dict:
         "pieces": len(scene.obstacles),
         "dropped": list(scene.dropped),
     }
+    if plan.reach is not None:
+        out["manipulator"] = plan.reach.to_dict()
+        out["system"] = out["manipulator"]["system"]
     if samples and c is not None:
         out["trajectory"] = {
             "t": c.t.tolist(),

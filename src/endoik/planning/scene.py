@@ -2,7 +2,9 @@
 
 Keys (``[...]`` tables, ``[[...]]`` arrays of tables)::
 
-    system = "car"              # car, car-trailer, unicycle, or a system file (.toml, .py)
+    system = "car"              # car, car-trailer, unicycle, or a system file (.toml, .py);
+                                # or a mobile manipulator (unicycle-3link, car-2link, a file
+                                # with an [arm] table): goal is then the tool's task point
     pose = ["x", "y", "theta"]  # a system file's: the state names of the body's pose
     T = 8.0                     # optional horizon (s); absent: the shortest within the bounds
     start = [x, y, θ, φ]        # the state at t = 0
@@ -198,8 +200,10 @@ def builtin_text(name: str) -> str:
     return (resources.files(__package__) / "scenes" / f"{name}.toml").read_text()
 
 
-def load_scene(spec: str) -> Scene:
-    """A built-in scene by name, a scene file by path, or a TPCAP case (``.csv``)."""
+def load_scene(spec: str):
+    """A built-in scene by name, a scene file by path, or a TPCAP case (``.csv``): a
+    :class:`Scene`, or a :class:`~endoik.planning.reach.ReachScene` for a vehicle with
+    an arm."""
     text_spec = str(spec)
     if text_spec.lower().endswith(".csv"):
         return Scene.from_tpcap(text_spec)
@@ -229,19 +233,27 @@ def load_scene(spec: str) -> Scene:
 
 
 def scene_from_dict(
-    data: dict, default_name: str = "scene", source: str = "", folder=None
-) -> Scene:
+    data: dict, default_name: str = "scene", source: str = "", folder=None, vehicle=None
+):
     """Check a parsed scene table and build a :class:`Scene` (a system file it names is
-    looked for in ``folder``, the scene file's, else the working folder)."""
+    looked for in ``folder``, the scene file's, else the working folder); a
+    :class:`~endoik.planning.reach.ReachScene` when ``system`` is a mobile manipulator.
+    ``vehicle``: the vehicle to use instead of the one ``system`` names."""
     _check_keys(data)
     system = data["system"]
     if not isinstance(system, str):
         raise InputError(
             "system", "a built-in name such as 'car', or a system file's path", repr(system)
         )
-    parameters = _table(data.get("parameters", {}), "parameters")
-    footprint = _table(data.get("footprint", {}), "footprint")
-    vehicle = make_vehicle(system, parameters, footprint, data.get("pose"), folder)
+    if vehicle is None:
+        from .reach import is_manipulator
+
+        mm = is_manipulator(system, folder)
+        if mm is not None:
+            return _reach_scene(data, mm, default_name, source, folder)
+        parameters = _table(data.get("parameters", {}), "parameters")
+        footprint = _table(data.get("footprint", {}), "footprint")
+        vehicle = make_vehicle(system, parameters, footprint, data.get("pose"), folder)
     T = _horizon(data)
     start, goal, origin = _start_and_goal(data, vehicle)
     bounds, overridden = _bounds(data, vehicle)
@@ -275,6 +287,28 @@ def scene_from_dict(
     gone = {id(o) for o, _, _ in overlaps}
     kept = tuple(o for o in scene.obstacles if id(o) not in gone)
     return replace(scene, obstacles=kept, dropped=tuple(o.name for o, _, _ in overlaps))
+
+
+def _reach_scene(data: dict, mm, default_name: str, source: str, folder):
+    """The :class:`~endoik.planning.reach.ReachScene` of a scene table whose ``system`` is
+    the mobile manipulator ``mm``: its platform's scene, and the tool's target."""
+    from .reach import ReachScene, platform_vehicle
+
+    if "parameters" in data:
+        raise InputError("parameters", "no [parameters] for a mobile manipulator (it has its own)")
+    if "pose" in data:
+        raise InputError("pose", "no pose for a mobile manipulator (its platform's is x, y, theta)")
+    footprint = _table(data.get("footprint", {}), "footprint")
+    vehicle = platform_vehicle(mm, footprint)
+    target = _vector(data["goal"], "goal", len(mm.task_names), mm.task_names, MAX_WORLD)
+    platform = dict(data, goal=data["start"])  # the placement is chosen when planning
+    scene = scene_from_dict(platform, default_name, source, folder, vehicle=vehicle)
+    target[:2] -= np.asarray(scene.origin)
+    if np.max(np.abs(target[:2])) > MAX_EXTENT:
+        raise InputError(
+            "goal", f"a position within {MAX_EXTENT:g} m of the start", target[:2].tolist()
+        )
+    return ReachScene(scene, mm, target)
 
 
 _DEFAULTS = {f.name: f.default for f in fields(Scene)}

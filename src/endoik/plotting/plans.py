@@ -39,6 +39,8 @@ def _drawable(plan):
 
 def _limits(plan, q):
     pts = [q[:, :2], plan.scene.goal[None, :2]]
+    if plan.reach is not None:  # the tool's target
+        pts.append(plan.reach.reach.target[None, :2])
     for k in range(0, len(q), max(1, len(q) // 50)):
         for b in body_polygons(plan.scene.vehicle, q[k]):
             pts.append(np.asarray(b.exterior.coords) if not isinstance(b, tuple) else b[0][None])
@@ -105,9 +107,26 @@ def _wheel(ax, center, heading, color, alpha, front_dot):
         ax.plot([tip[0]], [tip[1]], "o", ms=3, color="C3", alpha=alpha)
 
 
+def _arm(plan, t, q):
+    """The carried arm at every sample, ``(N, p + 2, 2)``, or None (no arm)."""
+    if plan.reach is None:
+        return None
+    return plan.reach.arm_motion(t, q, plan.T or 1.0)
+
+
+def draw_arm(ax, plan, points, alpha=1.0, target=True):
+    """The arm's links and joints at one instant (``points``, ``(p + 2, 2)``), and the
+    tool's target."""
+    ax.plot(points[:, 0], points[:, 1], "o-", color="tab:purple", lw=2.0, ms=3, alpha=alpha)
+    if target:
+        y = plan.reach.reach.target
+        ax.plot(y[0], y[1], "x", color="k", ms=10, mew=2, label="tool target")
+
+
 def _plane(ax, plan, instants: int, q=None):
     scene = plan.scene
-    q = _drawable(plan)[1] if q is None else q
+    t, q0 = _drawable(plan)[:2]
+    q = q0 if q is None else q
     lo, hi = _limits(plan, q)
     draw_obstacles(ax, scene, lo, hi)
     if len(q) == 1 and len(scene.goal) == len(q[0]):  # no trajectory: where it was to go
@@ -121,6 +140,11 @@ def _plane(ax, plan, instants: int, q=None):
             color="C2" if i == instants - 1 else "C0",
             alpha=0.35 + 0.65 * i / max(instants - 1, 1),
         )
+    arm = _arm(plan, t, q) if len(t) == len(q) else None
+    if arm is not None:
+        ax.plot(arm[:, -1, 0], arm[:, -1, 1], ":", color="tab:purple", lw=1, label="tool path")
+        for i, k in enumerate(np.linspace(0, len(q) - 1, instants).astype(int)):
+            draw_arm(ax, plan, arm[k], 0.35 + 0.65 * i / max(instants - 1, 1), i == 0)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
@@ -152,6 +176,8 @@ def plot_plan(plan, path, instants: int = 6) -> Path:
             f", goal error {c.goal_error:.1e}, clearance {c.min_clearance:.3f} m, "
             f"{c.reversals} reversals"
         )
+    if plan.reach is not None and plan.reach.check is not None:
+        title += f", tool error {plan.reach.check.error:.1e}"
     ax.set_title(title + (f"; {note}" if note else ""))
     for i, (name, x) in enumerate(signals):
         a = fig.add_subplot(grid[i, 1])
@@ -178,12 +204,15 @@ def animate_plan(plan, path, frames: int = 60, fps: int = 15) -> Path:
     fig = Figure(figsize=(8, 6))
     ax = fig.add_subplot()
     index = np.linspace(0, len(q) - 1, frames).astype(int)
+    arm = _arm(plan, t, q)
 
     def frame(j):
         ax.clear()
         draw_obstacles(ax, scene, lo, hi)
         ax.plot(q[: index[j] + 1, 0], q[: index[j] + 1, 1], color="C1")
         draw_vehicle(ax, scene, q[index[j]])
+        if arm is not None:
+            draw_arm(ax, plan, arm[index[j]])
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_aspect("equal")

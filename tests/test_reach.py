@@ -1,0 +1,186 @@
+"""Planning with an arm (endoik.planning.reach): placements, the plan, its checks, the CLI.
+
+The tool and the footprint are recomputed here from the plan's JSON alone: the planar
+arm's forward kinematics written out in NumPy, and the footprint's clearance by shapely.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from helpers import run_cli
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from endoik.common.errors import InputError
+from endoik.planning import load_scene, plan
+from endoik.planning.reach import ReachScene, placements
+from endoik.planning.scene import scene_from_dict
+from endoik.planning.settings import PlannerSettings
+from endoik.robots.manipulators import manipulator
+
+SHELF = Path(__file__).resolve().parents[1] / "examples" / "shelf-reach.toml"
+
+THREE_LINK = (0.5, 0.4, 0.3)
+"""unicycle-3link's links (its mount 0.2 m ahead of the axle), as written in its docs."""
+
+
+def planar_tool(pose, joints, lengths=THREE_LINK, mount=0.2) -> np.ndarray:
+    """The tool of a planar revolute chain on a platform at ``pose`` (NumPy, written here)."""
+    x, y, th = pose[:3]
+    px, py = x + mount * np.cos(th), y + mount * np.sin(th)
+    angle = th + np.cumsum(joints)
+    return np.array([px + np.dot(lengths, np.cos(angle)), py + np.dot(lengths, np.sin(angle))])
+
+
+def clearance(obstacles: list, pose, radius: float) -> float:
+    """The disc's distance to the scene's boxes (shapely), minus its radius."""
+    disc = shapely.Point(pose[0], pose[1])
+    gaps = []
+    for o in obstacles:
+        if o["type"] == "box":
+            (cx, cy), (w, h) = o["center"], o["size"]
+            gaps.append(shapely.box(cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2).distance(disc))
+    return min(gaps) - radius
+
+
+def _scene(goal, obstacles=(), **more) -> ReachScene:
+    data = dict(system="unicycle-3link", start=[0.0, 0.0, 0.0], goal=list(goal), rest=True)
+    return scene_from_dict(data | dict(obstacles=list(obstacles)) | more)
+
+
+CRATE = dict(type="box", name="crate", center=[2.0, 0.5], size=[1.0, 1.0])
+
+
+@settings(max_examples=10, deadline=None)
+@given(x=st.floats(-4.0, 4.0), y=st.floats(-4.0, 4.0))
+def test_every_placement_puts_the_tool_on_the_target_and_the_footprint_clear(x, y):
+    reach = _scene([x, y], [CRATE])
+    found = placements(reach, PlannerSettings())
+    assert found, "a target in open floor has placements"
+    mm = reach.manipulator
+    for goal, z in found:
+        joints = np.asarray(mm.joint_positions(z))
+        np.testing.assert_allclose(planar_tool(goal, joints), [x, y], atol=1e-9)
+        assert np.all(np.abs(joints) <= 2.8)
+        assert clearance([CRATE], goal, 0.3) >= 0.02  # the scene's margin at least
+
+
+def test_the_shelf_scene_is_planned_and_checked_independently():
+    result = plan(load_scene(str(SHELF)))
+    report = result.to_dict()
+    assert report["status"] == "converged", report["message"]
+    assert report["system"] == "unicycle-3link"
+    arm = report["manipulator"]
+    assert arm["check"]["holds"] and arm["check"]["limits_hold"]
+    q = np.asarray(report["trajectory"]["q"])
+    # the tool, from the JSON alone: the platform's last sample and the joints
+    tool = planar_tool(q[-1], np.asarray(arm["joints"]))
+    np.testing.assert_allclose(tool, arm["target"], atol=1e-6)
+    # the joints make up for the platform's own goal error (re-solved at the checked state)
+    assert report["error"] > 1e-8 and arm["check"]["error"] < 1e-8
+    # the footprint keeps clear of the boxes at every sample
+    import tomllib
+
+    obstacles = tomllib.loads(SHELF.read_text())["obstacles"]
+    gaps = [clearance(obstacles, p, 0.3) for p in q[:: max(1, len(q) // 400)]]
+    assert min(gaps) > 0.0
+
+
+def test_a_car_carrying_an_arm_reaches_past_a_crate():
+    reach = scene_from_dict(
+        dict(
+            system="car-2link",
+            start=[0.0, 0.0, 0.0, 0.0],
+            goal=[6.0, 3.0],
+            rest=True,
+            obstacles=[CRATE, dict(type="box", name="shelf", center=[6.0, 3.6], size=[2.0, 0.6])],
+        )
+    )
+    assert reach.scene.vehicle.describe()["model"] == "car"
+    result = plan(reach)
+    assert result.success, result.message
+    assert result.reach.check.holds
+    x = result.reach.joints
+    qT = result.check.q[-1]
+    tool = planar_tool(qT, x, lengths=(0.6, 0.4), mount=0.8)
+    np.testing.assert_allclose(tool, [6.0, 3.0], atol=1e-6)
+
+
+def test_a_target_no_placement_reaches_is_not_reached_and_no_claim_about_the_world():
+    wall = dict(type="box", name="block", center=[6.0, 0.0], size=[6.0, 6.0])
+    result = plan(_scene([6.0, 0.0], [wall]))
+    assert result.status.label == "not_reached"
+    assert "no placement" in result.message and "not a proof" in result.message
+    assert result.to_dict()["manipulator"]["placements_found"] == 0
+
+
+def test_bad_manipulator_scenes_name_the_key():
+    with pytest.raises(InputError, match="goal"):
+        _scene([1.0, 2.0, 3.0])
+    with pytest.raises(InputError, match="parameters"):
+        _scene([1.0, 2.0], parameters=dict(wheelbase=2.0))
+    with pytest.raises(InputError, match="footprint.length"):
+        _scene([1.0, 2.0], footprint=dict(length=2.0))
+    with pytest.raises(InputError, match="start"):
+        scene_from_dict(dict(system="unicycle-3link", start=[0.0, 0.0], goal=[1.0, 1.0]))
+
+
+def test_a_manipulator_on_another_platform_is_refused_for_planning(tmp_path):
+    (tmp_path / "mm.toml").write_text(
+        'platform = "chained-3"\n[arm]\ntype = "planar"\nlengths = [0.5, 0.4]\n'
+    )
+    with pytest.raises(InputError, match="unicycle or a car"):
+        scene_from_dict(
+            dict(system="mm.toml", start=[0.0, 0.0, 0.0], goal=[1.0, 1.0]), folder=tmp_path
+        )
+
+
+def test_cli_plans_the_shelf_scene_and_draws_the_arm(tmp_path, capsys):
+    png = tmp_path / "reach.png"
+    code, out, _ = run_cli(["plan", str(SHELF), "--json", "--plot", str(png)], capsys)
+    report = json.loads(out)
+    assert code == 0 and report["manipulator"]["check"]["holds"]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(SHELF.read_text().replace("goal = [4.2, 2.9]", "goal = [4.2]"))
+    code, _, err = run_cli(["plan", str(bad)], capsys)
+    assert code == 2 and err.count("\n") == 1 and "goal" in err
+
+
+def test_the_placements_solve_for_every_builtin_planar_manipulator():
+    arms = {"unicycle-3link": (THREE_LINK, 0.2), "car-2link": ((0.6, 0.4), 0.8)}
+    for name, (lengths, mount) in arms.items():
+        n = manipulator(name).platform.n_states
+        reach = scene_from_dict(
+            dict(system=name, start=[0.0] * n, goal=[3.0, -2.0], obstacles=[CRATE])
+        )
+        found = placements(reach, PlannerSettings())
+        assert len(found) >= 3
+        for goal, z in found:
+            joints = np.asarray(reach.manipulator.joint_positions(z))
+            tool = planar_tool(goal, joints, lengths, mount)
+            np.testing.assert_allclose(tool, [3.0, -2.0], atol=1e-9)
+
+
+def test_a_spatial_arm_from_urdf_reaches_a_shelf_point_in_3d():
+    reach = scene_from_dict(
+        dict(
+            system="unicycle-6dof",
+            start=[0.0, 0.0, 0.0],
+            goal=[3.0, 2.0, 0.9],
+            rest=True,
+            obstacles=[CRATE, dict(type="box", name="shelf", center=[3.0, 2.4], size=[1.6, 0.5])],
+        )
+    )
+    result = plan(reach)
+    assert result.success, result.message
+    check = result.reach.check  # the tool by pinocchio from the URDF file itself
+    assert check.holds and check.error < 1e-6
+    np.testing.assert_allclose(check.tool_position, [3.0, 2.0, 0.9], atol=1e-6)
+    # two re-integrations of the platform (the plan's check, the tool's check) agree
+    np.testing.assert_allclose(check.platform_final, result.check.q[-1], atol=1e-6)
