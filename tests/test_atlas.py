@@ -546,3 +546,43 @@ def test_a_resumed_store_keeps_its_own_chunk_when_none_is_given(tmp_path, cache_
         summary = json.loads(out)
     assert summary["chunks_computed"] == 0 and summary["chunks_reused"] == read_spec(store).n_tasks
     assert read_spec(store).tile_shape == (2, 9)  # 81 points / (4 tasks × 1 worker): 2 rows
+
+
+def test_an_atlas_of_tool_targets_is_the_atlas_of_platform_starts_reflected(
+    tmp_path, threads_client
+):
+    """A mobile manipulator's platform moves the same way wherever it starts in the plane
+    (``G`` and the arm do not depend on ``x, y``), so solving from ``q0 = (d, 0)`` for the
+    target ``y_d`` is solving from the origin for ``y_d − d``: the atlas over targets
+    around ``y_d`` is the atlas over starts around the origin, reflected through its
+    centre.  Each point also equals a solve of its own."""
+    common = dict(system="unicycle-3link", resolution=7, extent=1.5, target=(0.6, 0.4))
+    over_targets = make_spec(axes=("ee_x", "ee_y"), **common)
+    over_starts = make_spec(**common)
+    assert over_targets.over_targets and not over_starts.over_targets
+    a, b = tmp_path / "targets.zarr", tmp_path / "starts.zarr"
+    run_atlas(over_targets, a, client=threads_client, progress=False)
+    run_atlas(over_starts, b, client=threads_client, progress=False)
+    ta, sb = open_atlas(a).isel(setting=0), open_atlas(b).isel(setting=0)
+    assert list(ta["status"].dims) == ["ee_y", "ee_x"]
+    np.testing.assert_allclose(ta["ee_x"].values, 0.6 + np.linspace(-1.5, 1.5, 7))
+    for name in ("status", "iterations"):
+        np.testing.assert_array_equal(ta[name].values, sb[name].values[::-1, ::-1])
+    # one point alone: the target at the grid's corner, from the platform at rest at 0
+    from endoik.robots.manipulators import manipulator
+
+    mm = manipulator("unicycle-3link")
+    spec = read_spec(a)
+    system = mm.system
+    basis = basis_from_spec(spec.settings[0].basis)
+    lam0 = np.asarray(spec.settings[0].lam0)
+    problem = ek.Problem.create(
+        system, np.zeros(system.n_states), target=[0.6 - 1.5, 0.4 - 1.5], basis=basis
+    )
+    solver = ek.JacobianIK(ek.Pseudoinverse(), gamma=1.0, tol=1e-6, max_iter=500, record=False)
+    alone = ek.solve(problem, solver, lam0)
+    point = ta.isel(ee_y=0, ee_x=0)
+    assert int(point["status"]) == int(alone.status_code)
+    assert int(point["iterations"]) == int(alone.iterations)
+    with pytest.raises(InputError, match="axes"):
+        make_spec(axes=("ee_x", "y"), **common)

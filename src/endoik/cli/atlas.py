@@ -81,10 +81,15 @@ def atlas_command(
         None,
         "--axes",
         help="The two state components varied, x,y "
-        "(default: q1,q4 for chained forms, else the first two).",
+        "(default: q1,q4 for chained forms, else the first two); or two task-space "
+        "names (ee_x,ee_y of a mobile manipulator): a grid of targets around --target, "
+        "every run from --center.",
     ),
     center: str = typer.Option(
-        None, "--center", help="Full initial state at the grid's centre (default: the target)."
+        None,
+        "--center",
+        help="Full initial state at the grid's centre (default: the target when the output "
+        "is the state, else the origin).",
     ),
     target: str = typer.Option(None, "--target", help="Task-space target y_d (default: 0)."),
     inverse: list[str] = _INVERSE,
@@ -184,7 +189,7 @@ def _axis_names(axes: str | None) -> tuple[str, ...] | None:
     if axis_names is not None and len(axis_names) != 2:
         from ..common.errors import InputError
 
-        raise InputError("--axes", "two state names, x,y", axes)
+        raise InputError("--axes", "two state (or task-space) names, x,y", axes)
     return axis_names
 
 

@@ -249,10 +249,17 @@ class MobileManipulator:
             f"{self.arm.name} ({p} joints)",
             extras={
                 "manipulator": self,
+                "fused": self._fused_kernel,
                 "default_inverse": "pseudo",
                 "drawing": dict(self.platform.extras.get("drawing", {})),
             },
         )
+
+    def _fused_kernel(self, problem, solver):
+        """The fused CPU loop of :mod:`~endoik.manipulators.fused`, where it applies."""
+        from .fused import kernel
+
+        return kernel(self, problem, solver)
 
     def basis(
         self,

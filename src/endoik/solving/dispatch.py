@@ -19,6 +19,7 @@ from . import fused
 from .implicit import is_traced
 from .loop import run
 from .solution import HISTORIES, Solution
+from .status import Status
 
 JOINED = HISTORIES[:4]  # joined stage after stage; the augmenting history only if kept
 
@@ -190,13 +191,17 @@ def fused_one(problem, solver, lam0):
     built straight from the kernel's row; ``None`` where the kernel does not apply.
 
     The same fields as :func:`solve_one` followed by ``Solution.from_raw`` give,
-    without the dictionaries between them (a single solve is mostly such Python).
+    without the dictionaries between them (a single solve is mostly such Python).  A run
+    that ends ``inaccurate`` with refinements allowed is left to :func:`solve_one` (it
+    refines the integration; the exact map of the chained kernel never ends so).
     """
     kernel = fused.kernel_parts(problem, solver)
     if kernel is None:
         return None
     scalars, fields = _split_packed(fused.solve(problem, lam0, kernel)[0], problem, lam0)
     counts = scalars[: len(_INTEGERS)].astype(np.int64)
+    if counts[0] == Status.INACCURATE and solver.refinements:
+        return None
     # 0-d arrays, as _unpack's ``scalars[..., i]`` gives them.
     fields.update({k: scalars[..., i] for i, k in enumerate(_SCALARS) if i >= len(_INTEGERS)})
     fields.update(

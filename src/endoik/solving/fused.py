@@ -26,7 +26,9 @@ same run.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, wait
+from dataclasses import dataclass
 from threading import Event
 
 import numpy as np
@@ -38,17 +40,42 @@ CHUNK = 4096
 """Problems per kernel call in a batch: a few milliseconds, so that Ctrl-C is prompt."""
 
 
-def kernel_parts(problem, solver):
-    """The kernel's packed arguments for ``problem`` and ``solver``; ``None`` where the
-    fused kernel does not solve them as the XLA program would.
+@dataclass(frozen=True)
+class Kernel:
+    """A fused loop for one kind of problem.
 
-    It applies to the exact map of a chained form with the identity output,
+    Attributes
+    ----------
+    run : callable
+        ``run(q0, target, lam, out)`` on rows (C-contiguous float64), releasing the GIL:
+        writes the packed row of :func:`endoik.solving.dispatch._pack` of each problem.
+    n, r, width : int
+        The widths of ``q0`` and ``target``; ``width``, the row after the nine scalars
+        (``λ``, ``K(λ)``, the state at ``T``).
+    """
+
+    run: Callable
+    n: int
+    r: int
+    width: int
+
+
+def kernel_parts(problem, solver) -> Kernel | None:
+    """The fused :class:`Kernel` for ``problem`` and ``solver``; ``None`` where no fused
+    kernel solves them as the XLA program would.
+
+    The kernel here applies to the exact map of a chained form with the identity output,
     the closed-form extended inverse of
     :class:`~endoik.inverses.augmenting.CoefficientScaling`, the fixed Euler
-    step and no histories (``record=False``), on the CPU backend.
+    step and no histories (``record=False``), on the CPU backend.  A system may bring a
+    kernel of its own: ``extras["fused"]``, called as ``fused(problem, solver)`` (a
+    mobile manipulator's, :mod:`endoik.manipulators.fused`).
     """
     if not solver.fused or solver.record or not _on_cpu():
         return None
+    own = problem.system.extras.get("fused")
+    if own is not None:
+        return own(problem, solver)
     rule = _problem_parts(problem.system, problem.basis, problem.integrator)
     settings = None if rule is None else _solver_parts(solver)
     if settings is None:
@@ -56,7 +83,15 @@ def kernel_parts(problem, solver):
     r, q = settings[0][0], settings[0][2]  # coordinating and quotient coefficients
     if r != problem.system.n_outputs or r + q != problem.basis.size:
         return None  # a map built for another basis or task space: XLA says what is wrong
-    return rule + settings
+    flat, dims = rule
+    inv, params = settings
+    solve_batch = _kernel()
+    n = problem.system.n_states
+
+    def run(q0, target, lam, out):
+        solve_batch(q0, target, lam, flat, dims, inv, params, out)
+
+    return Kernel(run, n, n, problem.basis.size + 2 * n)
 
 
 @functools.cache
@@ -150,23 +185,28 @@ def _rows(x, width: int) -> np.ndarray:
     return x.reshape(-1, width)
 
 
-def solve(problem, lam, parts) -> np.ndarray:
+def solve(problem, lam, kernel: Kernel) -> np.ndarray:
     """Solve the flat batch ``problem`` (rows of ``q0``/``target``) from the rows of ``lam``,
-    with the :func:`kernel_parts` ``parts``.
+    with the :func:`kernel_parts` ``kernel``.
 
     Returns the packed rows of :func:`endoik.solving.dispatch._pack` (one row
     for an unbatched problem).  Large batches are split over
     :func:`~endoik.common.compile.batch_threads` threads in chunks of :data:`CHUNK`.
     """
-    solve_batch = _kernel()
-    rule, dims, inv, params = parts
-    n, p = problem.system.n_states, lam.shape[-1]
+    p = lam.shape[-1]
     q0, target, lam = (
-        _rows(x, width) for x, width in ((problem.q0, n), (problem.target, n), (lam, p))
+        _rows(x, width)
+        for x, width in ((problem.q0, kernel.n), (problem.target, kernel.r), (lam, p))
     )
-    out = np.empty((q0.shape[0], _SCALARS + p + 2 * n))
+    if q0.shape[0] != target.shape[0]:  # one target for many starts, or the other way
+        size = max(q0.shape[0], target.shape[0])
+        q0, target = (_rows(np.broadcast_to(x, (size, x.shape[1])), x.shape[1])
+                      for x in (q0, target))  # fmt: skip
+    if lam.shape[0] != q0.shape[0]:
+        lam = _rows(np.broadcast_to(lam, (q0.shape[0], p)), p)
+    out = np.empty((q0.shape[0], _SCALARS + kernel.width))
     if q0.shape[0] <= CHUNK:
-        solve_batch(q0, target, lam, rule, dims, inv, params, out)
+        kernel.run(q0, target, lam, out)
         return out
     from ..common.compile import batch_threads
 
@@ -177,16 +217,7 @@ def solve(problem, lam, parts) -> np.ndarray:
     def chunk(start):
         if not cancel.is_set():
             end = start + CHUNK
-            solve_batch(
-                q0[start:end],
-                target[start:end],
-                lam[start:end],
-                rule,
-                dims,
-                inv,
-                params,
-                out[start:end],
-            )
+            kernel.run(q0[start:end], target[start:end], lam[start:end], out[start:end])
 
     if threads == 1:
         for start in starts:  # Ctrl-C is seen between chunks

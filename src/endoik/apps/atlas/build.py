@@ -191,10 +191,18 @@ def make_spec(
         max_iter=max_iter,
         chunk=chunk,
         integrator=integrator,
+        output_names=_target_axes(entry, grid.axes),
     )
     if entry.transform is not None:
         _check_transformable(spec)
     return spec
+
+
+def _target_axes(entry, axes) -> tuple[str, ...]:
+    """The task-space names a grid of targets needs (none for a grid of states, so that
+    its stored spec stays as it was)."""
+    states = tuple(entry.state_names)
+    return () if any(a in states for a in axes) else tuple(entry.output_names)
 
 
 def _integrator_name(entry, integrator) -> str:
@@ -228,9 +236,9 @@ def _default_axes(entry) -> tuple[str, str]:
 def _check_transformable(spec: AtlasSpec) -> None:
     """Every grid state and the target must map to the solver's coordinates."""
     n = spec.grid.resolution
-    corners = spec.states(slice(0, n, max(1, n - 1)), slice(0, n, max(1, n - 1)))
-    to_solver(spec, corners.reshape(-1, len(spec.state_names)), "center")
-    to_solver(spec, np.asarray(spec.target), "target")
+    corner = slice(0, n, max(1, n - 1))
+    to_solver(spec, spec.states(corner, corner).reshape(-1, len(spec.state_names)), "center")
+    to_solver(spec, spec.targets(corner, corner).reshape(-1, len(spec.target)), "target")
 
 
 def to_solver(spec: AtlasSpec, states, name: str = "q0") -> np.ndarray:

@@ -1,4 +1,5 @@
-"""One task of an atlas: solve a tile of grid points as one vmapped batch.
+"""One task of an atlas: solve a tile of grid points (initial states or targets) as one
+vmapped batch.
 
 :func:`solve_tile` is what a Dask worker runs.  It takes the sweep's JSON and a
 task index and returns plain NumPy arrays, so it needs nothing but endoik on
@@ -49,13 +50,22 @@ def solve_tile(spec_json: str, setting: int, tile_row: int, tile_col: int) -> di
     spec = AtlasSpec.from_json(spec_json)
     system, basis, integrator, solver, lam0 = solver_parts(spec_json, setting)
     rows, cols = spec.tile_slices(tile_row, tile_col)
-    q0 = spec.states(rows, cols)
+    q0, targets = spec.states(rows, cols), spec.targets(rows, cols)
     shape = q0.shape[:2]
-    q0 = q0.reshape(-1, q0.shape[-1])
+    q0, targets = q0.reshape(-1, q0.shape[-1]), targets.reshape(-1, targets.shape[-1])
     batch = spec.tile_shape[0] * spec.tile_shape[1]
-    padded = to_solver(spec, np.concatenate([q0, np.repeat(q0[-1:], batch - len(q0), axis=0)]))
-    target = to_solver(spec, np.asarray(spec.target), "target")
-    problem = Problem.create(system, padded, target=target, basis=basis, integrator=integrator)
+
+    def padded(v, name):
+        return to_solver(spec, np.concatenate([v, np.repeat(v[-1:], batch - len(v), axis=0)]), name)
+
+    target = (
+        padded(targets, "target")
+        if spec.over_targets
+        else to_solver(spec, np.asarray(spec.target), "target")
+    )
+    problem = Problem.create(
+        system, padded(q0, "q0"), target=target, basis=basis, integrator=integrator
+    )
     sol = solve(problem, solver, lam0)
     n = len(q0)
     out = {

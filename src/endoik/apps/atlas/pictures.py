@@ -105,8 +105,9 @@ def _extent(spec: AtlasSpec):
 
 
 def _axes_labels(ax, spec: AtlasSpec):
-    ax.set_xlabel(f"{spec.grid.axes[0]}(0)")
-    ax.set_ylabel(f"{spec.grid.axes[1]}(0)")
+    form = "{} (target)" if spec.over_targets else "{}(0)"
+    ax.set_xlabel(form.format(spec.grid.axes[0]))
+    ax.set_ylabel(form.format(spec.grid.axes[1]))
 
 
 def _failures(d) -> np.ndarray:

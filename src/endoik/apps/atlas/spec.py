@@ -1,10 +1,13 @@
-"""What an atlas sweeps: a grid of initial states, a list of settings, and its tiling into tasks.
+"""What an atlas sweeps: a grid of initial states (or of targets), a list of settings, and its
+tiling into tasks.
 
 An atlas solves the same inverse kinematics problem from every initial state of
 a square grid in a plane of the state space, for each of a list of solver
-settings.  The default is the paper's plane: ``q0 = (x, 0, 0, y)`` with
-``(x, y)`` on an ``N × N`` grid over ``[−L, L]²`` around the target, in which
-the paper's points A–H lie on the circle of radius 10.
+settings.  When its two axes name task-space coordinates instead (a mobile
+manipulator's ``ee_x, ee_y``), the grid is one of targets ``y_d`` around the target,
+every run starting from the one initial state ``center``.  The default is the paper's
+plane: ``q0 = (x, 0, 0, y)`` with ``(x, y)`` on an ``N × N`` grid over ``[−L, L]²``
+around the target, in which the paper's points A–H lie on the circle of radius 10.
 
 Everything here is plain data with a JSON form, stored in the atlas so that a
 re-run can check that it continues the same sweep.
@@ -32,7 +35,8 @@ class Grid:
     Parameters
     ----------
     axes : (str, str)
-        Names of the state components varied along x (columns) and y (rows).
+        Names of the state components (or of the task-space coordinates) varied along x
+        (columns) and y (rows).
     resolution : int
         ``N``: the grid has ``N × N`` points (odd ``N`` puts a column on x = centre).
     extent : float
@@ -106,6 +110,9 @@ class AtlasSpec:
         Name of the control system (``chained`` is the paper's eq. (16)).
     state_names : tuple of str
         The system's state names (for the grid axes).
+    output_names : tuple of str
+        The system's task-space names: axes among them (and not among the states) make a
+        grid of targets.
     target : tuple of float
         ``y_d``.
     grid : Grid
@@ -133,6 +140,7 @@ class AtlasSpec:
     chunk: int = 1024
     format: int = field(default=ATLAS_FORMAT)
     integrator: str = "rk4"
+    output_names: tuple[str, ...] = ()
 
     def __post_init__(self):
         integer_at_least(self.steps, "steps", 1)
@@ -144,29 +152,67 @@ class AtlasSpec:
         if not self.settings:
             raise InputError("settings", "at least one setting")
         as_vector(self.grid.center, "center", len(self.state_names))
+        targets = [n in self.output_names and n not in self.state_names for n in self.grid.axes]
+        if any(targets) and not all(targets):
+            raise InputError(
+                "axes", "two state names, or two task-space names", ",".join(self.grid.axes)
+            )
         for name in self.grid.axes:
-            if name not in self.state_names:
-                raise InputError("axes", f"state names among {', '.join(self.state_names)}", name)
+            if name not in self.state_names and name not in self.output_names:
+                raise InputError(
+                    "axes",
+                    f"state names among {', '.join(self.state_names)}"
+                    + (f", or task-space names among {', '.join(self.output_names)}"
+                       if set(self.output_names) - set(self.state_names) else ""),
+                    name,
+                )  # fmt: skip
 
     # -- the grid --------------------------------------------------------------------
     @property
+    def over_targets(self) -> bool:
+        """Whether the grid varies the target (its axes are task-space names)."""
+        return self.grid.axes[0] not in self.state_names
+
+    @property
     def axis_index(self) -> tuple[int, int]:
-        """Indices in the state vector of the components varied along x and y."""
-        return tuple(self.state_names.index(name) for name in self.grid.axes)
+        """Indices in the state vector (or in the target, :attr:`over_targets`) of the
+        components varied along x and y."""
+        names = self.output_names if self.over_targets else self.state_names
+        return tuple(names.index(name) for name in self.grid.axes)
 
     def axis_values(self, axis: int) -> np.ndarray:
         """Grid values along x (``axis=0``, columns) or y (``axis=1``, rows)."""
-        return self.grid.values(self.grid.center[self.axis_index[axis]])
+        middle = self.target if self.over_targets else self.grid.center
+        return self.grid.values(middle[self.axis_index[axis]])
+
+    def _plane(self, middle, rows: slice, cols: slice) -> np.ndarray:
+        x, y = self.axis_values(0)[cols], self.axis_values(1)[rows]
+        v = np.empty((y.size, x.size, len(middle)))
+        v[...] = np.asarray(middle, dtype=float)
+        ix, iy = self.axis_index
+        v[:, :, ix] = x[None, :]
+        v[:, :, iy] = y[:, None]
+        return v
 
     def states(self, rows: slice, cols: slice) -> np.ndarray:
-        """Initial states of the block ``rows × cols`` of the grid, shape ``(r, c, n)``."""
+        """Initial states of the block ``rows × cols`` of the grid, shape ``(r, c, n)``
+        (``center`` at every point of a grid of targets)."""
+        if self.over_targets:
+            x, y = self.axis_values(0)[cols], self.axis_values(1)[rows]
+            return np.broadcast_to(
+                np.asarray(self.grid.center, dtype=float), (y.size, x.size, len(self.grid.center))
+            ).copy()
+        return self._plane(self.grid.center, rows, cols)
+
+    def targets(self, rows: slice, cols: slice) -> np.ndarray:
+        """Targets of the block ``rows × cols``, shape ``(r, c, m)`` (``target`` at every
+        point of a grid of initial states)."""
+        if self.over_targets:
+            return self._plane(self.target, rows, cols)
         x, y = self.axis_values(0)[cols], self.axis_values(1)[rows]
-        q = np.empty((y.size, x.size, len(self.grid.center)))
-        q[...] = np.asarray(self.grid.center, dtype=float)
-        ix, iy = self.axis_index
-        q[:, :, ix] = x[None, :]
-        q[:, :, iy] = y[:, None]
-        return q
+        return np.broadcast_to(
+            np.asarray(self.target, dtype=float), (y.size, x.size, len(self.target))
+        ).copy()
 
     # -- tasks ---------------------------------------------------------------------
     @property
@@ -220,6 +266,8 @@ class AtlasSpec:
         data = asdict(self)
         if data["integrator"] == "rk4":  # specs stored before the choice existed stay equal
             del data["integrator"]
+        if not data["output_names"]:
+            del data["output_names"]  # likewise: a grid of states names none
         return json.dumps(data, sort_keys=True, allow_nan=False)
 
     @classmethod
@@ -233,6 +281,7 @@ class AtlasSpec:
             s["lam0"] = tuple(s["lam0"])
             settings.append(Settings(**s))
         data["state_names"] = tuple(data["state_names"])
+        data["output_names"] = tuple(data.get("output_names", ()))
         data["target"] = tuple(data["target"])
         return cls(grid=Grid(**grid), settings=tuple(settings), **data)
 
