@@ -62,20 +62,23 @@ def setup(seed: int, count: int):
     return mm, basis, lam0, one, targets
 
 
-def endoik_solver():
+def endoik_solver(fused: bool = True):
+    """The pseudoinverse with γ = 1, no histories; ``fused=False`` runs XLA's program."""
     import endoik as ek
 
-    return ek.JacobianIK(ek.Pseudoinverse(), gamma=1.0, tol=TOL, max_iter=100)
+    return ek.JacobianIK(
+        ek.Pseudoinverse(), gamma=1.0, tol=TOL, max_iter=100, record=False, fused=fused
+    )
 
 
-def endoik_batch(mm, basis, lam0, targets) -> dict:
+def endoik_batch(mm, basis, lam0, targets, fused: bool = True) -> dict:
     import jax
 
     import endoik as ek
     from endoik.model.integrators import RK4
 
     batch = mm.problem(np.zeros(3), targets, basis, RK4(STEPS))
-    solver = endoik_solver()
+    solver = endoik_solver(fused)
     times = []
     for _ in range(3):
         t = time.perf_counter()
@@ -103,12 +106,23 @@ def checked_success(mm, basis, lams, targets, converged) -> np.ndarray:
 
 
 def endoik_single(one, lam0, targets) -> dict:
+    """``endoik.solve`` called once per target: the fused CPU loop."""
+    import endoik as ek
+
+    solver = endoik_solver()
+    ek.solve(one.replace(target=targets[0]), solver, lam0)  # numba's compilation (cached)
+    times, _ = timed_each(lambda y: ek.solve(one.replace(target=y), solver, lam0), targets)
+    return {"median_ms": 1e3 * statistics.median(times), "solves": len(times)}
+
+
+def endoik_single_xla(one, lam0, targets) -> dict:
+    """The same solve as one XLA program, under ``jax.jit`` (its fastest route)."""
     import jax
     import jax.numpy as jnp
 
     import endoik as ek
 
-    solver = endoik_solver()
+    solver = endoik_solver(fused=False)
 
     @jax.jit
     def solve(y):
@@ -116,11 +130,7 @@ def endoik_single(one, lam0, targets) -> dict:
         return s.lam, s.iterations
 
     solve(jnp.asarray(targets[0]))[0].block_until_ready()
-    times = []
-    for y in targets:
-        t = time.perf_counter()
-        solve(jnp.asarray(y))[0].block_until_ready()
-        times.append(time.perf_counter() - t)
+    times, _ = timed_each(lambda y: solve(jnp.asarray(y))[0].block_until_ready(), targets)
     return {"median_ms": 1e3 * statistics.median(times), "solves": len(times)}
 
 
@@ -330,9 +340,15 @@ def main(argv=None) -> None:
 
     # Batches first, on both cores.
     big = endoik_batch(mm, basis, lam0, targets[: args.batch])
+    big_xla = endoik_batch(mm, basis, lam0, targets[: args.batch], fused=False)
     small = endoik_batch(mm, basis, lam0, success_targets)
     sols = small.pop("solutions")
-    big.pop("solutions")
+    xla = big_xla.pop("solutions")
+    fast = big.pop("solutions")
+    same = bool(
+        np.array_equal(np.asarray(fast.status_code), np.asarray(xla.status_code))
+        and np.array_equal(np.asarray(fast.iterations), np.asarray(xla.iterations))
+    )
     converged = np.asarray(sols.status) == 0
     ok = checked_success(mm, basis, np.asarray(sols.lam), success_targets, converged)
     iters = np.asarray(sols.iterations)
@@ -343,6 +359,8 @@ def main(argv=None) -> None:
         "iterations_median": float(np.median(iters)),
         "iterations_max": int(iters.max()),
         "batch": big,
+        "batch_xla": big_xla,
+        "fused_equals_xla": same,
     }
     dls_one, dls_batch = holonomic_dls(mm, success_targets, lam0)
     jax.block_until_ready(dls_batch(success_targets))
@@ -372,6 +390,7 @@ def main(argv=None) -> None:
 
     single = success_targets[: args.single]
     rows["endoik"]["single"] = endoik_single(one, lam0, single)
+    rows["endoik"]["single_xla"] = endoik_single_xla(one, lam0, single)
     dls_one(single[0])[0].block_until_ready()
     times, _ = timed_each(lambda y: jax.block_until_ready(dls_one(y)), single)
     rows["holonomic_dls"]["single"] = {
@@ -421,6 +440,10 @@ def main(argv=None) -> None:
             "ipopt_over_endoik_single": (
                 c["single"]["median_ms"] / e["single"]["median_ms"] if "single" in c else None
             ),
+            "ipopt_over_endoik_single_xla": (
+                c["single"]["median_ms"] / e["single_xla"]["median_ms"] if "single" in c else None
+            ),
+            "xla_over_fused_batch": e["batch_xla"]["seconds"] / e["batch"]["seconds"],
         },
         "targets_met": {
             "success_99_percent": e["success_rate"] >= 0.99,

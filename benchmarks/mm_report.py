@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 PEERS = (
-    ("endoik", "endoik (L² × R³ pseudoinverse, γ = 1)"),
+    ("endoik", "endoik (L² × R³ pseudoinverse, γ = 1), fused CPU loop"),
+    ("endoik_xla", "endoik, the same iteration as one XLA program"),
     ("casadi_ipopt", "CasADi + IPOPT (direct transcription)"),
     ("holonomic_dls", "holonomic DLS (base moves sideways)"),
 )
@@ -25,8 +26,14 @@ def render(results: dict) -> str:
         "(max) |",
         "|---|---|---|---|---|",
     ]
+    peers = dict(results["peers"])
+    e = peers.get("endoik", {})
+    if "single_xla" in e:  # the XLA row: the same runs, timed through XLA
+        peers["endoik_xla"] = e | {"single": e["single_xla"], "batch": e["batch_xla"]}
     for key, label in PEERS:
-        r = results["peers"].get(key, {})
+        if key not in peers:
+            continue
+        r = peers[key]
         if "error" in r:
             lines.append(f"| {label} | not run: {r['error']} | | | |")
             continue
@@ -39,10 +46,19 @@ def render(results: dict) -> str:
         )
     ratio = results["ratios"].get("ipopt_over_endoik_single")
     met = results["targets_met"]
+    xla = results["ratios"].get("ipopt_over_endoik_single_xla")
+    same = e.get("fused_equals_xla")
     lines += [
         "",
         f"A single solve of endoik is {_num(ratio, '{:.1f}')}× faster than CasADi + IPOPT "
-        f"(pinned to one core, same run). Targets: success ≥ 99 % "
+        f"(pinned to one core, same run); through XLA, {_num(xla, '{:.1f}')}×. "
+        + (
+            "The fused loop and XLA gave the same statuses and iteration counts on the whole "
+            "batch. "
+            if same
+            else ("The fused loop and XLA differ on the batch. " if same is False else "")
+        )
+        + "Targets: success ≥ 99 % "
         f"{'met' if met['success_99_percent'] else 'missed'}; single solve ≥ 20× IPOPT "
         f"{'met' if met['single_20x_faster_than_ipopt'] else 'missed'}; 10,000 targets in "
         f"≤ 2 s {'met' if met['batch_10000_under_2s'] else 'missed'}.",

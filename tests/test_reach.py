@@ -184,3 +184,23 @@ def test_a_spatial_arm_from_urdf_reaches_a_shelf_point_in_3d():
     np.testing.assert_allclose(check.tool_position, [3.0, 2.0, 0.9], atol=1e-6)
     # two re-integrations of the platform (the plan's check, the tool's check) agree
     np.testing.assert_allclose(check.platform_final, result.check.q[-1], atol=1e-6)
+
+
+def test_a_time_limit_spent_on_the_placements_ends_the_plan_as_time_limit(monkeypatch):
+    import time
+    from dataclasses import replace
+
+    from endoik.planning import reach as module
+
+    found = module.placements
+
+    def slow(*args):  # the placements, then more than the whole time limit
+        out = found(*args)
+        time.sleep(0.15)
+        return out
+
+    monkeypatch.setattr(module, "placements", slow)
+    reach = _scene([3.0, 1.0], [CRATE])
+    result = plan(reach, replace(PlannerSettings(), time_limit=0.1))
+    assert result.status.label == "time_limit"
+    assert result.to_dict()["manipulator"]["placements_tried"] == 0

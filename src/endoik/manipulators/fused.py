@@ -105,12 +105,10 @@ def _parts(mm, basis, steps: int):
     arm = mm.arm
     c, h, bounded = mm._ranges
     origins = np.array([np.reshape(j.origin, (4, 4)) for j in arm.joints], dtype=np.float64)
-    from .system import _mount_matrix
-
     arm_arrays = (
         origins,
         np.reshape(np.asarray(arm.tip, dtype=np.float64), (4, 4)),
-        _mount_matrix(mm.mount).astype(np.float64),
+        np.asarray(mm.mount_matrix, dtype=np.float64),
         np.array([j.axis for j in arm.joints], dtype=np.float64),
         np.array([j.kind == "prismatic" for j in arm.joints]),
         np.asarray(c, dtype=np.float64),

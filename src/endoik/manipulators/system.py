@@ -137,6 +137,13 @@ class MobileManipulator:
             tool += ("ee_rx", "ee_ry", "ee_rz") if self.task == "pose" else ()
         return tool + tuple(self.platform_outputs)
 
+    @functools.cached_property
+    def mount_matrix(self) -> np.ndarray:
+        """The arm's base in the platform's frame, 4 × 4 (NumPy): :attr:`mount`."""
+        x, y, z, yaw = self.mount
+        c, s = np.cos(yaw), np.sin(yaw)
+        return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]])
+
     @property
     def posture(self) -> np.ndarray:
         """The joints' rest posture (zeros unless given)."""
@@ -187,7 +194,7 @@ class MobileManipulator:
             [[c, -s, 0.0, 0.0], [s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
         )
         base = base.at[0, 3].set(q_platform[i]).at[1, 3].set(q_platform[j])
-        return base @ jnp.asarray(_mount_matrix(self.mount))
+        return base @ jnp.asarray(self.mount_matrix)
 
     def end_effector(self, q_platform, x):
         """The task-space point ``k(q, x)``: shape ``(r,)`` in :attr:`task_names`' order."""
@@ -314,12 +321,6 @@ class MobileManipulator:
             f"MobileManipulator(name={self.name!r}, platform={self.platform.name!r}, "
             f"arm={self.arm.name!r}, joints={self.n_joints}, task={self.task!r})"
         )
-
-
-def _mount_matrix(mount) -> np.ndarray:
-    x, y, z, yaw = mount
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]])
 
 
 def rotation_vector(R):

@@ -227,7 +227,11 @@ def plan_reach(reach: ReachScene, settings, plan_platform):
         last = replace(planned, reach=info)
         if planned.success:
             break
-    if last is None or not last.success:
+    if last is None:  # the time limit spent before the first placement was tried
+        result = Plan(Status.TIME_LIMIT, Status.TIME_LIMIT.message, scene, settings.method,
+                      None, None, 0, None)  # fmt: skip
+        return replace(result, reach=Reach(reach, placements=len(found)))
+    if not last.success:
         return last
     joints, tool, error, check = _joints_at_T(reach, last, found[k][1])
     info = replace(last.reach, joints=joints, tool=tool, error=error, check=check)
