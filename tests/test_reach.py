@@ -204,3 +204,120 @@ def test_a_time_limit_spent_on_the_placements_ends_the_plan_as_time_limit(monkey
     result = plan(reach, replace(PlannerSettings(), time_limit=0.1))
     assert result.status.label == "time_limit"
     assert result.to_dict()["manipulator"]["placements_tried"] == 0
+
+
+# -- the arm's links against a floor, walls and boxes ------------------------------------
+
+
+def _box_distance(p, center, half):
+    """The signed distance of points ``p (..., 3)`` from an axis-aligned box (exact)."""
+    over = np.abs(p - center) - half
+    return np.linalg.norm(np.maximum(over, 0.0), axis=-1) + np.minimum(over.max(-1), 0.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_the_links_clearance_is_a_lower_bound_and_exact_for_half_spaces(seed):
+    from endoik.manipulators.links import SAMPLES, ArmObstacle, clearance
+
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(-1.0, 1.0, size=(1, 4, 3))
+    radius = float(rng.uniform(0.0, 0.2))
+    box = ArmObstacle.from_entry(
+        dict(type="box", center=rng.uniform(-1, 1, 3).tolist(),
+             size=rng.uniform(0.1, 1.0, 3).tolist()), "b")  # fmt: skip
+    n = rng.normal(size=3)
+    wall = ArmObstacle.from_entry(dict(type="halfplane", normal=n.tolist(), offset=0.3), "w")
+    # brute force: 4001 points a link
+    a, b = points[0, :-1], points[0, 1:]
+    s = np.linspace(0.0, 1.0, 4001)[None, :, None]
+    dense = a[:, None] + s * (b - a)[:, None]
+    true_box = _box_distance(dense, np.asarray(box.first), np.asarray(box.second)).min() - radius
+    got, _ = clearance(points, radius, [box])
+    spacing = np.linalg.norm(b - a, axis=-1).max() / (SAMPLES - 1)
+    assert got[0] <= true_box + 1e-12
+    assert got[0] >= true_box - spacing / 2 - 1e-6
+    unit = n / np.linalg.norm(n)
+    true_wall = (dense @ unit - 0.3 / np.linalg.norm(n)).min() - radius
+    got, _ = clearance(points, radius, [wall])
+    np.testing.assert_allclose(got[0], true_wall, atol=1e-12)
+
+
+def test_the_checks_arm_points_equal_the_solvers_kinematics():
+    from endoik.manipulators.links import arm_points
+
+    rng = np.random.default_rng(1)
+    for name in ("unicycle-3link", "car-2link", "unicycle-6dof"):
+        mm = manipulator(name)
+        q = rng.normal(size=(5, mm.platform.n_states))
+        x = rng.uniform(-1.0, 1.0, size=(5, mm.n_joints))
+        ours = arm_points(mm, q, x)
+        for k in range(5):
+            np.testing.assert_allclose(ours[k], np.asarray(mm.arm_points(q[k], x[k])), atol=1e-12)
+
+
+def test_a_lamp_in_the_arms_way_moves_the_placement_and_the_links_keep_clear():
+    import tomllib
+
+    data = tomllib.loads(SHELF.read_text())
+    lamp = dict(type="box", name="lamp", center=[3.9, 2.14], size=[0.1, 0.1])
+    plain = placements(scene_from_dict(data), PlannerSettings())
+    reach = scene_from_dict(data | dict(arm_obstacles=[lamp], arm_radius=0.05))
+    moved = placements(reach, PlannerSettings())
+    assert not np.allclose(plain[0][0], moved[0][0])  # the lamp is on the first one's arm
+    result = plan(reach)
+    report = result.to_dict()
+    assert report["status"] == "converged", report["message"]
+    assert report["manipulator"]["arm_check"]["holds"]
+    # re-checked with shapely: every link, widened by the radius, misses the lamp
+    mm = reach.manipulator
+    t = np.asarray(report["trajectory"]["t"])
+    q = np.asarray(report["trajectory"]["q"])
+    rest, x = mm.posture, np.asarray(report["manipulator"]["joints"])
+    box = shapely.box(3.85, 2.09, 3.95, 2.19)
+    for k in range(0, len(t), 5):
+        joints = rest + t[k] / t[-1] * (x - rest)
+        th, acc, pts = q[k, 2], 0.0, [q[k, :2] + 0.2 * np.array([np.cos(q[k, 2]), np.sin(q[k, 2])])]
+        for length, angle in zip(THREE_LINK, joints, strict=True):
+            acc += angle
+            pts.append(pts[-1] + length * np.array([np.cos(th + acc), np.sin(th + acc)]))
+        assert shapely.LineString(pts).distance(box) >= 0.05 - 1e-9
+
+
+def test_a_floor_keeps_the_urdf_arm_above_it():
+    reach = scene_from_dict(
+        dict(
+            system="unicycle-6dof",
+            start=[0.0, 0.0, 0.0],
+            goal=[3.0, 2.0, 0.15],
+            rest=True,
+            obstacles=[CRATE],
+            arm_obstacles=[dict(type="halfplane", name="floor", normal=[0, 0, 1], offset=0.0)],
+            arm_radius=0.04,
+        )
+    )
+    result = plan(reach)
+    assert result.success, result.message
+    assert result.reach.arm_check["holds"] and result.reach.arm_check["worst"] == "floor"
+    mm = reach.manipulator
+    c = result.check
+    joints = result.reach.joints_at(c.t, result.T)
+    lowest = min(
+        float(np.min(np.asarray(mm.arm_points(c.q[k], joints[k]))[:, 2]))
+        for k in range(0, len(c.t), 10)
+    )
+    assert lowest >= 0.04 - 1e-9
+
+
+def test_arm_obstacles_belong_to_a_vehicle_with_an_arm():
+    wall = dict(type="halfplane", normal=[1, 0, 0], offset=0.0)
+    with pytest.raises(InputError, match="arm_obstacles"):
+        scene_from_dict(
+            dict(system="car", start=[0, 0, 0, 0], goal=[5, 0, 0, 0], arm_obstacles=[wall])
+        )
+    with pytest.raises(InputError, match=r"arm_obstacles\[0\]\.type"):
+        _scene([1.0, 1.0], arm_obstacles=[dict(type="cone")])
+    with pytest.raises(InputError, match=r"arm_obstacles\[0\]\.normal"):
+        _scene([1.0, 1.0], arm_obstacles=[dict(type="halfplane", normal=[0, 0], offset=1.0)])
+    with pytest.raises(InputError, match="arm_radius"):
+        _scene([1.0, 1.0], arm_radius=-1.0)

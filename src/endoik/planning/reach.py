@@ -22,10 +22,14 @@ in three steps, each measured:
    (the configuration's joint coefficients, :class:`~endoik.manipulators.basis.ManipulatorBasis`).
 
 The plan is ``converged`` when the platform's plan passed its independent check
-(footprint, bounds, goal) and the tool's independent check holds
+(footprint, bounds, goal), the tool's independent check holds
 (:func:`~endoik.manipulators.check.check_solution`: the platform re-integrated by
-DOP853, the tool by pinocchio, the joint limits).  The arm's links are not checked
-against the obstacles: they are taken to move above them.
+DOP853, the tool by pinocchio, the joint limits), and the arm's links, as capsules of
+``arm_radius``, keep clear of the scene's ``[[arm_obstacles]]`` (a floor, walls, boxes:
+:mod:`~endoik.manipulators.links`) at every sample of that check.  A placement whose
+final posture meets them is not planned to; a plan whose links meet them on the way is
+``infeasible``, and the next placement is tried.  The scene's ``[[obstacles]]`` are the
+footprint's only: the arm is taken to move above them.
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..common.errors import InputError
+from ..manipulators.links import SAMPLES
 from ..solving.status import Status
 
 PLACEMENT_HEADINGS = 16
@@ -66,11 +71,17 @@ class ReachScene:
     manipulator : MobileManipulator
     target : ndarray (r,)
         The tool's task-space point in the scene's local frame.
+    arm_obstacles : tuple of ArmObstacle
+        What the arm's links keep clear of (:mod:`~endoik.manipulators.links`).
+    arm_radius : float
+        The links' radius (capsules).
     """
 
     scene: object
     manipulator: object
     target: np.ndarray
+    arm_obstacles: tuple = ()
+    arm_radius: float = 0.05
 
     @property
     def name(self) -> str:
@@ -104,6 +115,8 @@ class Reach:
         Placements found; ``tried``: those planned to.
     check : manipulators.check.Check or None
         The tool's independent check.
+    arm_check : dict or None
+        The links' clearance from the arm's obstacles along the motion.
     """
 
     reach: ReachScene
@@ -114,6 +127,7 @@ class Reach:
     placements: int = 0
     tried: int = 0
     check: object = None
+    arm_check: dict | None = None
 
     def joints_at(self, t, T: float) -> np.ndarray:
         """The joints at times ``t`` (``(N, p)``): from the rest posture to :attr:`joints` at
@@ -160,6 +174,7 @@ class Reach:
             "placements_found": self.placements,
             "placements_tried": self.tried,
             "check": check,
+            "arm_check": self.arm_check,
         }
 
 
@@ -204,7 +219,7 @@ def plan_reach(reach: ReachScene, settings, plan_platform):
     """Plan ``reach`` (:class:`ReachScene`) with ``settings``; ``plan_platform(scene,
     settings)`` plans the platform's scene.  A :class:`~endoik.planning.plans.Plan` with
     :attr:`~endoik.planning.plans.Plan.reach` set."""
-    from .plans import CONVERGED_MESSAGE, Plan
+    from .plans import Plan
 
     t0 = time.perf_counter()
     scene = reach.scene
@@ -212,42 +227,78 @@ def plan_reach(reach: ReachScene, settings, plan_platform):
     if len(found) == 0:
         message = (
             "no placement of the platform reaches the target with the tool and keeps the "
-            "footprint clear of the obstacles (searched from "
+            "footprint clear of the obstacles"
+            + (" and the arm clear of its own" if reach.arm_obstacles else "")
+            + " (searched from "
             f"{PLACEMENT_HEADINGS * PLACEMENT_POSTURES} seeds; not a proof)"
         )
         result = Plan(Status.NOT_REACHED, message, scene, settings.method, None, None, 0, None)
         return replace(result, reach=Reach(reach))
     last = None
-    for k, (goal, _) in enumerate(found[:PLACEMENTS_TRIED]):
+    for k, (goal, z) in enumerate(found[:PLACEMENTS_TRIED]):
         left = settings.time_limit - (time.perf_counter() - t0)
         if left <= 0:
             break
         planned = plan_platform(replace(scene, goal=goal), replace(settings, time_limit=left))
-        info = Reach(reach, placement=goal, placements=len(found), tried=k + 1)
-        last = replace(planned, reach=info)
+        last = replace(planned, reach=Reach(reach, placement=goal, placements=len(found),
+                                            tried=k + 1))  # fmt: skip
         if planned.success:
-            break
+            last = _finish(reach, last, z)
+            if last.success:
+                break
     if last is None:  # the time limit spent before the first placement was tried
         result = Plan(Status.TIME_LIMIT, Status.TIME_LIMIT.message, scene, settings.method,
                       None, None, 0, None)  # fmt: skip
         return replace(result, reach=Reach(reach, placements=len(found)))
-    if not last.success:
-        return last
-    joints, tool, error, check = _joints_at_T(reach, last, found[k][1])
-    info = replace(last.reach, joints=joints, tool=tool, error=error, check=check)
-    if check.holds:
-        message = (
-            f"{CONVERGED_MESSAGE}; the tool reaches the target (re-integrated by DOP853, "
-            f"by pinocchio: error {check.error:.2e} < tol {check.tol:g}) with every joint "
-            "within its limits"
-        )
-        return replace(last, message=message, reach=info)
-    message = (
-        f"the platform's plan converged, but the tool's check does not hold: error "
-        f"{check.error:.2e} (tol {check.tol:g}), joint limits "
-        f"{'hold' if check.limits_hold else 'broken'}"
+    return last
+
+
+def _finish(reach: ReachScene, planned, z):
+    """The converged platform plan ``planned`` with the joints at ``T`` and both of the
+    arm's checks: the tool's, and the links' clearance along the motion."""
+    from ..manipulators.links import arm_points, clearance
+    from .plans import CONVERGED_MESSAGE
+
+    joints, tool, error, check = _joints_at_T(reach, planned, z)
+    info = replace(planned.reach, joints=joints, tool=tool, error=error, check=check)
+    c = planned.check
+    points = arm_points(reach.manipulator, c.q, info.joints_at(c.t, planned.T))
+    gap, worst = clearance(points, reach.arm_radius, reach.arm_obstacles)
+    k = int(np.argmin(gap))
+    clear = bool(gap[k] >= 0.0)
+    info = replace(
+        info,
+        arm_check=dict(
+            min_clearance=float(gap[k]) if reach.arm_obstacles else None,
+            worst=reach.arm_obstacles[int(worst[k])].name if reach.arm_obstacles else None,
+            at=float(c.t[k]),
+            radius=reach.arm_radius,
+            obstacles=len(reach.arm_obstacles),
+            holds=clear,
+            method="link capsules at the check's samples: half-spaces exact, boxes a lower "
+            f"bound from {SAMPLES} points a link; joints by NumPy from their placements",
+        ),
     )
-    return replace(last, status=Status.NOT_REACHED, message=message, reach=info)
+    if not check.holds:
+        message = (
+            f"the platform's plan converged, but the tool's check does not hold: error "
+            f"{check.error:.2e} (tol {check.tol:g}), joint limits "
+            f"{'hold' if check.limits_hold else 'broken'}"
+        )
+        return replace(planned, status=Status.NOT_REACHED, message=message, reach=info)
+    if not clear:
+        message = (
+            f"the arm's links meet {info.arm_check['worst']!r} at t = {c.t[k]:.3g} s "
+            f"(clearance {gap[k]:.3g} m with radius {reach.arm_radius:g})"
+        )
+        return replace(planned, status=Status.INFEASIBLE, message=message, reach=info)
+    message = (
+        f"{CONVERGED_MESSAGE}; the tool reaches the target (re-integrated by DOP853, "
+        f"by pinocchio: error {check.error:.2e} < tol {check.tol:g}) with every joint "
+        "within its limits"
+        + (", and the arm's links keep clear of its obstacles" if reach.arm_obstacles else "")
+    )
+    return replace(planned, message=message, reach=info)
 
 
 # -- the kinematics solves ------------------------------------------------------------
@@ -271,6 +322,14 @@ def placements(reach: ReachScene, settings) -> list:
     margin = scene.margin + 2.0 * settings.front_end.margin_extra
     collider = search_collider(scene.vehicle, scene.obstacles, margin, scene.bounds)
     ok = (error < SOLVED) & collider.free(pose)
+    if reach.arm_obstacles and ok.any():  # the arm at its final posture clear of its own
+        from ..manipulators.links import arm_points, clearance
+
+        idx = np.flatnonzero(ok)
+        x_end = np.asarray(mm.joint_positions(solved[idx, n:]))
+        gap, _ = clearance(arm_points(mm, solved[idx, :n], x_end), reach.arm_radius,
+                           reach.arm_obstacles)  # fmt: skip
+        ok[idx[gap < 0.0]] = False
     if not ok.any():
         return []
     pose, z = pose[ok], solved[ok, n:]

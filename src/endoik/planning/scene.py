@@ -74,7 +74,11 @@ OPTIONAL = (
     "pose",
     "planner",
     "drop_overlapping",
+    "arm_radius",
+    "arm_obstacles",
 )
+ARM_KEYS = ("arm_radius", "arm_obstacles")
+"""The keys of a scene whose vehicle carries an arm only."""
 MOVED = {
     "harmonics": "local.harmonics",
     "steps": "local.steps",
@@ -251,6 +255,9 @@ def scene_from_dict(
         mm = is_manipulator(system, folder)
         if mm is not None:
             return _reach_scene(data, mm, default_name, source, folder)
+        for key in ARM_KEYS:
+            if key in data:
+                raise InputError(key, "a vehicle with an arm (a mobile manipulator's system)")
         parameters = _table(data.get("parameters", {}), "parameters")
         footprint = _table(data.get("footprint", {}), "footprint")
         vehicle = make_vehicle(system, parameters, footprint, data.get("pose"), folder)
@@ -301,14 +308,31 @@ def _reach_scene(data: dict, mm, default_name: str, source: str, folder):
     footprint = _table(data.get("footprint", {}), "footprint")
     vehicle = platform_vehicle(mm, footprint)
     target = _vector(data["goal"], "goal", len(mm.task_names), mm.task_names, MAX_WORLD)
-    platform = dict(data, goal=data["start"])  # the placement is chosen when planning
+    platform = {k: v for k, v in data.items() if k not in ARM_KEYS}
+    platform["goal"] = data["start"]  # the placement is chosen when planning
     scene = scene_from_dict(platform, default_name, source, folder, vehicle=vehicle)
     target[:2] -= np.asarray(scene.origin)
     if np.max(np.abs(target[:2])) > MAX_EXTENT:
         raise InputError(
             "goal", f"a position within {MAX_EXTENT:g} m of the start", target[:2].tolist()
         )
-    return ReachScene(scene, mm, target)
+    return ReachScene(scene, mm, target, *_arm_obstacles(data, scene.origin))
+
+
+def _arm_obstacles(data: dict, origin) -> tuple:
+    """``(obstacles, radius)`` of the arm's links: ``[[arm_obstacles]]`` and ``arm_radius``."""
+    from ..manipulators.links import ArmObstacle
+
+    radius = _number(data.get("arm_radius", 0.05), "arm_radius")
+    if not 0.0 <= radius <= MAX_EXTENT:
+        raise InputError("arm_radius", f"a radius within [0, {MAX_EXTENT:g}] m", radius)
+    entries = data.get("arm_obstacles", [])
+    if not isinstance(entries, list) or len(entries) > 1000:
+        raise InputError("arm_obstacles", "at most 1000 [[arm_obstacles]] tables", type(entries))
+    found = tuple(
+        ArmObstacle.from_entry(e, f"arm_obstacles[{i}]", origin) for i, e in enumerate(entries)
+    )
+    return found, radius
 
 
 _DEFAULTS = {f.name: f.default for f in fields(Scene)}
