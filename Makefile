@@ -28,13 +28,18 @@ site: $(STAMP)
 docs: site
 	ENDOIK_LONG_EXAMPLES=1 $(PY) -m pytest -q -p no:cacheprovider README.md docs
 
-## The whole test suite (ruff first): the tests, the mobile manipulators' tests (they load
-## pinocchio's native libraries, which endoik itself runs in a child process), then the
-## examples of the README and the docs in a process of their own (a long process that has
-## compiled thousands of XLA programs, some on Dask's threads, once crashed in XLA's
-## compiler on the docs' examples).
+## The whole test suite (ruff first), in processes of their own: the tests in two halves,
+## the mobile manipulators' tests (they load pinocchio's native libraries, which endoik
+## itself runs in a child process), then the examples of the README and the docs.  Each
+## process compiles thousands of XLA programs; sessions that ran all the tests in one
+## process crashed inside XLA's compiler late in the run, three times in six, the cause
+## not proven.
+TESTS_A := $(filter-out tests/test_manipulators.py,$(wildcard tests/test_[a-m]*.py))
+TESTS_B := $(wildcard tests/test_[n-z]*.py)
+
 test: $(STAMP) lint
-	$(PY) -m pytest tests --ignore=tests/test_manipulators.py
+	$(PY) -m pytest $(TESTS_A)
+	$(PY) -m pytest $(TESTS_B)
 	$(PY) -m pytest tests/test_manipulators.py
 	$(PY) -m pytest README.md docs
 

@@ -29,12 +29,19 @@ THREE_LINK = (0.5, 0.4, 0.3)
 """unicycle-3link's links (its mount 0.2 m ahead of the axle), as written in its docs."""
 
 
-def planar_tool(pose, joints, lengths=THREE_LINK, mount=0.2) -> np.ndarray:
-    """The tool of a planar revolute chain on a platform at ``pose`` (NumPy, written here)."""
+def planar_points(pose, joints, lengths=THREE_LINK, mount=0.2) -> np.ndarray:
+    """The mount, joints and tool of a planar revolute chain on a platform at ``pose``
+    (NumPy, written here), ``(p + 1, 2)``."""
     x, y, th = pose[:3]
-    px, py = x + mount * np.cos(th), y + mount * np.sin(th)
     angle = th + np.cumsum(joints)
-    return np.array([px + np.dot(lengths, np.cos(angle)), py + np.dot(lengths, np.sin(angle))])
+    steps = np.stack([np.asarray(lengths) * np.cos(angle), np.asarray(lengths) * np.sin(angle)])
+    start = np.array([x + mount * np.cos(th), y + mount * np.sin(th)])
+    return np.vstack([start, start + np.cumsum(steps.T, axis=0)])
+
+
+def planar_tool(pose, joints, lengths=THREE_LINK, mount=0.2) -> np.ndarray:
+    """The tool of :func:`planar_points`."""
+    return planar_points(pose, joints, lengths, mount)[-1]
 
 
 def clearance(obstacles: list, pose, radius: float) -> float:
@@ -167,16 +174,15 @@ def test_the_placements_solve_for_every_builtin_planar_manipulator():
             np.testing.assert_allclose(tool, [3.0, -2.0], atol=1e-9)
 
 
+def _six(goal, obstacles, **more) -> ReachScene:
+    """A scene of the unicycle carrying the URDF arm, from rest at the origin."""
+    data = dict(system="unicycle-6dof", start=[0.0, 0.0, 0.0], goal=goal, rest=True)
+    return scene_from_dict(data | dict(obstacles=obstacles) | more)
+
+
 def test_a_spatial_arm_from_urdf_reaches_a_shelf_point_in_3d():
-    reach = scene_from_dict(
-        dict(
-            system="unicycle-6dof",
-            start=[0.0, 0.0, 0.0],
-            goal=[3.0, 2.0, 0.9],
-            rest=True,
-            obstacles=[CRATE, dict(type="box", name="shelf", center=[3.0, 2.4], size=[1.6, 0.5])],
-        )
-    )
+    shelf = dict(type="box", name="shelf", center=[3.0, 2.4], size=[1.6, 0.5])
+    reach = _six([3.0, 2.0, 0.9], [CRATE, shelf])
     result = plan(reach)
     assert result.success, result.message
     check = result.reach.check  # the tool by pinocchio from the URDF file itself
@@ -277,25 +283,13 @@ def test_a_lamp_in_the_arms_way_moves_the_placement_and_the_links_keep_clear():
     box = shapely.box(3.85, 2.09, 3.95, 2.19)
     for k in range(0, len(t), 5):
         joints = rest + t[k] / t[-1] * (x - rest)
-        th, acc, pts = q[k, 2], 0.0, [q[k, :2] + 0.2 * np.array([np.cos(q[k, 2]), np.sin(q[k, 2])])]
-        for length, angle in zip(THREE_LINK, joints, strict=True):
-            acc += angle
-            pts.append(pts[-1] + length * np.array([np.cos(th + acc), np.sin(th + acc)]))
-        assert shapely.LineString(pts).distance(box) >= 0.05 - 1e-9
+        links = shapely.LineString(planar_points(q[k], joints))
+        assert links.distance(box) >= 0.05 - 1e-9
 
 
 def test_a_floor_keeps_the_urdf_arm_above_it():
-    reach = scene_from_dict(
-        dict(
-            system="unicycle-6dof",
-            start=[0.0, 0.0, 0.0],
-            goal=[3.0, 2.0, 0.15],
-            rest=True,
-            obstacles=[CRATE],
-            arm_obstacles=[dict(type="halfplane", name="floor", normal=[0, 0, 1], offset=0.0)],
-            arm_radius=0.04,
-        )
-    )
+    floor = dict(type="halfplane", name="floor", normal=[0, 0, 1], offset=0.0)
+    reach = _six([3.0, 2.0, 0.15], [CRATE], arm_obstacles=[floor], arm_radius=0.04)
     result = plan(reach)
     assert result.success, result.message
     assert result.reach.arm_check["holds"] and result.reach.arm_check["worst"] == "floor"
