@@ -21,6 +21,7 @@ from test_scenes import check_plan_independently
 
 import endoik as ek
 from endoik.common.errors import InputError
+from endoik.planning.reach import ReachScene
 from endoik.planning.scene import OPTIONAL, REQUIRED, scene_from_dict
 
 SECONDS = 5.0
@@ -62,8 +63,25 @@ obstacle = st.one_of(
     ),
     trees,
 )
+arm_obstacle = st.one_of(
+    st.fixed_dictionaries(
+        {"type": st.sampled_from(["halfplane", "box", "cone"])},
+        optional={
+            "normal": st.lists(numbers, max_size=4),
+            "offset": numbers,
+            "center": st.lists(numbers, max_size=4),
+            "size": st.lists(numbers, max_size=4),
+            "name": leaves,
+        },
+    ),
+    trees,
+)
 scene_values = {
-    "system": st.sampled_from(["car", "unicycle", "car-trailer", "boat", 3, OWN, OWN + "x"]),
+    "system": st.sampled_from(
+        ["car", "unicycle", "car-trailer", "boat", 3, OWN, OWN + "x", "unicycle-3link", "car-2link"]
+    ),  # fmt: skip
+    "arm_radius": numbers,
+    "arm_obstacles": st.one_of(st.lists(arm_obstacle, max_size=3), trees),
     "pose": st.one_of(
         st.lists(st.sampled_from(["x", "y", "theta", "phi", "z"]), max_size=4), trees
     ),
@@ -132,6 +150,10 @@ def _ends_in_a_named_error_or_a_scene(table):
 def test_random_scene_tables_end_in_a_named_error_or_a_checked_scene(table):
     scene = _ends_in_a_named_error_or_a_scene(table)
     if scene is not None:
+        if isinstance(scene, ReachScene):  # a vehicle with an arm: the platform's scene
+            assert np.all(np.isfinite(scene.target))
+            assert all(np.all(np.isfinite(o.first)) for o in scene.arm_obstacles)
+            scene = scene.scene
         assert np.all(np.isfinite(scene.start)) and np.all(np.isfinite(scene.goal))
         for lo, hi in scene.bounds.values():
             assert lo <= hi

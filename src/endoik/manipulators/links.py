@@ -82,10 +82,12 @@ class ArmObstacle:
 
 
 def _finite(value, where: str) -> float:
+    if isinstance(value, bool):
+        raise InputError(where, "a number", repr(value))
     try:
         v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(where, "a number", repr(value)) from None
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(where, "a finite number", repr(value)[:40]) from None
     if not np.isfinite(v):
         raise InputError(where, "a finite number", v)
     return v
