@@ -43,21 +43,6 @@ from ..common.errors import InputError
 from ..manipulators.links import SAMPLES
 from ..solving.status import Status
 
-PLACEMENT_HEADINGS = 16
-"""Headings of the placement seeds, evenly round the circle from the start's."""
-
-PLACEMENT_POSTURES = 6
-"""Postures of the placement seeds: the rest posture and others within the limits."""
-
-PLACEMENTS_TRIED = 3
-"""Most placements planned to, in order, before the plan is given up."""
-
-NEWTON_STEPS = 40
-"""Gauss–Newton steps of the placement and joint solves."""
-
-SOLVED = 1e-10
-"""A placement solves the kinematics when its task-space error is below this."""
-
 
 @dataclass(frozen=True, eq=False)
 class ReachScene:
@@ -230,12 +215,12 @@ def plan_reach(reach: ReachScene, settings, plan_platform):
             "footprint clear of the obstacles"
             + (" and the arm clear of its own" if reach.arm_obstacles else "")
             + " (searched from "
-            f"{PLACEMENT_HEADINGS * PLACEMENT_POSTURES} seeds; not a proof)"
+            f"{settings.reach.headings * settings.reach.postures} seeds; not a proof)"
         )
         result = Plan(Status.NOT_REACHED, message, scene, settings.method, None, None, 0, None)
         return replace(result, reach=Reach(reach))
     last = None
-    for k, (goal, z) in enumerate(found[:PLACEMENTS_TRIED]):
+    for k, (goal, z) in enumerate(found[: settings.reach.tried]):
         left = settings.time_limit - (time.perf_counter() - t0)
         if left <= 0:
             break
@@ -243,7 +228,7 @@ def plan_reach(reach: ReachScene, settings, plan_platform):
         last = replace(planned, reach=Reach(reach, placement=goal, placements=len(found),
                                             tried=k + 1))  # fmt: skip
         if planned.success:
-            last = _finish(reach, last, z)
+            last = _finish(reach, last, z, settings.reach)
             if last.success:
                 break
     if last is None:  # the time limit spent before the first placement was tried
@@ -253,13 +238,13 @@ def plan_reach(reach: ReachScene, settings, plan_platform):
     return last
 
 
-def _finish(reach: ReachScene, planned, z):
+def _finish(reach: ReachScene, planned, z, options):
     """The converged platform plan ``planned`` with the joints at ``T`` and both of the
     arm's checks: the tool's, and the links' clearance along the motion."""
     from ..manipulators.links import arm_points, clearance
     from .plans import CONVERGED_MESSAGE
 
-    joints, tool, error, check = _joints_at_T(reach, planned, z)
+    joints, tool, error, check = _joints_at_T(reach, planned, z, options.newton_steps)
     info = replace(planned.reach, joints=joints, tool=tool, error=error, check=check)
     c = planned.check
     points = arm_points(reach.manipulator, c.q, info.joints_at(c.t, planned.T))
@@ -315,13 +300,14 @@ def placements(reach: ReachScene, settings) -> list:
     mm, scene = reach.manipulator, reach.scene
     i, j, k = mm.pose_indices
     n, p = mm.platform.n_states, mm.n_joints
-    seeds = _seeds(mm, scene.start[k])
+    options = settings.reach
+    seeds = _seeds(mm, scene.start[k], options.headings, options.postures)
     free = np.ones(n + p, dtype=bool)
-    solved, error = _solve(mm, reach.target, seeds, free, n)
+    solved, error = _solve(mm, reach.target, seeds, free, n, options.newton_steps)
     pose = solved[:, [i, j, k]]
     margin = scene.margin + 2.0 * settings.front_end.margin_extra
     collider = search_collider(scene.vehicle, scene.obstacles, margin, scene.bounds)
-    ok = (error < SOLVED) & collider.free(pose)
+    ok = (error < options.solved) & collider.free(pose)
     if reach.arm_obstacles and ok.any():  # the arm at its final posture clear of its own
         from ..manipulators.links import arm_points, clearance
 
@@ -357,7 +343,7 @@ def _close(a, b) -> bool:
     return bool(np.hypot(*(a[:2] - b[:2])) < 0.5 and turn < 0.6)
 
 
-def _seeds(mm, heading) -> np.ndarray:
+def _seeds(mm, heading, headings: int, postures: int) -> np.ndarray:
     """``(S, n + p)`` seeds: headings round the circle × postures (the rest one first)."""
     n, p = mm.platform.n_states, mm.n_joints
     k = mm.pose_indices[2]
@@ -366,10 +352,10 @@ def _seeds(mm, heading) -> np.ndarray:
     _, _, bounded = mm._ranges
     postures = [rest] + [
         np.where(bounded, rng.uniform(-1.2, 1.2, p), rest + rng.normal(0.0, 0.5, p))
-        for _ in range(PLACEMENT_POSTURES - 1)
+        for _ in range(postures - 1)
     ]
     out = []
-    for theta in heading + 2 * np.pi * np.arange(PLACEMENT_HEADINGS) / PLACEMENT_HEADINGS:
+    for theta in heading + 2 * np.pi * np.arange(headings) / headings:
         for z in postures:
             s = np.zeros(n + p)
             s[k] = theta
@@ -378,7 +364,7 @@ def _seeds(mm, heading) -> np.ndarray:
     return np.asarray(out)
 
 
-def _solve(mm, target, seeds, free, n) -> tuple[np.ndarray, np.ndarray]:
+def _solve(mm, target, seeds, free, n, steps: int) -> tuple[np.ndarray, np.ndarray]:
     """Minimum-norm Gauss–Newton on ``k(q, x(z)) = target`` over the ``free`` coordinates
     of ``(q, z)``, from each seed; the first step puts the tool's position on the target's
     by moving the platform alone (when it is free).  ``(solved, error)``."""
@@ -402,14 +388,14 @@ def _solve(mm, target, seeds, free, n) -> tuple[np.ndarray, np.ndarray]:
         r = residual(w)
         shift = jnp.zeros_like(w).at[i].set(-r[0]).at[j].set(-r[1])
         w = w + shift * mask
-        w = jax.lax.fori_loop(0, NEWTON_STEPS, step, w)
+        w = jax.lax.fori_loop(0, steps, step, w)
         return w, jnp.linalg.norm(residual(w))
 
     solved, error = jax.jit(jax.vmap(one))(jnp.asarray(seeds, dtype=float))
     return np.asarray(solved), np.asarray(error)
 
 
-def _joints_at_T(reach: ReachScene, planned, z0):
+def _joints_at_T(reach: ReachScene, planned, z0, steps: int):
     """The joints at ``T`` for the platform's checked final state, and the tool's check."""
     from ..manipulators.basis import ManipulatorBasis
     from ..manipulators.check import check_solution
@@ -418,7 +404,7 @@ def _joints_at_T(reach: ReachScene, planned, z0):
     n, p = mm.platform.n_states, mm.n_joints
     qT = np.asarray(planned.check.q[-1], dtype=float)
     free = np.concatenate([np.zeros(n, dtype=bool), np.ones(p, dtype=bool)])
-    solved, error = _solve(mm, reach.target, np.concatenate([qT, z0])[None], free, n)
+    solved, error = _solve(mm, reach.target, np.concatenate([qT, z0])[None], free, n, steps)
     z = solved[0, n:]
     x = np.asarray(mm.joint_positions(z))
     tool = np.asarray(mm.end_effector(qT, x))

@@ -217,6 +217,31 @@ class TimingSettings:
 
 
 @dataclass(frozen=True)
+class ReachSettings:
+    """How a scene whose vehicle carries an arm is planned (:mod:`~endoik.planning.reach`).
+
+    Attributes
+    ----------
+    headings : int
+        Headings of the placement seeds, evenly round the circle from the start's.
+    postures : int
+        Postures of the placement seeds: the rest posture and others within the limits.
+    tried : int
+        Most placements planned to, in order, before the plan is given up.
+    newton_steps : int
+        Gauss–Newton steps of the placement and joint solves.
+    solved : float
+        A placement solves the kinematics when its task-space error is below this.
+    """
+
+    headings: int = 16
+    postures: int = 6
+    tried: int = 3
+    newton_steps: int = 40
+    solved: float = 1e-10
+
+
+@dataclass(frozen=True)
 class PlannerSettings:
     """Everything the planner may be told.
 
@@ -238,8 +263,8 @@ class PlannerSettings:
         :meth:`SearchSettings.for_scene`, with ``search_overrides`` applied).
     search_overrides : tuple of (str, value)
         Fields of the derived search settings given by name.
-    front_end, seed, refine, local, timing
-        The stages' settings.
+    front_end, seed, refine, local, timing, reach
+        The stages' settings (``reach``: a vehicle with an arm).
     """
 
     time_limit: float = 60.0
@@ -254,6 +279,7 @@ class PlannerSettings:
     refine: RefineSettings = field(default_factory=RefineSettings)
     local: LocalSettings = field(default_factory=LocalSettings)
     timing: TimingSettings = field(default_factory=TimingSettings)
+    reach: ReachSettings = field(default_factory=ReachSettings)
 
     def __post_init__(self):
         from .methods import METHODS
@@ -315,6 +341,10 @@ LIMITS = {
     "search.heading_bins": (4, 3_600),
     "search.short_steps": (0, 12),
     "local.harmonics": (0, 50),
+    "reach.headings": (1, 720),
+    "reach.postures": (1, 64),
+    "reach.tried": (1, 100),
+    "reach.newton_steps": (1, 10_000),
 }
 """Bounds of the settings that set how much memory and time a plan takes: counts, so
 integers (each entry of a list within them too)."""
